@@ -1,0 +1,76 @@
+"""Cable configurations C = {c_1, ..., c_m}, c_i = {frame anchor, platform anchor} (Eqs. 6-8).
+
+A configuration is kept as a tuple of ``(frame_anchor, platform_anchor)`` pairs. The order is the
+user's (tensions are reported in it); set semantics (:func:`as_set`) drive the planner.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from .errors import InputError
+from .robot import RobotModel
+
+Cable = tuple[int, int]
+Configuration = tuple[Cable, ...]
+
+
+def parse_cables(text: str, field: str = "--cables") -> Configuration:
+    """Parse ``"1:1,3:2,..."`` into ``((1, 1), (3, 2), ...)``; syntax only, see :func:`validate`."""
+    if not isinstance(text, str) or not text.strip():
+        raise InputError(field, "expected a comma-separated list of frame:platform anchor pairs, e.g. 1:1,3:2")
+    cables = []
+    for item in text.split(","):
+        parts = item.strip().split(":")
+        if len(parts) != 2:
+            raise InputError(field, f"{item.strip()!r} is not a pair a:b (frame anchor : platform anchor)")
+        try:
+            cables.append((int(parts[0]), int(parts[1])))
+        except ValueError:
+            raise InputError(field, f"{item.strip()!r}: anchor ids must be integers") from None
+    return tuple(cables)
+
+
+def format_cables(cables: Iterable[Cable]) -> str:
+    return ",".join(f"{a}:{b}" for a, b in cables)
+
+
+def validate(robot: RobotModel, cables: Iterable[Cable], field: str = "--cables") -> Configuration:
+    """Check ids exist and no connection repeats; returns the configuration as a tuple."""
+    cables = tuple((int(a), int(b)) for a, b in cables)
+    if not cables:
+        raise InputError(field, "a configuration needs at least one cable")
+    seen = set()
+    for a, b in cables:
+        if a not in robot.frame_ids:
+            raise InputError(field, f"unknown frame anchor {a} in {a}:{b} (robot has {_id_range(robot.frame_ids)})")
+        if b not in robot.platform_ids:
+            raise InputError(
+                field, f"unknown platform anchor {b} in {a}:{b} (robot has {_id_range(robot.platform_ids)})"
+            )
+        if (a, b) in seen:
+            raise InputError(field, f"duplicate cable {a}:{b}")
+        seen.add((a, b))
+    return cables
+
+
+def as_set(cables: Iterable[Cable]) -> frozenset[Cable]:
+    return frozenset(cables)
+
+
+def canonical(cables: Iterable[Cable]) -> Configuration:
+    """Sorted tuple: the one ordering used for sets (planner states, plan output)."""
+    return tuple(sorted(cables))
+
+
+def anchor_arrays(robot: RobotModel, cables: Configuration) -> tuple[np.ndarray, np.ndarray]:
+    """Frame anchors a_i (m, 3) in K0 and platform anchors b_i (m, 3) in KP of the cables."""
+    ia = [robot.frame_index(a) for a, _ in cables]
+    ib = [robot.platform_index(b) for _, b in cables]
+    return robot.frame_anchors[ia], robot.platform_anchors[ib]
+
+
+def _id_range(ids: tuple[int, ...]) -> str:
+    return f"ids {ids[0]}..{ids[-1]}" if list(ids) == list(range(ids[0], ids[-1] + 1)) else f"ids {list(ids)}"

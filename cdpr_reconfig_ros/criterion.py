@@ -1,0 +1,268 @@
+"""The stability criterion of a pose for a cable set (Secs. 3.3-3.5, Eqs. 10, 13-17), batched.
+
+A pose is *minimal-stable* (Eq. 17) when rank A^T = rank [A^T | w_P] (Eq. 10), the tensions lie in
+[f_min, f_max] (the paper writes f_i > 0; the limits are what a winch can hold), and no eigenvalue
+of K is negative; it is *stable* (Eq. 16) when all eigenvalues are positive. An eigenvalue counts
+as zero when |lambda| <= eigenvalue_tolerance * max|lambda| (default 1e-9: the elastic
+eigenvalues are ~1e6 N/m, pendulum-like geometric ones ~1e1 N/m, round-off ~1e-9 N/m).
+The wrench w_P is gravity acting at the centre of mass.
+
+One call evaluates N (pose, cable set) pairs: N poses of one configuration
+(:func:`evaluate_poses`, for workspaces) or N configurations at one pose
+(:func:`evaluate_configurations`, for the planner); sets of different sizes are padded.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import configuration as cfg
+from .forces import distribute
+from .kinematics import cable_geometry, external_wrench, quaternion_to_matrix
+from .robot import RobotModel
+from .solvability import solvability
+from .stiffness import eigenvalues, stiffness_matrix
+
+STABLE, LABILE, UNSTABLE, INFEASIBLE = "stable", "labile", "unstable", "infeasible"
+CLASSES = (STABLE, LABILE, UNSTABLE, INFEASIBLE)  # index = code in BatchEvaluation.code
+
+
+@dataclass(frozen=True)
+class BatchEvaluation:
+    """Criterion for N (pose, cable set) pairs; cable axis m is padded where ``mask`` is False."""
+
+    mask: np.ndarray  # (N, m) bool
+    rank: np.ndarray  # (N,) rank A^T
+    rank_extended: np.ndarray  # (N,) rank [A^T | w]
+    solvable: np.ndarray  # (N,) Eq. (10)
+    degenerate: np.ndarray  # (N,) a cable of zero length
+    tensions: np.ndarray  # (N, m) [N]; checked tensions where feasible, closed form otherwise
+    tensions_feasible: np.ndarray  # (N,)
+    eigenvalues: np.ndarray  # (N, 6) ascending, of sym(K); NaN where infeasible
+    code: np.ndarray  # (N,) index into CLASSES
+    force_min: float
+    force_max: float
+    lp_fallbacks: int
+
+    @property
+    def minimal_stable(self) -> np.ndarray:
+        return self.code <= 1
+
+    @property
+    def stable(self) -> np.ndarray:
+        return self.code == 0
+
+    @property
+    def min_eigenvalue(self) -> np.ndarray:
+        return self.eigenvalues[:, 0]
+
+    @property
+    def tension_margin(self) -> np.ndarray:
+        """Smallest distance [N] of a tension to f_min or f_max (negative: violated)."""
+        d = np.minimum(self.tensions - self.force_min, self.force_max - self.tensions)
+        return np.where(self.mask, d, np.inf).min(axis=1)
+
+
+def evaluate(
+    robot: RobotModel,
+    frame_anchors: np.ndarray,
+    platform_anchors: np.ndarray,
+    mask: np.ndarray,
+    positions: np.ndarray,
+    rotations: np.ndarray,
+    method: str | None = None,
+) -> BatchEvaluation:
+    """Criterion for N pairs: anchors (N, m, 3) or (m, 3), mask (N, m), r (N, 3) [m], R (N, 3, 3) or (3, 3)."""
+    settings = robot.criterion
+    method = method or settings.force_method
+    geo = cable_geometry(frame_anchors, platform_anchors, positions, rotations, mask)
+    n = geo.lengths.shape[0]
+    rot = np.broadcast_to(rotations, (n, 3, 3))
+    load = robot.gravity_wrench()
+    w = external_wrench(load, rot, robot.center_of_mass)
+    at = geo.structure_matrix
+    solv = solvability(at, w, settings.rank_tolerance)
+    present = geo.mask.astype(float)
+    forces = distribute(
+        at,
+        w,
+        solv,
+        robot.force_min * present,
+        robot.force_max * present,
+        robot.reference_tension * present,
+        method,
+    )
+    feasible = forces.feasible & ~geo.degenerate
+    lam = np.full((n, 6), np.nan)
+    if feasible.any():
+        idx = np.flatnonzero(feasible)
+        k = stiffness_matrix(geo.take(idx), forces.tensions[idx], robot.axial_stiffness, load, rot[idx] @ robot.center_of_mass)
+        lam[idx] = eigenvalues(k)
+    code = np.full(n, CLASSES.index(INFEASIBLE))
+    with np.errstate(invalid="ignore"):
+        zero_tol = settings.eigenvalue_tolerance * np.nanmax(np.abs(lam), axis=1, initial=0.0)
+        negative = np.any(lam < -zero_tol[:, None], axis=1)
+        zero = np.any(np.abs(lam) <= zero_tol[:, None], axis=1)
+    code[feasible & ~negative & ~zero] = CLASSES.index(STABLE)
+    code[feasible & ~negative & zero] = CLASSES.index(LABILE)
+    code[feasible & negative] = CLASSES.index(UNSTABLE)
+    return BatchEvaluation(
+        mask=geo.mask,
+        rank=solv.rank,
+        rank_extended=solv.rank_extended,
+        solvable=solv.solvable,
+        degenerate=geo.degenerate,
+        tensions=forces.tensions * geo.mask,
+        tensions_feasible=feasible,
+        eigenvalues=lam,
+        code=code,
+        force_min=robot.force_min,
+        force_max=robot.force_max,
+        lp_fallbacks=forces.lp_fallbacks,
+    )
+
+
+def rotation_of(orientation) -> np.ndarray:
+    """Rotation matrix of a quaternion (x, y, z, w); None means no rotation."""
+    return np.eye(3) if orientation is None else quaternion_to_matrix(orientation)
+
+
+def evaluate_poses(
+    robot: RobotModel, cables: cfg.Configuration, positions, orientation=None, method: str | None = None
+) -> BatchEvaluation:
+    """Criterion of one configuration at N positions (N, 3) [m] with one orientation (x, y, z, w)."""
+    a, b = cfg.anchor_arrays(robot, cables)
+    r = np.atleast_2d(np.asarray(positions, dtype=float))
+    return evaluate(robot, a, b, np.ones((r.shape[0], len(cables)), bool), r, rotation_of(orientation), method)
+
+
+def pad_configurations(
+    robot: RobotModel, configurations: Sequence[cfg.Configuration]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Anchors (N, m_pad, 3) and mask (N, m_pad) of N configurations of different sizes."""
+    m = max(len(c) for c in configurations)
+    n = len(configurations)
+    a, b, mask = np.zeros((n, m, 3)), np.zeros((n, m, 3)), np.zeros((n, m), bool)
+    for i, cables in enumerate(configurations):
+        a[i, : len(cables)], b[i, : len(cables)] = cfg.anchor_arrays(robot, cables)
+        mask[i, : len(cables)] = True
+    return a, b, mask
+
+
+def evaluate_configurations(
+    robot: RobotModel, configurations: Sequence[cfg.Configuration], position, orientation=None, method=None
+) -> BatchEvaluation:
+    """Criterion of N configurations at one pose: position (3,) [m], orientation (x, y, z, w)."""
+    a, b, mask = pad_configurations(robot, configurations)
+    r = np.broadcast_to(np.asarray(position, dtype=float), (len(configurations), 3))
+    return evaluate(robot, a, b, mask, r, rotation_of(orientation), method)
+
+
+@dataclass(frozen=True)
+class PoseCheck:
+    """The criterion of one configuration at one pose, as ``cdpr-reconfig check`` reports it."""
+
+    cables: cfg.Configuration
+    position: tuple[float, float, float]
+    orientation: tuple[float, float, float, float]
+    rank: int
+    rank_extended: int
+    solvable: bool
+    tensions: tuple[float, ...] | None  # N, order of ``cables``
+    tensions_feasible: bool
+    eigenvalues: tuple[float, ...] | None
+    classification: str
+    reason: str | None
+
+    @property
+    def stable(self) -> bool:
+        return self.classification == STABLE
+
+    @property
+    def minimal_stable(self) -> bool:
+        return self.classification in (STABLE, LABILE)
+
+    @property
+    def min_eigenvalue(self) -> float | None:
+        return None if self.eigenvalues is None else self.eigenvalues[0]
+
+    def to_dict(self) -> dict:
+        """The JSON object of ../shared/design.md (``check``)."""
+        return {
+            "cables": [list(c) for c in self.cables],
+            "position": list(self.position),
+            "orientation": list(self.orientation),
+            "rank": self.rank,
+            "rank_extended": self.rank_extended,
+            "solvable": self.solvable,
+            "tensions": None if self.tensions is None else list(self.tensions),
+            "tensions_feasible": self.tensions_feasible,
+            "eigenvalues": None if self.eigenvalues is None else list(self.eigenvalues),
+            "classification": self.classification,
+            "stable": self.stable,
+            "minimal_stable": self.minimal_stable,
+            "reason": self.reason,
+        }
+
+
+def pose_check(batch: BatchEvaluation, i: int, cables, position, orientation, robot: RobotModel) -> PoseCheck:
+    """Entry i of a batch as a :class:`PoseCheck` with the reason when it is not stable."""
+    m = len(cables)
+    cls = CLASSES[batch.code[i]]
+    tensions = batch.tensions[i, :m]
+    feasible = bool(batch.tensions_feasible[i])
+    lam = batch.eigenvalues[i]
+    reason = _reason(batch, i, cables, tensions, lam, cls, robot)
+    return PoseCheck(
+        cables=tuple(cables),
+        position=tuple(float(x) for x in position),
+        orientation=tuple(float(x) for x in (orientation if orientation is not None else (0, 0, 0, 1))),
+        rank=int(batch.rank[i]),
+        rank_extended=int(batch.rank_extended[i]),
+        solvable=bool(batch.solvable[i]),
+        tensions=tuple(float(x) for x in tensions) if batch.solvable[i] else None,
+        tensions_feasible=feasible,
+        eigenvalues=None if cls == INFEASIBLE else tuple(float(x) for x in lam),
+        classification=cls,
+        reason=reason,
+    )
+
+
+def _reason(batch, i, cables, tensions, lam, cls, robot) -> str | None:
+    if cls == STABLE:
+        return None
+    if batch.degenerate[i]:
+        return "a cable has zero length (platform anchor on its frame anchor)"
+    if not batch.solvable[i]:
+        return (
+            f"not solvable: rank [A^T|w] = {batch.rank_extended[i]} > rank A^T = {batch.rank[i]}; "
+            "the cables cannot balance the platform's weight at this pose (Eq. 10)"
+        )
+    if cls == INFEASIBLE:
+        low = int(np.argmin(tensions - robot.force_min))
+        high = int(np.argmax(tensions - robot.force_max))
+        if tensions[low] - robot.force_min <= robot.force_max - tensions[high]:
+            j, limit = low, f"< f_min = {robot.force_min:g} N"
+        else:
+            j, limit = high, f"> f_max = {robot.force_max:g} N"
+        a, b = cables[j]
+        return (
+            f"no tensions in [{robot.force_min:g}, {robot.force_max:g}] N balance the wrench; "
+            f"the equilibrium nearest to f_ref = {robot.reference_tension:g} N needs cable {a}:{b} "
+            f"at {tensions[j]:.6g} N {limit}"
+        )
+    tol = robot.criterion.eigenvalue_tolerance * np.max(np.abs(lam))
+    if cls == UNSTABLE:
+        return f"unstable: eigenvalue {lam[0]:.6g} < 0 of the stiffness matrix (Eq. 15)"
+    n_zero = int(np.sum(np.abs(lam) <= tol))
+    return f"labile: {n_zero} eigenvalue(s) zero within {tol:.3g} (Eq. 14); minimal-stable but not stable"
+
+
+def check(robot: RobotModel, cables: cfg.Configuration, position, orientation=None, method=None) -> PoseCheck:
+    """Evaluate one configuration at one pose (position [m], orientation x, y, z, w)."""
+    cables = cfg.validate(robot, cables)
+    batch = evaluate_poses(robot, cables, [position], orientation, method)
+    return pose_check(batch, 0, cables, position, orientation, robot)

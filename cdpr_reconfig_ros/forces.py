@@ -1,0 +1,174 @@
+"""Cable force distributions for A^T f + w = 0 (Eq. 3), batched over N systems.
+
+Two methods, both on the reduced system of Sec. 3.3 (w projected onto range(A^T), so
+rank-deficient A^T never breaks them):
+
+* ``closed-form``: the paper's choice, Pott's closed form with the pseudo-inverse of Eq. (11),
+  f = f_ref - A^T+ (w + A^T f_ref). It is the equilibrium nearest to f_ref and ignores the limits,
+  so it can leave [f_min, f_max] where feasible tensions exist.
+* ``nearest-feasible`` (default): the tensions in [f_min, f_max] nearest to f_ref,
+  min |f - f_ref|^2 s.t. A^T f = -w, f_min <= f <= f_max. It equals the closed form whenever that
+  one is feasible, and it answers "infeasible" only with proof: a Farkas certificate mu with
+  min_{f in box} mu^T (A^T f + w) > 0, or scipy's HiGHS LP for the rare undecided system.
+
+The nearest-feasible solver maximises the concave dual q(mu) = min_{f in box} 1/2|f - f_ref|^2 +
+mu^T (A^T f + w), whose minimiser is f(mu) = clip(f_ref - A mu), by a semismooth Newton method
+with a Levenberg-Marquardt term and backtracking, all N systems at once.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog
+
+from .solvability import Solvability
+
+MAX_NEWTON_ITERATIONS = 40
+RESIDUAL_TOLERANCE = 1e-10  # equilibrium |A^T f + w| relative to max(|w|, f_max)
+
+
+@dataclass(frozen=True)
+class ForceDistribution:
+    """Tensions f (N, m) [N] (0 for padded cables); ``feasible`` (N,) means f lies in the limits
+    and balances the wrench. For infeasible systems f is the closed form (for diagnosis)."""
+
+    tensions: np.ndarray
+    feasible: np.ndarray
+    lp_fallbacks: int = 0
+
+
+def closed_form(structure: np.ndarray, wrench: np.ndarray, solv: Solvability, f_ref: np.ndarray) -> np.ndarray:
+    """Eq. (11) closed form on the reduced system: f = f_ref - A^T+ (w_r + A^T f_ref), (N, m)."""
+    rhs = solv.project(wrench) + np.einsum("nim,nm->ni", structure, f_ref)
+    return f_ref - np.einsum("nmi,ni->nm", solv.pseudo_inverse(structure), rhs)
+
+
+def _within(f: np.ndarray, lo: np.ndarray, hi: np.ndarray, scale: float) -> np.ndarray:
+    tol = 1e-9 * scale
+    return np.all((f >= lo - tol) & (f <= hi + tol), axis=1)
+
+
+def _residual(structure, f, w):
+    return np.linalg.norm(np.einsum("nim,nm->ni", structure, f) + w, axis=1)
+
+
+def distribute(
+    structure: np.ndarray,
+    wrench: np.ndarray,
+    solv: Solvability,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    f_ref: np.ndarray,
+    method: str = "nearest-feasible",
+) -> ForceDistribution:
+    """Tensions for N systems A^T (N, 6, m), w (N, 6) with per-cable limits lower/upper (N, m) [N].
+
+    Padded cables have lower = upper = f_ref = 0. Unsolvable systems (Eq. 10 false) are infeasible.
+    """
+    scale = max(float(np.max(upper, initial=0.0)), float(np.max(np.linalg.norm(wrench, axis=1), initial=0.0)), 1.0)
+    w_r = solv.project(wrench)
+    f_cf = closed_form(structure, wrench, solv, f_ref)
+    solvable = solv.solvable
+    if method == "closed-form":
+        ok = solvable & _within(f_cf, lower, upper, scale)
+        return ForceDistribution(f_cf, ok)
+    if method != "nearest-feasible":
+        raise ValueError(f"unknown force method {method!r}")
+
+    tensions = f_cf.copy()
+    feasible = solvable & _within(f_cf, lower, upper, scale)
+    todo = np.flatnonzero(solvable & ~feasible)
+    fallbacks = 0
+    if todo.size:
+        f_new, status = _dual_newton(structure[todo], w_r[todo], lower[todo], upper[todo], f_ref[todo], scale)
+        solved = status == 1
+        tensions[todo[solved]] = f_new[solved]
+        feasible[todo[solved]] = True
+        for k in todo[status == 0]:
+            fallbacks += 1
+            f_lp = _lp_nearest(structure[k], w_r[k], lower[k], upper[k], f_ref[k])
+            if f_lp is not None:
+                tensions[k], feasible[k] = f_lp, True
+    return ForceDistribution(tensions, feasible, fallbacks)
+
+
+def _dual_point(at, w, lo, hi, f_ref, mu):
+    """Dual minimiser f(mu) = clip(f_ref - A mu), its unclipped z, gradient g = A^T f + w, value q."""
+    z = f_ref - np.einsum("nim,ni->nm", at, mu)
+    f = np.clip(z, lo, hi)
+    g = np.einsum("nim,nm->ni", at, f) + w
+    q = 0.5 * np.sum((f - f_ref) ** 2, axis=1) + np.einsum("ni,ni->n", mu, g)
+    return z, f, g, q
+
+
+def _certifies(system, mu, scale):
+    """Farkas test: min over the box of mu^T (A^T f + w) > 0 proves that no f in the box balances w."""
+    at, w, lo, hi, _ = system
+    s = np.einsum("nim,ni->nm", at, mu)
+    inf = np.einsum("ni,ni->n", mu, w) + np.sum(np.minimum(lo * s, hi * s), axis=1)
+    return inf > 1e-11 * scale * np.linalg.norm(mu, axis=1)
+
+
+def _dual_newton(at, w, lo, hi, f_ref, scale):
+    """Semismooth Newton ascent on the dual; status per system: 1 solved, -1 certified infeasible,
+    0 undecided after MAX_NEWTON_ITERATIONS."""
+    n = at.shape[0]
+    mu = np.zeros((n, 6))
+    f = np.clip(f_ref, lo, hi)
+    status = np.zeros(n, dtype=int)
+    tol = RESIDUAL_TOLERANCE * scale
+    active = np.arange(n)
+    for _ in range(MAX_NEWTON_ITERATIONS):
+        sys_a = (at[active], w[active], lo[active], hi[active], f_ref[active])
+        mu_a = mu[active]
+        z, f_a, g, q = _dual_point(*sys_a, mu_a)
+        f[active] = f_a
+        done = np.linalg.norm(g, axis=1) <= tol
+        certified = ~done & _certifies(sys_a, mu_a, scale)
+        status[active[done]] = 1
+        status[active[certified]] = -1
+        keep = ~(done | certified)
+        if not keep.any():
+            break
+        active = active[keep]
+        sys_a = tuple(x[keep] for x in sys_a)
+        z, g, q, mu_a = z[keep], g[keep], q[keep], mu_a[keep]
+        free = ((z > sys_a[2]) & (z < sys_a[3])).astype(float)
+        h = np.einsum("nim,nm,njm->nij", sys_a[0], free, sys_a[0])
+        # Levenberg-Marquardt term ~|g|: bounded steps far away, Newton's rate as g -> 0.
+        reg = 1e-4 * np.linalg.norm(g, axis=1) / scale * (np.trace(h, axis1=1, axis2=2) + 1.0) + 1e-12
+        step = np.linalg.solve(h + reg[:, None, None] * np.eye(6), g[..., None])[..., 0]
+        # A (nearly) singular h (too few free cables) makes the step follow its null space d;
+        # when q grows without bound along d, d itself is a Farkas certificate.
+        ray = _certifies(sys_a, step, scale)
+        status[active[ray]] = -1
+        slope = np.einsum("ni,ni->n", g, step)
+        t = np.ones(len(active))
+        pending = np.flatnonzero(~ray)
+        for _ls in range(30):  # backtracking (Armijo) on the concave dual
+            trial = mu_a[pending] + t[pending, None] * step[pending]
+            q_t = _dual_point(*(x[pending] for x in sys_a), trial)[3]
+            ok = q_t >= q[pending] + 1e-4 * t[pending] * slope[pending]
+            t[pending[~ok]] *= 0.5
+            pending = pending[~ok]
+            if not pending.size:
+                break
+        t[pending] = 0.0  # no ascent found: stays undecided, the LP decides
+        mu[active] = mu_a + t[:, None] * step
+        active = active[~ray]
+    return f, status
+
+
+def _lp_nearest(at, w, lo, hi, f_ref):
+    """Exact fallback: the L1-nearest tensions to f_ref in the limits (HiGHS LP), or None."""
+    m = at.shape[1]
+    # variables f, d+ , d-:  f - f_ref = d+ - d-,  min sum(d+ + d-)
+    c = np.concatenate([np.zeros(m), np.ones(2 * m)])
+    eye = np.eye(m)
+    a_eq = np.block([[at, np.zeros((6, 2 * m))], [eye, -eye, eye]])
+    b_eq = np.concatenate([-w, f_ref])
+    bounds = [(lo[i], hi[i]) for i in range(m)] + [(0, None)] * (2 * m)
+    res = linprog(c, A_eq=a_eq, b_eq=b_eq, bounds=bounds, method="highs")
+    return res.x[:m] if res.status == 0 else None

@@ -1,0 +1,101 @@
+"""Kinematics of the vector loop (Eq. 1) and the structure matrix (Eq. 3), batched.
+
+Shapes: N poses (or N cable sets at one pose) times m cables. Cable vector
+l_i = a_i - r - R b_i points from the platform anchor to the frame anchor, u_i = l_i/|l_i|, and
+the wrench of cable tensions f on the platform is A^T f with columns [u_i; (R b_i) x u_i] (Eq. 3),
+moments about the platform origin r. Padded cables (``mask`` False) get zero columns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+
+MIN_CABLE_LENGTH = 1e-9  # m: a shorter cable has no direction; the pose is degenerate
+
+
+def quaternion_to_matrix(q, field: str = "orientation") -> np.ndarray:
+    """Rotation matrix (3, 3) of a quaternion (x, y, z, w); norms within 1e-3 of 1 are normalised."""
+    q = np.asarray(q, dtype=float)
+    if q.shape != (4,) or not np.all(np.isfinite(q)):
+        raise InputError(field, f"expected 4 finite numbers qx,qy,qz,qw, got {q.tolist()}")
+    n = np.linalg.norm(q)
+    if abs(n - 1.0) > 1e-3:
+        raise InputError(field, f"must be a unit quaternion (norm {n:.6g})")
+    x, y, z, w = q / n
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrices [v]x of shape (..., 3, 3) for vectors (..., 3)."""
+    out = np.zeros(v.shape + (3,))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+@dataclass(frozen=True)
+class CableGeometry:
+    """Batched cable geometry at N poses: lengths (N, m) [m], unit vectors and moment arms (N, m, 3)."""
+
+    lengths: np.ndarray  # l_i [m]; 0 for padded cables
+    unit_vectors: np.ndarray  # u_i in K0; 0 for padded cables
+    moment_arms: np.ndarray  # p_i = R b_i [m] in K0
+    mask: np.ndarray  # (N, m) bool: cable present
+    degenerate: np.ndarray  # (N,) bool: a present cable is shorter than MIN_CABLE_LENGTH
+
+    def take(self, idx: np.ndarray) -> "CableGeometry":
+        """The poses ``idx`` of the batch."""
+        return CableGeometry(self.lengths[idx], self.unit_vectors[idx], self.moment_arms[idx], self.mask[idx],
+                             self.degenerate[idx])
+
+    @property
+    def structure_matrix(self) -> np.ndarray:
+        """A^T (N, 6, m) of Eq. (3)."""
+        moments = np.cross(self.moment_arms, self.unit_vectors)
+        return np.concatenate([self.unit_vectors, moments], axis=2).transpose(0, 2, 1)
+
+
+def cable_geometry(
+    frame_anchors: np.ndarray,
+    platform_anchors: np.ndarray,
+    positions: np.ndarray,
+    rotations: np.ndarray,
+    mask: np.ndarray | None = None,
+) -> CableGeometry:
+    """Evaluate Eq. (1) for N poses.
+
+    frame_anchors a (N, m, 3) or (m, 3) in K0 [m]; platform_anchors b likewise in KP [m];
+    positions r (N, 3) [m]; rotations R (N, 3, 3) or (3, 3).
+    """
+    r = np.atleast_2d(np.asarray(positions, dtype=float))
+    n = r.shape[0]
+    a = np.broadcast_to(frame_anchors, (n,) + np.shape(frame_anchors)[-2:])
+    b = np.broadcast_to(platform_anchors, (n,) + np.shape(platform_anchors)[-2:])
+    rot = np.broadcast_to(rotations, (n, 3, 3))
+    mask = np.ones(a.shape[:2], dtype=bool) if mask is None else np.broadcast_to(mask, a.shape[:2])
+    p = np.einsum("nij,nmj->nmi", rot, b)
+    vec = a - r[:, None, :] - p
+    lengths = np.linalg.norm(vec, axis=2) * mask
+    short = mask & (lengths < MIN_CABLE_LENGTH)
+    safe = np.where(mask & ~short, lengths, 1.0)
+    u = vec / safe[..., None] * (mask & ~short)[..., None]
+    return CableGeometry(lengths, u, p * mask[..., None], mask, short.any(axis=1))
+
+
+def external_wrench(force: np.ndarray, rotations: np.ndarray, center_of_mass: np.ndarray) -> np.ndarray:
+    """Wrench w_P (N, 6) of a force [N] (K0) acting at the centre of mass c (KP): [F; (R c) x F]."""
+    rot = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+    arm = rot @ center_of_mass
+    f = np.broadcast_to(force, arm.shape)
+    return np.concatenate([f, np.cross(arm, f)], axis=1)

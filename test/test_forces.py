@@ -1,0 +1,91 @@
+"""Force distributions (Sec. 3.3) cross-checked against scipy's LP on random cable sets."""
+
+import numpy as np
+import pytest
+from physics_cases import C_INIT, reference_robot
+from scipy.optimize import linprog
+
+from cdpr_reconfig_ros.criterion import evaluate_configurations, evaluate_poses
+from cdpr_reconfig_ros.configuration import anchor_arrays
+from cdpr_reconfig_ros.kinematics import cable_geometry, external_wrench
+
+
+def _lp_feasible(robot, cables, position):
+    """Independent feasibility: is there f in [f_min, f_max] with A^T f + w = 0 (unreduced)?"""
+    geo = cable_geometry(*anchor_arrays(robot, cables), np.asarray(position)[None], np.eye(3))
+    at = geo.structure_matrix[0]
+    w = external_wrench(robot.gravity_wrench(), np.eye(3), robot.center_of_mass)[0]
+    res = linprog(np.zeros(len(cables)), A_eq=at, b_eq=-w, bounds=[(robot.force_min, robot.force_max)] * len(cables),
+                  method="highs")
+    return res.status == 0, at, w
+
+
+def _random_sets(robot, rng, count, sizes):
+    cables = [(a, b) for a in robot.frame_ids for b in robot.platform_ids]
+    out = []
+    while len(out) < count:
+        m = int(rng.choice(sizes))
+        pick = rng.choice(len(cables), size=m, replace=False)
+        chosen = [cables[i] for i in pick]
+        if len({a for a, _ in chosen}) == m:
+            out.append(tuple(chosen))
+    return out
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return reference_robot()
+
+
+def test_nearest_feasible_never_misses_an_lp_solution(robot):
+    rng = np.random.default_rng(11)
+    sets = _random_sets(robot, rng, 1000, sizes=[6, 7, 8, 9, 10, 12])
+    positions = rng.uniform([0.6, 0.6, 0.4], [4.8, 3.4, 3.2], (len(sets), 3))
+    lp_feasible = closed_ok = ours_ok = 0
+    for cables, pos in zip(sets, positions):
+        ours = evaluate_configurations(robot, [cables], pos)
+        closed = evaluate_configurations(robot, [cables], pos, method="closed-form")
+        feasible, at, w = _lp_feasible(robot, cables, pos)
+        lp_feasible += feasible
+        ours_ok += bool(ours.tensions_feasible[0])
+        closed_ok += bool(closed.tensions_feasible[0])
+        assert bool(ours.tensions_feasible[0]) == feasible, (cables, pos)
+        if feasible:
+            f = ours.tensions[0]
+            assert np.all(f >= robot.force_min - 1e-6) and np.all(f <= robot.force_max + 1e-6)
+            np.testing.assert_allclose(at @ f + w, 0.0, atol=1e-6)
+        if closed.tensions_feasible[0]:  # where the closed form is feasible, both methods agree
+            np.testing.assert_allclose(ours.tensions[0], closed.tensions[0], rtol=1e-9, atol=1e-9)
+    print(f"LP feasible {lp_feasible}, nearest-feasible {ours_ok}, closed form {closed_ok} of {len(sets)}")
+    assert lp_feasible >= 60  # the sample has real content on both sides
+    assert closed_ok < ours_ok  # the closed form misses feasible tensions that the default finds
+
+
+def test_nearest_feasible_is_the_nearest(robot):
+    """KKT check: no feasible direction inside the limits brings f closer to f_ref."""
+    rng = np.random.default_rng(5)
+    sets = _random_sets(robot, rng, 60, sizes=[8, 10, 12])
+    for cables in sets:
+        pos = rng.uniform([1.0, 1.0, 0.8], [4.4, 3.0, 2.8])
+        ev = evaluate_configurations(robot, [cables], pos)
+        if not ev.tensions_feasible[0]:
+            continue
+        f = ev.tensions[0]
+        geo = cable_geometry(*anchor_arrays(robot, cables), pos[None], np.eye(3))
+        at = geo.structure_matrix[0]
+        null = np.linalg.svd(at)[2][np.linalg.matrix_rank(at):]  # directions keeping equilibrium
+        for _ in range(20):
+            d = null.T @ rng.normal(size=null.shape[0]) * 1e-3
+            g = f + d
+            if np.all(g >= robot.force_min) and np.all(g <= robot.force_max):
+                ref = robot.reference_tension
+                assert np.sum((g - ref) ** 2) >= np.sum((f - ref) ** 2) - 1e-6
+
+
+def test_batch_infeasibility_needs_no_lp_fallback(robot):
+    """Infeasible poses are proven by Farkas certificates in the vectorised solver."""
+    rng = np.random.default_rng(2)
+    pts = rng.uniform([0.2, 0.2, 0.2], [5.2, 3.8, 3.4], (3000, 3))
+    ev = evaluate_poses(robot, C_INIT, pts)
+    assert 0 < ev.tensions_feasible.sum() < len(pts)
+    assert ev.lp_fallbacks <= 3
