@@ -82,6 +82,13 @@ if [ "$py_id" = "no-python" ]; then
   echo "[bootstrap] '$PYTHON' is not a working Python interpreter (set PYTHON=...)" >&2
   false
 fi
+for tool in cmake make cc c++; do
+  command -v "$tool" >/dev/null 2>&1 || {
+    echo "[bootstrap] '$tool' not found: the interface build needs cmake (>= 3.16), make and a C/C++ compiler" >&2
+    echo "[bootstrap]   e.g. apt-get install cmake make gcc g++" >&2
+    false
+  }
+done
 case "$py_id" in
   cpython-311*) ;;
   *) say "WARNING: $PYTHON is '$py_id'; the pins in constraints.txt were resolved for CPython 3.11" ;;
