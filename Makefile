@@ -28,7 +28,9 @@ demo: $(STAMP)
 	$(ROS_ENV) $(VENV)/bin/cdpr-reconfig $(DEMO_ARGS)
 
 bench: $(STAMP)
-	$(ROS_ENV) for f in bench/*.py; do echo "== $$f"; $(VPY) "$$f"; done
+	$(ROS_ENV) shopt -s nullglob; files=(bench/*.py); \
+	if [ $${#files[@]} -eq 0 ]; then echo "no bench/*.py scripts" >&2; exit 1; fi; \
+	for f in "$${files[@]}"; do echo "== $$f"; $(VPY) "$$f"; done
 
 clean:
 	rm -rf .venv build install log .pytest_cache
