@@ -19,6 +19,7 @@ from .criterion import PoseCheck, check
 from .errors import InputError
 from .kinematics import quaternion_to_matrix
 from .robot import FORCE_METHODS, RobotModel, load_robot
+from .workspace import KINDS, Workspace, compute_workspace, export_path
 
 
 def parse_vector(text: str, size: int, field: str) -> np.ndarray:
@@ -76,6 +77,39 @@ def cmd_check(args) -> tuple[dict, str]:
     return res.to_dict(), format_check(res)
 
 
+def format_workspace(ws: Workspace) -> str:
+    lines = [
+        f"workspace       {ws.kind} (Eq. {16 if ws.kind == 'stable' else 17})",
+        f"cables          {cfg.format_cables(ws.cables)}",
+        f"orientation     {', '.join(_fmt(x) for x in ws.orientation)} (x, y, z, w)",
+        f"start [m]       {', '.join(_fmt(x) for x in ws.start)}",
+        f"volume [m^3]    {_fmt(ws.volume)}",
+        f"area [m^2]      {_fmt(ws.area)}",
+        f"directions      {len(ws.directions)} (depth {ws.depth}), {int(ws.hit_box.sum())} ending on the frame box",
+        f"tolerance [m]   {_fmt(ws.tolerance)}",
+        f"evaluations     {ws.evaluations} in {ws.time_s:.3f} s",
+    ]
+    if ws.output:
+        lines.append(f"output          {ws.output}")
+    return "\n".join(lines)
+
+
+def cmd_workspace(args) -> tuple[dict, str]:
+    robot, cables = robot_and_cables(args)
+    orientation = parse_orientation(args.orientation)
+    start = None if args.start is None else parse_vector(args.start, 3, "--start")
+    try:
+        output = None if args.output is None else export_path(args.output)
+        ws = compute_workspace(robot, cables, orientation, args.kind, args.depth, args.tolerance, start)
+        if output is not None:
+            ws.export(output)
+    except InputError as exc:  # the library names its parameters; name the options
+        if exc.field in ("start", "depth", "tolerance", "kind", "output"):
+            raise InputError(f"--{exc.field}", exc.message) from None
+        raise
+    return ws.to_dict(), format_workspace(ws)
+
+
 def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", required=True, help="robot YAML file (e.g. config/copacabana.yaml)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -95,6 +129,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--orientation", help="platform orientation qx,qy,qz,qw (default 0,0,0,1)")
     _add_force_method(p)
     p.set_defaults(handler=cmd_check)
+    p = sub.add_parser("workspace", help="stable or minimal-stable workspace hull of one configuration (Eqs. 16-17)")
+    _add_common(p)
+    p.add_argument("--cables", required=True, help="configuration a:b,... (frame anchor:platform anchor)")
+    p.add_argument("--orientation", help="constant platform orientation qx,qy,qz,qw (default 0,0,0,1)")
+    p.add_argument("--kind", choices=KINDS, default="minimal-stable", help="criterion (default minimal-stable)")
+    p.add_argument("--depth", type=int, default=3, help="icosphere subdivisions 0..6 (default 3: 642 directions)")
+    p.add_argument("--tolerance", type=float, default=1e-3, help="boundary tolerance [m] (default 0.001)")
+    p.add_argument("--start", help="start point x,y,z [m] (default: found automatically)")
+    p.add_argument("--output", help="write the hull mesh (.stl, .ply or .glb)")
+    p.set_defaults(handler=cmd_workspace)
     return parser
 
 
