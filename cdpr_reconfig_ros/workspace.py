@@ -147,8 +147,8 @@ def _satisfies(kind: str, batch: BatchEvaluation) -> np.ndarray:
 def box_exit_distance(start: np.ndarray, directions: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Distance [m] (D,) from ``start`` (inside the box [lo, hi]) along unit ``directions`` (D, 3) to the box."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.where(directions > 0, (hi - start) / directions, np.where(directions < 0, (lo - start) / directions, np.inf))
-    return t.min(axis=1)
+        t = np.where(directions > 0, (hi - start) / directions, (lo - start) / directions)
+    return np.where(directions == 0, np.inf, t).min(axis=1)
 
 
 def find_start(robot: RobotModel, cables: cfg.Configuration, orientation=None, kind: str = "minimal-stable"):
@@ -206,10 +206,12 @@ def compute_workspace(
         raise InputError("depth", f"must be an integer in 0..{MAX_DEPTH}, got {depth!r}")
     lo, hi = robot.bounds_min, robot.bounds_max
     size = float(np.min(hi - lo))
-    if not (isinstance(tolerance, (int, float)) and np.isfinite(tolerance) and 0 < tolerance < size):
+    number = isinstance(tolerance, (int, float)) and not isinstance(tolerance, bool)
+    if not (number and np.isfinite(tolerance) and 0 < tolerance < size):
         raise InputError("tolerance", f"must be a length in (0, {size:g}) m, got {tolerance!r}")
     rotation_of(orientation)  # validates the quaternion
-    q = (0.0, 0.0, 0.0, 1.0) if orientation is None else tuple(float(x) for x in np.asarray(orientation) / np.linalg.norm(orientation))
+    q = np.array([0.0, 0.0, 0.0, 1.0]) if orientation is None else np.asarray(orientation, dtype=float)
+    q = tuple(float(x) for x in q / np.linalg.norm(q))
 
     def ok(points: np.ndarray) -> np.ndarray:
         return _satisfies(kind, evaluate_poses(robot, cables, points, orientation))

@@ -137,7 +137,8 @@ def test_start_search_falls_back_to_the_grid(robot):
 @pytest.mark.parametrize(
     "kwargs, field",
     [({"depth": -1}, "depth"), ({"depth": 7}, "depth"), ({"depth": 2.0}, "depth"), ({"tolerance": 0.0}, "tolerance"),
-     ({"tolerance": float("nan")}, "tolerance"), ({"kind": "labile"}, "kind"), ({"orientation": (0, 0, 0, 2)}, "orientation")],
+     ({"tolerance": float("nan")}, "tolerance"), ({"tolerance": 5.0}, "tolerance"), ({"kind": "labile"}, "kind"),
+     ({"orientation": (0, 0, 0, 2)}, "orientation")],
 )
 def test_bad_arguments_name_the_argument(robot, kwargs, field):
     with pytest.raises(InputError) as exc:
@@ -181,9 +182,10 @@ def test_cli_workspace_table(capsys):
 
 @pytest.mark.parametrize(
     "extra, name",
-    [(["--depth", "-1"], "--depth"), (["--depth", "7"], "--depth"), (["--tolerance", "0"], "--tolerance"),
-     (["--tolerance", "abc"], "--tolerance"), (["--kind", "labile"], "--kind"), (["--start", "4.05,2,1.83"], "--start"),
-     (["--start", "1,2"], "--start"), (["--output", "w.obj"], "--output"), (["--orientation", "0,0,0,2"], "--orientation")],
+    [(["--depth", "-1"], "--depth"), (["--depth", "7"], "--depth"), (["--depth", "x"], "--depth"),
+     (["--tolerance", "0"], "--tolerance"), (["--tolerance", "abc"], "--tolerance"), (["--kind", "labile"], "--kind"),
+     (["--start", "4.05,2,1.83"], "--start"), (["--start", "1,2"], "--start"), (["--output", "w.obj"], "--output"),
+     (["--orientation", "0,0,0,2"], "--orientation")],
 )
 def test_cli_workspace_bad_input_exits_2(capsys, extra, name):
     argv = ["workspace", "--robot", str(ROBOT_FILE), "--cables", format_cables(C_INIT), "--depth", "0", "--json"]
