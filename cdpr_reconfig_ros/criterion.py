@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from . import configuration as cfg
 from .forces import distribute
@@ -64,6 +65,12 @@ class BatchEvaluation:
         """Smallest distance [N] of a tension to f_min or f_max (negative: violated)."""
         d = np.minimum(self.tensions - self.force_min, self.force_max - self.tensions)
         return np.where(self.mask, d, np.inf).min(axis=1)
+
+    def margin(self, objective: str) -> np.ndarray:
+        """Stability margin (N,) of each pair: -inf where not minimal-stable, else the tension
+        margin [N] ("tension-margin", "any") or the smallest eigenvalue of K ("eigenvalue-margin")."""
+        value = self.min_eigenvalue if objective == "eigenvalue-margin" else self.tension_margin
+        return np.where(self.minimal_stable, value, -np.inf)
 
 
 def evaluate(
@@ -126,14 +133,19 @@ def evaluate(
 
 
 def rotation_of(orientation) -> np.ndarray:
-    """Rotation matrix of a quaternion (x, y, z, w); None means no rotation."""
-    return np.eye(3) if orientation is None else quaternion_to_matrix(orientation)
+    """Rotation matrices of quaternions (x, y, z, w): (3, 3) for one, (N, 3, 3) for (N, 4); None: identity."""
+    if orientation is None:
+        return np.eye(3)
+    q = np.asarray(orientation, dtype=float)
+    if q.ndim == 1:
+        return quaternion_to_matrix(q)
+    return Rotation.from_quat(q).as_matrix()
 
 
 def evaluate_poses(
     robot: RobotModel, cables: cfg.Configuration, positions, orientation=None, method: str | None = None
 ) -> BatchEvaluation:
-    """Criterion of one configuration at N positions (N, 3) [m] with one orientation (x, y, z, w)."""
+    """Criterion of one configuration at N positions (N, 3) [m]; orientation (4,) or (N, 4) as (x, y, z, w)."""
     a, b = cfg.anchor_arrays(robot, cables)
     r = np.atleast_2d(np.asarray(positions, dtype=float))
     return evaluate(robot, a, b, np.ones((r.shape[0], len(cables)), bool), r, rotation_of(orientation), method)

@@ -111,6 +111,27 @@ def _certifies(system, mu, scale):
     return inf > 1e-11 * scale * np.linalg.norm(mu, axis=1)
 
 
+STEP_SIZES = 0.5 ** np.arange(1, 17)  # backtracking after t = 1 fails, all tried in one batched call
+
+
+def _armijo_step(system, mu, step, q, slope, todo):
+    """Largest t in (1, STEP_SIZES) with q(mu + t step) >= q(mu) + 1e-4 t slope; 0 if none or not todo."""
+    t = np.zeros(len(mu))
+    idx = np.flatnonzero(todo)
+    full = _dual_point(*(x[idx] for x in system), mu[idx] + step[idx])[3] >= q[idx] + 1e-4 * slope[idx]
+    t[idx[full]] = 1.0
+    idx = idx[~full]
+    if not idx.size:
+        return t
+    k = len(STEP_SIZES)
+    trial = (mu[idx, None, :] + STEP_SIZES[None, :, None] * step[idx, None, :]).reshape(-1, 6)
+    sub = tuple(np.repeat(x[idx], k, axis=0) for x in system)
+    q_t = _dual_point(*sub, trial)[3].reshape(-1, k)
+    ok = q_t >= q[idx, None] + 1e-4 * STEP_SIZES[None, :] * slope[idx, None]
+    t[idx] = np.where(ok.any(axis=1), STEP_SIZES[np.argmax(ok, axis=1)], 0.0)  # 0: no ascent, the LP decides
+    return t
+
+
 def _dual_newton(at, w, lo, hi, f_ref, scale):
     """Semismooth Newton ascent on the dual; status per system: 1 solved, -1 certified infeasible,
     0 undecided after MAX_NEWTON_ITERATIONS."""
@@ -145,17 +166,7 @@ def _dual_newton(at, w, lo, hi, f_ref, scale):
         ray = _certifies(sys_a, step, scale)
         status[active[ray]] = -1
         slope = np.einsum("ni,ni->n", g, step)
-        t = np.ones(len(active))
-        pending = np.flatnonzero(~ray)
-        for _ls in range(30):  # backtracking (Armijo) on the concave dual
-            trial = mu_a[pending] + t[pending, None] * step[pending]
-            q_t = _dual_point(*(x[pending] for x in sys_a), trial)[3]
-            ok = q_t >= q[pending] + 1e-4 * t[pending] * slope[pending]
-            t[pending[~ok]] *= 0.5
-            pending = pending[~ok]
-            if not pending.size:
-                break
-        t[pending] = 0.0  # no ascent found: stays undecided, the LP decides
+        t = _armijo_step(sys_a, mu_a, step, q, slope, ~ray)
         mu[active] = mu_a + t[:, None] * step
         active = active[~ray]
     return f, status

@@ -17,6 +17,26 @@ from .errors import InputError
 MIN_CABLE_LENGTH = 1e-9  # m: a shorter cable has no direction; the pose is degenerate
 
 
+@dataclass(frozen=True)
+class Pose:
+    """Platform pose: position [m] of the platform origin in K0, orientation quaternion (x, y, z, w)."""
+
+    position: tuple[float, float, float]
+    orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+
+    @classmethod
+    def of(cls, position, orientation=None) -> "Pose":
+        q = (0.0, 0.0, 0.0, 1.0) if orientation is None else np.asarray(orientation, float)
+        if orientation is not None:
+            quaternion_to_matrix(q)
+            q = q / np.linalg.norm(q)
+        return cls(tuple(float(x) for x in position), tuple(float(x) for x in q))
+
+    @property
+    def rotation(self) -> np.ndarray:
+        return quaternion_to_matrix(self.orientation)
+
+
 def quaternion_to_matrix(q, field: str = "orientation") -> np.ndarray:
     """Rotation matrix (3, 3) of a quaternion (x, y, z, w); norms within 1e-3 of 1 are normalised."""
     q = np.asarray(q, dtype=float)

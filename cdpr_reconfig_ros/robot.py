@@ -16,6 +16,7 @@ import yaml
 from .errors import InputError
 
 FORCE_METHODS = ("nearest-feasible", "closed-form")
+OBJECTIVES = ("any", "tension-margin", "eigenvalue-margin")
 
 
 @dataclass(frozen=True)
@@ -26,6 +27,20 @@ class CriterionSettings:
     reference_tension: float = float("nan")  # N; NaN means (f_min + f_max) / 2
     rank_tolerance: float = 1e-9  # relative to the largest singular value
     eigenvalue_tolerance: float = 1e-9  # relative to the largest |eigenvalue|
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Settings of the reconfiguration planner (Sec. 4)."""
+
+    objective: str = "tension-margin"  # "any" (first sequence found) or the margin to maximise
+    path_spacing: float = 0.01  # m: moves are checked at poses at most this far apart
+    one_cable_per_frame_anchor: bool = True  # every state, not only C_tra (Sec. 4.2.1)
+    seed: int = 0  # tie-breaking of Eq. (26)
+    max_transition_candidates: int = 16  # tie-break variants of C_tra tried
+    max_transition_depth: int = 2  # recursive path splits with further transition configurations
+    auto_pose_spacing: float = 0.1  # m: candidate reconfiguration poses around the straight path
+    auto_pose_radius: float = 0.3  # m: how far from the straight path candidates reach
 
 
 @dataclass(frozen=True)
@@ -52,6 +67,7 @@ class RobotModel:
     bounds_min: np.ndarray  # (3,) m, K0: box bounding every pose
     bounds_max: np.ndarray  # (3,) m
     criterion: CriterionSettings
+    planner: PlannerSettings
 
     @property
     def cable_area(self) -> float:
@@ -145,7 +161,7 @@ def robot_from_dict(data: dict) -> RobotModel:
     """Build and validate a :class:`RobotModel`; raises :class:`InputError` naming the bad key."""
     if not isinstance(data, dict):
         raise InputError("robot", "expected a mapping at the top level")
-    _check_keys(data, {"name", "gravity", "frame", "platform", "cables", "criterion"}, "")
+    _check_keys(data, {"name", "gravity", "frame", "platform", "cables", "criterion", "planner"}, "")
     frame = _require(data, "frame", "")
     _check_keys(frame, {"anchors", "bounds"}, "frame")
     platform = _require(data, "platform", "")
@@ -196,6 +212,7 @@ def robot_from_dict(data: dict) -> RobotModel:
             crit.get("eigenvalue_tolerance", 1e-9), "criterion.eigenvalue_tolerance", positive=True
         ),
     )
+    planner = _planner_settings(data.get("planner") or {})
     name = data.get("name", "robot")
     if not isinstance(name, str):
         raise InputError("name", f"expected a string, got {name!r}")
@@ -216,7 +233,30 @@ def robot_from_dict(data: dict) -> RobotModel:
         bounds_min=lo,
         bounds_max=hi,
         criterion=settings,
+        planner=planner,
     )
+
+
+def _planner_settings(section: dict) -> PlannerSettings:
+    defaults = PlannerSettings()
+    _check_keys(section, set(PlannerSettings.__dataclass_fields__), "planner")
+    objective = section.get("objective", defaults.objective)
+    if objective not in OBJECTIVES:
+        raise InputError("planner.objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    flag = section.get("one_cable_per_frame_anchor", defaults.one_cable_per_frame_anchor)
+    if not isinstance(flag, bool):
+        raise InputError("planner.one_cable_per_frame_anchor", f"expected true or false, got {flag!r}")
+    ints = {}
+    for key in ("seed", "max_transition_candidates", "max_transition_depth"):
+        value = section.get(key, getattr(defaults, key))
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise InputError(f"planner.{key}", f"must be an integer >= 0, got {value!r}")
+        ints[key] = value
+    floats = {
+        key: _number(section.get(key, getattr(defaults, key)), f"planner.{key}", positive=True)
+        for key in ("path_spacing", "auto_pose_spacing", "auto_pose_radius")
+    }
+    return PlannerSettings(objective=objective, one_cable_per_frame_anchor=flag, **ints, **floats)
 
 
 def load_robot(path: str | Path) -> RobotModel:

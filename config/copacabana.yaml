@@ -58,3 +58,12 @@ criterion:
   reference_tension: 802.5          # N; (f_min + f_max)/2, the closed form's f_m
   rank_tolerance: 1.0e-9            # singular value s counts when s > tol * s_max (Eq. 10)
   eigenvalue_tolerance: 1.0e-9      # |lambda| <= tol * max|lambda| counts as zero (Eqs. 13-15)
+planner:
+  objective: tension-margin         # any | tension-margin | eigenvalue-margin (weakest step maximised)
+  path_spacing: 0.01                # m: a move is checked at poses at most this far apart
+  one_cable_per_frame_anchor: true  # no state uses a frame anchor twice (one winch per pulley)
+  seed: 0                           # tie-breaking of the transition heuristic (Eq. 26)
+  max_transition_candidates: 16     # tie-break variants of C_tra tried
+  max_transition_depth: 2           # recursive path splits with further transition configurations
+  auto_pose_spacing: 0.1            # m: grid of candidate reconfiguration poses (--auto-pose)
+  auto_pose_radius: 0.3             # m: reach of that grid around the straight path

@@ -1,0 +1,60 @@
+"""Moves of the platform in a fixed configuration: the straight path between two poses.
+
+Position interpolates linearly, orientation by slerp. A move is allowed only when the
+configuration is minimal-stable (Eq. 17) at every sample of the path, samples at most
+``spacing`` apart (default 1 cm) with both end poses included.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from .configuration import Configuration
+from .criterion import BatchEvaluation, evaluate_poses
+from .kinematics import Pose
+from .robot import RobotModel
+
+
+@dataclass(frozen=True)
+class PathCheck:
+    """Result of checking one configuration along one straight path."""
+
+    ok: bool
+    samples: int
+    bottleneck: float  # smallest margin along the path (see BatchEvaluation.margin)
+    first_failure: Pose | None  # first pose along the path that is not minimal-stable
+    batch: BatchEvaluation
+
+
+def interpolate(start: Pose, end: Pose, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (n, 3) [m] and quaternions (n, 4) along the path, consecutive ones <= spacing apart."""
+    p0, p1 = np.asarray(start.position), np.asarray(end.position)
+    n = max(2, int(np.ceil(np.linalg.norm(p1 - p0) / spacing)) + 1)
+    s = np.linspace(0.0, 1.0, n)
+    positions = p0 + s[:, None] * (p1 - p0)
+    if np.allclose(start.orientation, end.orientation):
+        quats = np.tile(start.orientation, (n, 1))
+    else:
+        quats = Slerp([0.0, 1.0], Rotation.from_quat([start.orientation, end.orientation]))(s).as_quat()
+    return positions, quats
+
+
+def midpoint(start: Pose, end: Pose) -> Pose:
+    """The pose halfway along the straight path."""
+    rot = Slerp([0.0, 1.0], Rotation.from_quat([start.orientation, end.orientation]))([0.5])
+    return Pose.of(0.5 * (np.asarray(start.position) + np.asarray(end.position)), rot.as_quat()[0])
+
+
+def check_path(
+    robot: RobotModel, cables: Configuration, start: Pose, end: Pose, spacing: float, objective: str
+) -> PathCheck:
+    """Is ``cables`` minimal-stable along the straight path start -> end?"""
+    positions, quats = interpolate(start, end, spacing)
+    batch = evaluate_poses(robot, cables, positions, quats)
+    margin = batch.margin(objective)
+    bad = np.flatnonzero(~batch.minimal_stable)
+    first = None if not bad.size else Pose.of(positions[bad[0]], quats[bad[0]])
+    return PathCheck(not bad.size, len(positions), float(margin.min()), first, batch)

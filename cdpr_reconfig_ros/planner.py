@@ -1,0 +1,417 @@
+"""Reconfiguration planner (Sec. 4, Eqs. 18-26, Fig. 3): from C_init at y_init to C_fin at y_fin.
+
+A plan alternates *reconfigurations* at a pose (one cable per step, :mod:`.sequence`) and
+*moves* in a fixed configuration along a straight path (:mod:`.motion`). With the given poses
+(the paper's setting) the planner tries, for the configuration M in which the platform moves from
+y_init to y_fin (Eqs. 20-21):
+
+1. M = C_fin: reconfigure everything at y_init, then move (the workspaces overlap, Eq. 19 false);
+2. M = C_init: move first, reconfigure at y_fin;
+3. M = C_tra from the Eq. (26) heuristic and its tie-break variants (Sec. 4.2.1).
+
+Objective "any" takes the first plan; a margin objective keeps the plan whose weakest state
+(along sequences and sampled paths) has the largest margin. When none works the path is split at
+its midpoint with a further transition configuration there (recursion of Sec. 4.1), up to
+``max_transition_depth``. ``auto_pose`` instead chooses the reconfiguration poses on a grid around
+the straight path (the paper's future work), adding moves in C_init and C_fin to reach them.
+A failed plan carries no steps, only the reason of the first blocking step.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from . import configuration as cfg
+from .errors import InputError
+from .kinematics import Pose
+from .criterion import evaluate_poses
+from .motion import PathCheck, check_path, midpoint
+from .robot import OBJECTIVES, RobotModel
+from .sequence import StateEvaluator, StateInfo, StepSequence, next_states, search
+from .transition import transition_candidates
+
+START, ATTACH, DETACH, MOVE = "start", "attach", "detach", "move"
+SAME_POSE = 1e-9  # m / quaternion component
+
+
+@dataclass(frozen=True)
+class PlanStep:
+    """One step; ``configuration`` is the set after the step (canonical order) at ``pose``."""
+
+    action: str
+    cable: cfg.Cable | None
+    pose: Pose
+    configuration: cfg.Configuration
+    tensions: tuple[float, ...]  # N, order of ``configuration``; the ones that were checked
+    classification: str
+    min_eigenvalue: float
+    tension_margin: float  # N
+    path_samples: int = 0  # moves: poses checked along the straight path (<= path_spacing apart)
+
+    def to_dict(self) -> dict:
+        return {
+            "action": self.action,
+            "cable": None if self.cable is None else list(self.cable),
+            "position": list(self.pose.position),
+            "orientation": list(self.pose.orientation),
+            "configuration": [list(c) for c in self.configuration],
+            "tensions": list(self.tensions),
+            "classification": self.classification,
+            "min_eigenvalue": self.min_eigenvalue,
+            "tension_margin": self.tension_margin,
+            "path_checked": self.action == MOVE,
+            "path_samples": self.path_samples,
+        }
+
+
+@dataclass(frozen=True)
+class Plan:
+    success: bool
+    message: str
+    max_cables: int
+    initial: cfg.Configuration
+    final: cfg.Configuration
+    initial_pose: Pose
+    final_pose: Pose
+    objective: str
+    auto_pose: bool
+    transitions: tuple[cfg.Configuration, ...] = ()
+    steps: tuple[PlanStep, ...] = ()
+    bottleneck: float | None = None  # weakest margin of the plan (objective's unit)
+    states_explored: int = 0
+    planning_time_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        """The JSON object of ../shared/design.md (``plan``)."""
+        return {
+            "success": self.success,
+            "message": self.message,
+            "max_cables": self.max_cables,
+            "initial": [list(c) for c in self.initial],
+            "final": [list(c) for c in self.final],
+            "initial_position": list(self.initial_pose.position),
+            "final_position": list(self.final_pose.position),
+            "objective": self.objective,
+            "auto_pose": self.auto_pose,
+            "transitions": [[list(c) for c in t] for t in self.transitions],
+            "bottleneck": self.bottleneck,
+            "states_explored": self.states_explored,
+            "planning_time_s": self.planning_time_s,
+            "steps": [s.to_dict() for s in self.steps],
+        }
+
+
+@dataclass(frozen=True)
+class _Reconfigure:
+    pose: Pose
+    sequence: StepSequence
+
+
+@dataclass(frozen=True)
+class _Move:
+    cables: cfg.Configuration
+    start: Pose
+    end: Pose
+    path: PathCheck
+
+
+@dataclass
+class _Route:
+    legs: list
+    score: float
+    transitions: list = field(default_factory=list)
+
+
+def _same(a: Pose, b: Pose) -> bool:
+    return np.allclose(a.position, b.position, atol=SAME_POSE) and np.allclose(
+        a.orientation, b.orientation, atol=SAME_POSE
+    )
+
+
+class _Planner:
+    """Search state of one planning call: evaluators (one per pose) and path checks are cached."""
+
+    def __init__(self, robot: RobotModel, max_cables: int, objective: str):
+        self.robot, self.max_cables, self.objective = robot, max_cables, objective
+        self.settings = robot.planner
+        self._evaluators: dict[Pose, StateEvaluator] = {}
+        self._paths: dict = {}
+        self.path_samples = 0
+
+    def evaluator(self, pose: Pose) -> StateEvaluator:
+        if pose not in self._evaluators:
+            self._evaluators[pose] = StateEvaluator(self.robot, pose, self.objective)
+        return self._evaluators[pose]
+
+    @property
+    def explored(self) -> int:
+        return sum(len(e.cache) for e in self._evaluators.values()) + self.path_samples
+
+    def state(self, cables, pose: Pose) -> StateInfo:
+        return self.evaluator(pose)([frozenset(cables)])[0]
+
+    def path(self, cables: cfg.Configuration, a: Pose, b: Pose) -> PathCheck:
+        key = (frozenset(cables), a, b)
+        if key not in self._paths:
+            self._paths[key] = check_path(self.robot, cfg.canonical(cables), a, b, self.settings.path_spacing,
+                                          self.objective)
+            self.path_samples += self._paths[key].samples
+        return self._paths[key]
+
+    def search(self, start, goal, pose: Pose, best: bool | None = None) -> StepSequence:
+        return search(self.evaluator(pose), start, goal, self.max_cables, self.settings.one_cable_per_frame_anchor,
+                      best)
+
+    def transitions(self, a, b) -> list[cfg.Configuration]:
+        return transition_candidates(self.robot, a, b, self.max_cables, self.settings.seed,
+                                     self.settings.max_transition_candidates)
+
+    # -- routes with given reconfiguration poses --------------------------------------------
+    def segment(self, ca, ya: Pose, cb, yb: Pose, depth: int) -> tuple[_Route | None, list[str]]:
+        """Best route from (ca, ya) to (cb, yb), or None with the failure reasons."""
+        if _same(ya, yb):
+            seq = self.search(ca, cb, ya)
+            return (_Route([_Reconfigure(ya, seq)], seq.bottleneck), []) if seq.found else (None, [seq.blocked])
+        failures: list[str] = []
+        best: _Route | None = None
+        tra = self.transitions(ca, cb)
+        options = [("final configuration", cfg.canonical(cb)), ("initial configuration", cfg.canonical(ca))]
+        options += [(f"transition configuration {i + 1}/{len(tra)} (Eq. 26)", t) for i, t in enumerate(tra)]
+        seen, ranked = set(), []
+        for label, moving in options:
+            if frozenset(moving) not in seen:
+                seen.add(frozenset(moving))
+                bound = np.inf if self.objective == "any" else self._bound(ca, ya, moving, cb, yb)
+                ranked.append((bound, label, moving))
+        ranked.sort(key=lambda item: -item[0])  # best upper bound first (stable: heuristic order)
+        for bound, label, moving in ranked:
+            if best is not None and bound <= best.score:
+                break  # branch and bound: no remaining option can beat the best route
+            route, why = self._via(ca, ya, moving, cb, yb)
+            if route is None:
+                failures.append(f"moving in the {label} {cfg.format_cables(moving)}: {why}")
+                continue
+            if moving in tra:
+                route.transitions.append(moving)
+            if self.objective == "any":
+                return route, []
+            if best is None or route.score > best.score:
+                best = route
+        if best is not None or depth <= 0:
+            return best, failures
+        return self._split(ca, ya, cb, yb, depth, tra, failures)
+
+    def _bound(self, ca, ya, moving, cb, yb) -> float:
+        """Upper bound of a route's score through ``moving``: its end states and path."""
+        if len(moving) > self.max_cables:
+            return -np.inf
+        ends = [self.state(ca, ya), self.state(moving, ya), self.state(moving, yb), self.state(cb, yb)]
+        return min(min(e.margin for e in ends), self.path(moving, ya, yb).bottleneck)
+
+    def _via(self, ca, ya, moving, cb, yb) -> tuple[_Route | None, str | None]:
+        if len(moving) > self.max_cables:
+            return None, f"{len(moving)} cables exceed max_cables={self.max_cables}"
+        path = self.path(moving, ya, yb)
+        if not path.ok:
+            p = path.first_failure.position
+            return None, f"not minimal-stable along the move, first at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m"
+        first = self.search(ca, moving, ya)
+        if not first.found:
+            return None, f"at the initial pose: {first.blocked}"
+        second = self.search(moving, cb, yb)
+        if not second.found:
+            return None, f"at the final pose: {second.blocked}"
+        legs = [_Reconfigure(ya, first), _Move(cfg.canonical(moving), ya, yb, path), _Reconfigure(yb, second)]
+        return _Route(legs, min(first.bottleneck, path.bottleneck, second.bottleneck)), None
+
+    def _split(self, ca, ya, cb, yb, depth, tra, failures):
+        mid = midpoint(ya, yb)
+        for moving in tra[:3]:
+            if not self.state(moving, mid).minimal_stable:
+                continue
+            left, _ = self.segment(ca, ya, moving, mid, depth - 1)
+            right, _ = self.segment(moving, mid, cb, yb, depth - 1) if left else (None, [])
+            if left and right:
+                route = _Route(left.legs + right.legs, min(left.score, right.score),
+                               left.transitions + [moving] + right.transitions)
+                return route, []
+        return None, failures
+
+    # -- automatic reconfiguration poses ------------------------------------------------------
+    def auto(self, ca, ya: Pose, cb, yb: Pose) -> tuple[_Route | None, list[str]]:
+        """Reconfiguration poses chosen on a grid around the straight path (auto-pose)."""
+        grid = self._grid(ya, yb)
+        failures = []
+        options = [("final configuration (one reconfiguration pose)", None)]
+        options += [(f"transition configuration {cfg.format_cables(t)}", t) for t in self.transitions(ca, cb)]
+        for label, moving in options:
+            route = self._auto_via(ca, ya, moving, cb, yb, grid)
+            if route is not None:
+                return route, []
+            failures.append(f"no reconfiguration poses found for the {label}")
+        return None, failures
+
+    def _auto_via(self, ca, ya, moving, cb, yb, grid, keep: int = 3, tries: int = 16) -> _Route | None:
+        """Best route with reconfiguration poses from the grid; ``moving`` None: one pose for all."""
+        if moving is None:
+            ends = self._reconfiguration_poses(grid, ya.orientation, ca, cb, ya, None, keep, tries)
+            pairs = [(y, y, None) for y in ends]
+        else:
+            firsts = self._reconfiguration_poses(grid, ya.orientation, ca, moving, ya, None, keep, tries)
+            seconds = self._reconfiguration_poses(grid, yb.orientation, moving, cb, None, yb, keep, tries)
+            pairs = [(y1, y2, self.path(moving, y1, y2)) for y1 in firsts for y2 in seconds]
+        best = None
+        for y1, y2, middle in pairs:
+            if middle is not None and not middle.ok:
+                continue
+            lead, tail = self.path(ca, ya, y1), self.path(cb, y2, yb)
+            first = self.search(ca, cb if moving is None else moving, y1)
+            legs = [_Move(cfg.canonical(ca), ya, y1, lead), _Reconfigure(y1, first)]
+            scores = [lead.bottleneck, first.bottleneck, tail.bottleneck]
+            if middle is not None:
+                second = self.search(moving, cb, y2)
+                legs += [_Move(cfg.canonical(moving), y1, y2, middle), _Reconfigure(y2, second)]
+                scores += [middle.bottleneck, second.bottleneck]
+            legs.append(_Move(cfg.canonical(cb), y2, yb, tail))
+            route = _Route(legs, min(scores), [] if moving is None else [cfg.canonical(moving)])
+            if self.objective == "any":
+                return route
+            if best is None or route.score > best.score:
+                best = route
+        return best
+
+    def _reconfiguration_poses(self, grid, orientation, start, goal, come_from, go_to, keep, tries) -> list[Pose]:
+        """Up to ``keep`` grid poses (best margins of start and goal first, ``tries`` at most) where
+        start -> goal has a sequence and the platform can come from / go to the given pose in
+        start / goal."""
+        found = []
+        for y in self._ranked(grid, orientation, start, goal, tries):
+            if come_from is not None and not self.path(start, come_from, y).ok:
+                continue
+            if go_to is not None and not self.path(goal, y, go_to).ok:
+                continue
+            if self.search(start, goal, y, best=True).found:
+                found.append(y)
+                if len(found) == keep:
+                    break
+        return found
+
+    def _grid(self, ya: Pose, yb: Pose) -> np.ndarray:
+        """Candidate positions (n, 3) [m]: a lattice within auto_pose_radius of the straight path,
+        inside the frame box, plus both end positions."""
+        s = self.settings
+        p0, p1 = np.asarray(ya.position), np.asarray(yb.position)
+        lo, hi = np.minimum(p0, p1) - s.auto_pose_radius, np.maximum(p0, p1) + s.auto_pose_radius
+        ticks = [np.arange(lo[k], hi[k] + 1e-12, s.auto_pose_spacing) for k in range(3)]
+        pts = np.stack(np.meshgrid(*ticks, indexing="ij"), axis=-1).reshape(-1, 3)
+        d = p1 - p0
+        t = np.clip(((pts - p0) @ d) / max(d @ d, 1e-12), 0.0, 1.0)
+        near = np.linalg.norm(pts - (p0 + t[:, None] * d), axis=1) <= s.auto_pose_radius + 1e-9
+        inside = np.all((pts > self.robot.bounds_min) & (pts < self.robot.bounds_max), axis=1)
+        return np.vstack([p0, p1, pts[near & inside]])
+
+    def _ranked(self, grid: np.ndarray, orientation, start, goal, keep: int) -> list[Pose]:
+        """Up to ``keep`` grid poses by the weakest of: the margins of start and goal, and the best
+        first step start -> goal (symmetric poses where every first step fails rank last)."""
+        def margins(cables):
+            self.path_samples += len(grid)
+            return evaluate_poses(self.robot, cfg.canonical(cables), grid, orientation).margin(self.objective)
+
+        steps = next_states(frozenset(start), frozenset(goal), self.max_cables,
+                            self.settings.one_cable_per_frame_anchor)
+        score = np.minimum(margins(start), margins(goal))
+        grid, score = grid[score > -np.inf], score[score > -np.inf]  # the workspace intersection
+        if steps and len(grid):
+            score = np.minimum(score, np.max([margins(k) for _, _, k in steps], axis=0))
+        order = [i for i in np.argsort(-score, kind="stable") if score[i] > -np.inf][:keep]
+        return [Pose.of(grid[i], orientation) for i in order]
+
+
+def _info_step(action, cable, pose: Pose, info: StateInfo, samples: int = 0) -> PlanStep:
+    return PlanStep(action, cable, pose, info.cables, info.tensions, info.classification, info.min_eigenvalue,
+                    info.tension_margin, samples)
+
+
+def _steps(planner: _Planner, initial, initial_pose: Pose, legs: list) -> list[PlanStep]:
+    """Expand a route into steps, each with the tensions for which it was checked."""
+    steps = [_info_step(START, None, initial_pose, planner.state(initial, initial_pose))]
+    for leg in legs:
+        if isinstance(leg, _Move):
+            if _same(leg.start, leg.end):
+                continue
+            b = leg.path.batch
+            info = StateInfo(leg.cables, steps[-1].classification, tuple(float(x) for x in b.tensions[-1]),
+                             float(b.min_eigenvalue[-1]), float(b.tension_margin[-1]), 0.0)
+            info = replace(info, classification=("stable", "labile")[int(not b.stable[-1])])
+            steps.append(_info_step(MOVE, None, leg.end, info, leg.path.samples))
+            continue
+        states = leg.sequence.states
+        for before, after in zip(states, states[1:]):
+            added, removed = set(after.cables) - set(before.cables), set(before.cables) - set(after.cables)
+            action, (cable,) = (ATTACH, added) if added else (DETACH, removed)
+            steps.append(_info_step(action, cable, leg.pose, after))
+    return steps
+
+
+def plan(
+    robot: RobotModel,
+    initial,
+    final,
+    initial_pose: Pose,
+    final_pose: Pose,
+    max_cables: int | None = None,
+    auto_pose: bool = False,
+    objective: str | None = None,
+) -> Plan:
+    """Plan C_init at ``initial_pose`` -> C_fin at ``final_pose`` (the reconfiguration poses).
+
+    Raises InputError for malformed input (unknown anchors, duplicates, bad max_cables or
+    objective); a request that is well formed but has no plan returns ``success=False``.
+    """
+    t0 = time.perf_counter()
+    initial = cfg.validate(robot, initial, "initial")
+    final = cfg.validate(robot, final, "final")
+    m_max = robot.max_cables if max_cables in (None, 0) else max_cables
+    if isinstance(m_max, bool) or not isinstance(m_max, int) or m_max < 1:
+        raise InputError("max_cables", f"must be an integer >= 1, got {max_cables!r}")
+    objective = objective or robot.planner.objective
+    if objective not in OBJECTIVES:
+        raise InputError("objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    planner = _Planner(robot, m_max, objective)
+    base = Plan(False, "", m_max, initial, final, initial_pose, final_pose, objective, auto_pose)
+
+    def failed(message: str) -> Plan:
+        return replace(base, message=message, states_explored=planner.explored,
+                       planning_time_s=time.perf_counter() - t0)
+
+    for name, cables in (("initial", initial), ("final", final)):
+        if len(cables) > m_max:
+            return failed(f"the {name} configuration has {len(cables)} cables, more than max_cables={m_max}")
+    for name, cables, pose in (("initial", initial, initial_pose), ("final", final, final_pose)):
+        if not planner.state(cables, pose).minimal_stable:
+            reason = planner.evaluator(pose).reason(frozenset(cables))
+            return failed(f"the {name} configuration is not minimal-stable at the {name} pose: {reason}")
+    if auto_pose:
+        route, failures = planner.auto(initial, initial_pose, final, final_pose)
+    else:
+        route, failures = planner.segment(initial, initial_pose, final, final_pose,
+                                          robot.planner.max_transition_depth)
+    if route is None:
+        shown = failures[:3] + ([f"... and {len(failures) - 3} more options fail"] if len(failures) > 3 else [])
+        return failed("no stable reconfiguration sequence: " + "; ".join(shown))
+    steps = _steps(planner, initial, initial_pose, route.legs)
+    n_cable = sum(s.action in (ATTACH, DETACH) for s in steps)
+    n_move = sum(s.action == MOVE for s in steps)
+    return replace(
+        base,
+        success=True,
+        message=f"{n_cable} cable steps, {n_move} moves, {len(route.transitions)} transition configuration(s)",
+        transitions=tuple(route.transitions),
+        steps=tuple(steps),
+        bottleneck=route.score,
+        states_explored=planner.explored,
+        planning_time_s=time.perf_counter() - t0,
+    )

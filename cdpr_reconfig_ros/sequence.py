@@ -1,0 +1,211 @@
+"""Intermediate configurations at one pose (Secs. 4.2.2-4.2.3, Eqs. 23-25, Figs. 2-3).
+
+From C^0 to C^k one cable changes per step (Eq. 24): attach a cable of C^k not yet attached or
+detach a cable of C^0 that C^k does not keep (the paper's step 3), never more than m_max cables,
+and every set minimal-stable at the pose (Eq. 25). The states are the sets between C^0 n C^k and
+C^0 u C^k; each set is evaluated once per pose (:class:`StateEvaluator` caches across searches)
+and children are evaluated in one batched criterion call.
+
+* objective "any": depth-first search (the paper's Fig. 3) with the most stable child first and
+  memorised dead ends, so no state is expanded twice;
+* a margin objective: every path has |C^0 delta C^k| steps, so the state graph is layered; a
+  dynamic programme over the layers finds the sequence whose weakest state has the largest
+  margin (tension margin [N] or smallest eigenvalue of K).
+
+The paper's shortcut cases (only attaching, only detaching, Gagliardini's attach-all-first) are
+not assumed to be safe: they are orders this search considers, and each of their states is checked.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from functools import partial
+
+import numpy as np
+
+from . import configuration as cfg
+from .criterion import CLASSES, check, evaluate_configurations
+from .kinematics import Pose
+from .robot import RobotModel
+
+State = frozenset  # of (frame anchor, platform anchor)
+
+
+@dataclass(frozen=True)
+class StateInfo:
+    """The criterion of one cable set at the evaluator's pose (cables in canonical order)."""
+
+    cables: cfg.Configuration
+    classification: str
+    tensions: tuple[float, ...]
+    min_eigenvalue: float
+    tension_margin: float  # N; negative when a tension violates a limit
+    margin: float  # objective's margin, -inf when not minimal-stable
+
+    @property
+    def minimal_stable(self) -> bool:
+        return self.margin > -np.inf
+
+
+@dataclass
+class StateEvaluator:
+    """Evaluates cable sets at one pose, each set once."""
+
+    robot: RobotModel
+    pose: Pose
+    objective: str
+    cache: dict = field(default_factory=dict)
+
+    def __call__(self, states: Iterable[State]) -> list[StateInfo]:
+        states = list(states)
+        new = list({s for s in states if s not in self.cache})
+        if new:
+            configs = [cfg.canonical(s) for s in new]
+            batch = evaluate_configurations(self.robot, configs, self.pose.position, self.pose.orientation)
+            margin = batch.margin(self.objective)
+            for i, (s, c) in enumerate(zip(new, configs)):
+                self.cache[s] = StateInfo(
+                    cables=c,
+                    classification=CLASSES[batch.code[i]],
+                    tensions=tuple(float(x) for x in batch.tensions[i, : len(c)]),
+                    min_eigenvalue=float(batch.min_eigenvalue[i]),
+                    tension_margin=float(batch.tension_margin[i]) if batch.solvable[i] else -np.inf,
+                    margin=float(margin[i]),
+                )
+        return [self.cache[s] for s in states]
+
+    def reason(self, state: State) -> str:
+        """Why a set is not stable at the pose (criterion wording)."""
+        return check(self.robot, cfg.canonical(state), self.pose.position, self.pose.orientation).reason
+
+
+@dataclass(frozen=True)
+class StepSequence:
+    """States C^0 ... C^k at one pose; ``found`` False carries the first blocking step."""
+
+    found: bool
+    states: tuple[StateInfo, ...]
+    explored: int  # sets evaluated by this search (new to the evaluator's cache)
+    bottleneck: float  # smallest margin over the states
+    blocked: str | None = None
+
+
+def next_states(state: State, goal: State, max_cables: int, one_per_anchor: bool) -> list[tuple[str, tuple, State]]:
+    """(action, cable, next set) for every allowed one-cable step (Eq. 24, m <= m_max)."""
+    out = []
+    if len(state) < max_cables:
+        used = {a for a, _ in state}
+        for c in sorted(goal - state):
+            if not (one_per_anchor and c[0] in used):
+                out.append(("attach", c, state | {c}))
+    for c in sorted(state - goal):
+        out.append(("detach", c, state - {c}))
+    return out
+
+
+def search(
+    evaluator: StateEvaluator,
+    start: Iterable,
+    goal: Iterable,
+    max_cables: int,
+    one_per_anchor: bool = True,
+    best: bool | None = None,
+) -> StepSequence:
+    """Sequence of one-cable steps from ``start`` to ``goal`` at the evaluator's pose; ``best``
+    (default: the objective is not "any") maximises the weakest margin, else the first is taken."""
+    start, goal = State(start), State(goal)
+    before = len(evaluator.cache)
+    first = evaluator([start, goal])
+    if not first[0].minimal_stable or not first[1].minimal_stable:
+        which, info = ("initial", first[0]) if not first[0].minimal_stable else ("target", first[1])
+        state = start if which == "initial" else goal
+        return StepSequence(False, (), len(evaluator.cache) - before, -np.inf,
+                        f"the {which} set {cfg.format_cables(info.cables)} is not minimal-stable here: "
+                        f"{evaluator.reason(state)}")
+    expand = partial(next_states, goal=goal, max_cables=max_cables, one_per_anchor=one_per_anchor)
+    if best is None:
+        best = evaluator.objective != "any"
+    if not best:
+        path, deepest = _depth_first(evaluator, start, goal, expand)
+    else:
+        path, deepest = _widest_path(evaluator, start, goal, expand)
+    explored = len(evaluator.cache) - before
+    if path is None:
+        return StepSequence(False, (), explored, -np.inf, _blocked(evaluator, deepest, start, goal, expand))
+    infos = evaluator(path)
+    return StepSequence(True, tuple(infos), explored, min(i.margin for i in infos))
+
+
+def _depth_first(evaluator, start, goal, expand):
+    dead: set = set()
+    deepest = [start]
+
+    def visit(state, depth):
+        if state == goal:
+            return [state]
+        if state in dead:
+            return None
+        if depth > len(deepest[0] ^ start):
+            deepest[0] = state
+        kids = [k for _, _, k in expand(state)]
+        infos = evaluator(kids)
+        for _, kid in sorted(((-i.margin, k) for i, k in zip(infos, kids) if i.minimal_stable), key=_order):
+            rest = visit(kid, depth + 1)
+            if rest is not None:
+                return [state] + rest
+        dead.add(state)
+        return None
+
+    return visit(start, 0), deepest[0]
+
+
+def _order(item):
+    return item[0], cfg.canonical(item[1])
+
+
+def _widest_path(evaluator, start, goal, expand):
+    """Layered max-bottleneck DP: value[S] = min(margin S, max over parents of value[parent])."""
+    value = {start: evaluator([start])[0].margin}
+    parent: dict = {}
+    layer = [start]
+    deepest = start
+    for _ in range(len(start ^ goal)):
+        best: dict = {}
+        for s in layer:
+            for _, _, kid in expand(s):
+                if kid not in best or value[s] > value[best[kid]]:
+                    best[kid] = s
+        kids = sorted(best, key=cfg.canonical)
+        infos = evaluator(kids)
+        layer = []
+        for kid, info in zip(kids, infos):
+            if info.minimal_stable:
+                value[kid] = min(info.margin, value[best[kid]])
+                parent[kid] = best[kid]
+                layer.append(kid)
+        if not layer:
+            return None, deepest
+        deepest = max(layer, key=lambda s: (value[s], cfg.canonical(s)))
+    path = [goal]
+    while path[-1] != start:
+        path.append(parent[path[-1]])
+    return path[::-1], deepest
+
+
+def _blocked(evaluator, state, start, goal, expand) -> str:
+    """The first blocking step: from the deepest reached set, the least violated next step."""
+    steps = expand(state)
+    done = len(state ^ start)
+    total = len(start ^ goal)
+    head = (
+        f"no stable sequence from {cfg.format_cables(cfg.canonical(start))} to "
+        f"{cfg.format_cables(cfg.canonical(goal))} (reached {done} of {total} steps, at "
+        f"{cfg.format_cables(cfg.canonical(state))})"
+    )
+    if not steps:
+        return f"{head}: no step allowed within max_cables={len(state)} and one cable per frame anchor"
+    infos = evaluator([k for _, _, k in steps])
+    j = int(np.argmax([i.tension_margin for i in infos]))
+    action, cable, kid = steps[j]
+    return f"{head}; blocking step {action} {cable[0]}:{cable[1]}: {evaluator.reason(kid)}"
