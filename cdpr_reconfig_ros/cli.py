@@ -9,16 +9,20 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
 from . import configuration as cfg
 from .criterion import PoseCheck, check
 from .errors import InputError
-from .kinematics import quaternion_to_matrix
-from .robot import FORCE_METHODS, RobotModel, load_robot
+from .kinematics import Pose, quaternion_to_matrix
+from .planner import Plan, plan
+from .robot import FORCE_METHODS, OBJECTIVES, RobotModel, load_robot
+from .scenario import load_scenario
 from .workspace import KINDS, Workspace, compute_workspace, export_path
 
 
@@ -33,11 +37,11 @@ def parse_vector(text: str, size: int, field: str) -> np.ndarray:
     return np.array(values)
 
 
-def parse_orientation(text: str | None) -> np.ndarray | None:
+def parse_orientation(text: str | None, field: str = "--orientation") -> np.ndarray | None:
     if text is None:
         return None
-    q = parse_vector(text, 4, "--orientation")
-    quaternion_to_matrix(q, "--orientation")  # validates the unit norm
+    q = parse_vector(text, 4, field)
+    quaternion_to_matrix(q, field)  # validates the unit norm
     return q / np.linalg.norm(q)
 
 
@@ -110,6 +114,58 @@ def cmd_workspace(args) -> tuple[dict, str]:
     return ws.to_dict(), format_workspace(ws)
 
 
+def format_plan(result: Plan) -> str:
+    lines = [
+        f"success         {result.success}",
+        f"message         {result.message}",
+        f"max cables      {result.max_cables}   objective {result.objective}   auto-pose {result.auto_pose}",
+        f"transitions     {'; '.join(cfg.format_cables(t) for t in result.transitions) or '-'}",
+        f"planning time   {result.planning_time_s:.3f} s, {result.states_explored} states evaluated",
+    ]
+    if result.steps:
+        lines.append("  #  action  cable   position [m]             m  class     margin [N]  min eig")
+        for i, st in enumerate(result.steps):
+            cable = "-" if st.cable is None else f"{st.cable[0]}:{st.cable[1]}"
+            pos = ", ".join(f"{x:.3f}" for x in st.pose.position)
+            lines.append(
+                f"{i:3d}  {st.action:<7} {cable:<7} ({pos})  {len(st.configuration):2d}  {st.classification:<8} "
+                f"{st.tension_margin:10.1f}  {st.min_eigenvalue:.4g}"
+            )
+    return "\n".join(lines)
+
+
+def _pose_args(args, which: str) -> Pose:
+    position = getattr(args, f"{which}_position")
+    if position is None:
+        raise InputError(f"--{which}-position", "required with --initial/--final")
+    orientation = parse_orientation(getattr(args, f"{which}_orientation"), f"--{which}-orientation")
+    return Pose.of(parse_vector(position, 3, f"--{which}-position"), orientation)
+
+
+def cmd_plan(args) -> tuple[dict, str]:
+    robot = load_robot(args.robot)
+    explicit = [args.initial, args.final, args.initial_position, args.final_position]
+    if args.scenario is not None:
+        if any(x is not None for x in explicit):
+            raise InputError("--scenario", "give either --scenario or --initial/--final with their positions")
+        path = args.scenarios or Path(args.robot).with_name("scenarios.yaml")
+        sc = load_scenario(robot, path, args.scenario)
+        initial, final, y0, y1, m_max = sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables
+    else:
+        for name, value in (("--initial", args.initial), ("--final", args.final)):
+            if value is None:
+                raise InputError(name, "required (or give --scenario)")
+        initial = cfg.validate(robot, cfg.parse_cables(args.initial, "--initial"), "--initial")
+        final = cfg.validate(robot, cfg.parse_cables(args.final, "--final"), "--final")
+        y0, y1, m_max = _pose_args(args, "initial"), _pose_args(args, "final"), None
+    if args.max_cables is not None:
+        if args.max_cables < 1:
+            raise InputError("--max-cables", f"must be >= 1, got {args.max_cables}")
+        m_max = args.max_cables
+    result = plan(robot, initial, final, y0, y1, m_max, args.auto_pose, args.objective)
+    return result.to_dict(), format_plan(result)
+
+
 def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", required=True, help="robot YAML file (e.g. config/copacabana.yaml)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -139,6 +195,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--start", help="start point x,y,z [m] (default: found automatically)")
     p.add_argument("--output", help="write the hull mesh (.stl, .ply or .glb)")
     p.set_defaults(handler=cmd_workspace)
+    p = sub.add_parser("plan", help="reconfiguration plan from an initial to a final configuration (Sec. 4)")
+    _add_common(p)
+    p.add_argument("--scenario", help="scenario name (e.g. experiment_1)")
+    p.add_argument("--scenarios", help="scenarios YAML (default: scenarios.yaml beside the robot file)")
+    p.add_argument("--initial", help="initial configuration a:b,...")
+    p.add_argument("--final", help="final configuration a:b,...")
+    p.add_argument("--initial-position", help="reconfiguration pose y_init: position x,y,z [m]")
+    p.add_argument("--final-position", help="reconfiguration pose y_fin: position x,y,z [m]")
+    p.add_argument("--initial-orientation", help="orientation at y_init qx,qy,qz,qw (default 0,0,0,1)")
+    p.add_argument("--final-orientation", help="orientation at y_fin qx,qy,qz,qw (default 0,0,0,1)")
+    p.add_argument("--max-cables", type=int, help="m_max, winches available (default: scenario's, else robot's)")
+    p.add_argument("--auto-pose", action="store_true", help="choose the reconfiguration poses automatically")
+    p.add_argument("--objective", choices=OBJECTIVES, help="any | tension-margin | eigenvalue-margin (default: robot's)")
+    p.set_defaults(handler=cmd_plan)
     return parser
 
 
@@ -151,8 +221,14 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         print(f"cdpr-reconfig {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    print(json.dumps(payload, indent=2) if args.json else table)
+    print(dumps(payload) if args.json else table)
     return 0
+
+
+def dumps(payload: dict) -> str:
+    """JSON with two-space indentation and innermost arrays ([x, y, z], [a, b]) on one line."""
+    text = json.dumps(payload, indent=2)
+    return re.sub(r"\[\s+([^\[\]{}]*?)\s+\]", lambda m: "[" + re.sub(r"\s+", " ", m.group(1)) + "]", text)
 
 
 if __name__ == "__main__":

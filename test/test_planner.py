@@ -1,0 +1,233 @@
+"""Reconfiguration planner (Sec. 4): plans re-verified step by step by independent bookkeeping
+and physics, honest failures, and the search against brute force on small cases."""
+
+import itertools
+import json
+
+import numpy as np
+import pytest
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROOT, reference_robot
+
+from cdpr_reconfig_ros import cli
+from cdpr_reconfig_ros.configuration import anchor_arrays
+from cdpr_reconfig_ros.criterion import evaluate_configurations, evaluate_poses
+from cdpr_reconfig_ros.kinematics import Pose
+from cdpr_reconfig_ros.planner import plan
+from cdpr_reconfig_ros.scenario import load_scenario
+from cdpr_reconfig_ros.sequence import StateEvaluator, search
+from cdpr_reconfig_ros.transition import transition_candidates
+
+SCENARIOS = ROOT / "config" / "scenarios.yaml"
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return reference_robot()
+
+
+def _equilibrium_residual(robot, cables, position, tensions):
+    """|A^T f + w| from first principles (Eq. 3), no project code."""
+    a, b = anchor_arrays(robot, cables)
+    vec = a - np.asarray(position) - b
+    u = vec / np.linalg.norm(vec, axis=1)[:, None]
+    at = np.vstack([u.T, np.cross(b, u).T])
+    w = np.concatenate([robot.mass * robot.gravity, np.zeros(3)])
+    return np.linalg.norm(at @ np.asarray(tensions) + w)
+
+
+def verify(robot, result: dict, initial, final, y_init, y_fin, m_max):
+    """Apply the JSON plan to ``initial``; every state must hold the platform at its pose."""
+    assert result["success"], result["message"]
+    steps = result["steps"]
+    assert steps[0]["action"] == "start" and steps[0]["cable"] is None
+    state = set(map(tuple, initial))
+    pose = tuple(y_init)
+    for step in steps:
+        cable = None if step["cable"] is None else tuple(step["cable"])
+        if step["action"] == "attach":
+            assert cable not in state and pose == tuple(step["position"])
+            state.add(cable)
+        elif step["action"] == "detach":
+            assert cable in state and pose == tuple(step["position"])
+            state.remove(cable)
+        elif step["action"] == "move":
+            assert cable is None and step["path_checked"]
+            start, end = np.array(pose), np.array(step["position"])
+            n = int(np.ceil(np.linalg.norm(end - start) / 0.01)) + 1
+            samples = start + np.linspace(0, 1, n)[:, None] * (end - start)
+            assert step["path_samples"] >= n
+            assert evaluate_poses(robot, tuple(sorted(state)), samples).minimal_stable.all()
+            pose = tuple(step["position"])
+        else:
+            assert step["action"] == "start"
+        config = [tuple(c) for c in step["configuration"]]
+        assert set(config) == state and len(config) <= m_max
+        assert len({a for a, _ in config}) == len(config)  # one cable per frame anchor
+        f = np.array(step["tensions"])
+        assert np.all(f >= robot.force_min - 1e-6) and np.all(f <= robot.force_max + 1e-6)
+        assert _equilibrium_residual(robot, config, pose, f) < 1e-5
+        assert step["classification"] in ("stable", "labile")
+        ev = evaluate_configurations(robot, [tuple(config)], pose)
+        assert ev.minimal_stable[0]
+        np.testing.assert_allclose(ev.tensions[0], f, rtol=1e-9, atol=1e-9)
+    assert state == set(map(tuple, final)) and pose == tuple(y_fin)
+
+
+def _scenario_plan(robot, name, auto_pose, objective=None):
+    sc = load_scenario(robot, SCENARIOS, name)
+    result = plan(robot, sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables, auto_pose, objective)
+    return sc, result
+
+
+@pytest.mark.parametrize("objective", ["any", "tension-margin", "eigenvalue-margin"])
+def test_experiment_1_with_the_paper_poses(robot, objective):
+    sc, result = _scenario_plan(robot, "experiment_1", False, objective)
+    verify(robot, json.loads(json.dumps(result.to_dict())), sc.initial, sc.final,
+           sc.initial_pose.position, sc.final_pose.position, 12)
+    assert len(result.transitions) == 1 and len(result.transitions[0]) == 12
+    assert sum(s.action == "move" for s in result.steps) == 1
+
+
+def test_margin_objective_is_no_worse_than_any(robot):
+    _, fast = _scenario_plan(robot, "experiment_1", False, "any")
+    _, best = _scenario_plan(robot, "experiment_1", False, "tension-margin")
+    def weakest(p):
+        return min(s.tension_margin for s in p.steps)
+
+    assert weakest(best) >= weakest(fast) - 1e-9
+    assert best.bottleneck == pytest.approx(weakest(best))
+
+
+def test_experiment_2_with_the_paper_poses_has_no_plan(robot):
+    """At y = 2 the mirror symmetry of C_init forces one tension of every 7-cable subset to 0 N,
+    below f_min: no first step exists (the paper's Fig. 6(b) needs f_i > 0 too)."""
+    _, result = _scenario_plan(robot, "experiment_2", False)
+    assert not result.success and result.steps == ()
+    assert "blocking step detach" in result.message and "< f_min = 5 N" in result.message
+
+
+def test_experiment_2_with_auto_pose(robot):
+    sc, result = _scenario_plan(robot, "experiment_2", True)
+    verify(robot, result.to_dict(), sc.initial, sc.final, sc.initial_pose.position, sc.final_pose.position, 8)
+    assert result.transitions == (((1, 1), (3, 2), (5, 3), (7, 4), (9, 5), (11, 6), (13, 7), (15, 8)),)
+    assert all(len(s.configuration) in (7, 8) for s in result.steps)
+
+
+def test_experiment_1_with_auto_pose(robot):
+    sc, result = _scenario_plan(robot, "experiment_1", True)
+    verify(robot, result.to_dict(), sc.initial, sc.final, sc.initial_pose.position, sc.final_pose.position, 12)
+
+
+def test_transition_heuristic_matches_the_paper(robot):
+    """Eq. (26): the 8 outer corner cables first, then one middle cable per frame anchor."""
+    corners = {(1, 1), (3, 2), (9, 5), (11, 6), (5, 3), (7, 4), (13, 7), (15, 8)}
+    eight = transition_candidates(robot, C_INIT, C_FIN, 8, 0, 16)
+    assert eight == [tuple(sorted(corners))]  # no ties at m_max = 8: a single candidate
+    twelve = transition_candidates(robot, C_INIT, C_FIN, 12, 0, 16)
+    assert len(twelve) == 16  # 2^4 tie-breaks among the middle anchors 4, 8, 12, 16
+    for t in twelve:
+        assert corners <= set(t) and sorted(a for a, _ in set(t) - corners) == [4, 8, 12, 16]
+    assert twelve == transition_candidates(robot, C_INIT, C_FIN, 12, 0, 16)  # seeded: reproducible
+
+
+def test_goal_that_cannot_hold_the_platform(robot):
+    result = plan(robot, C_INIT, C_INIT[:4], Pose.of(R_INIT), Pose.of(R_INIT))
+    assert not result.success and "final configuration is not minimal-stable" in result.message
+
+
+def test_max_cables_too_small(robot):
+    result = plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), max_cables=6)
+    assert not result.success and "more than max_cables=6" in result.message
+
+
+def test_same_pose_without_overlap_reports_the_blocking_step(robot):
+    """C_fin cannot hold the platform at r_init: the failure names the configuration and the limit."""
+    result = plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_INIT))
+    assert not result.success and "f_min" in result.message
+
+
+def test_identity_plan(robot):
+    result = plan(robot, C_INIT, C_INIT, Pose.of(R_INIT), Pose.of(R_INIT))
+    assert result.success and [s.action for s in result.steps] == ["start"]
+
+
+def _brute_force(robot, start, goal, pose, m_max):
+    """All orders of the |start delta goal| one-cable steps; best weakest tension margin (start
+    included) or None."""
+    ops = sorted(set(start) ^ set(goal))
+    best = None
+    cache = {}
+    first = evaluate_configurations(robot, [tuple(sorted(start))], pose).tension_margin[0]
+    for order in itertools.permutations(ops):
+        state, weakest = set(start), first
+        for c in order:
+            state = state - {c} if c in state else state | {c}
+            if len(state) > m_max or len({a for a, _ in state}) < len(state):
+                break
+            key = frozenset(state)
+            if key not in cache:
+                ev = evaluate_configurations(robot, [tuple(sorted(state))], pose)
+                cache[key] = ev.tension_margin[0] if ev.minimal_stable[0] else None
+            if cache[key] is None:
+                break
+            weakest = min(weakest, cache[key])
+        else:
+            best = weakest if best is None else max(best, weakest)
+    return best
+
+
+def test_search_agrees_with_brute_force(robot):
+    rng = np.random.default_rng(4)
+    cables = [(a, b) for a in robot.frame_ids for b in robot.platform_ids]
+    found = missing = 0
+    while found + missing < 24:
+        pose = rng.uniform([1.5, 1.3, 1.2], [3.9, 2.7, 2.5])
+        start = tuple(cables[i] for i in rng.choice(len(cables), 9, replace=False))
+        if len({a for a, _ in start}) < 9 or not evaluate_configurations(robot, [start], pose).minimal_stable[0]:
+            continue
+        swap_out = [start[i] for i in rng.choice(9, 2, replace=False)]
+        used = {a for a, _ in start}
+        fresh = [c for c in cables if c[0] not in used]
+        swap_in = [fresh[i] for i in rng.choice(len(fresh), 3, replace=False)]
+        if len({a for a, _ in swap_in}) < 3:
+            continue
+        goal = tuple(c for c in start if c not in swap_out) + tuple(swap_in)
+        m_max = int(rng.choice([9, 10, 11]))
+        expected = _brute_force(robot, start, goal, pose, m_max)
+        if expected is None and not evaluate_configurations(robot, [goal], pose).minimal_stable[0]:
+            continue
+        p = Pose.of(pose)
+        any_seq = search(StateEvaluator(robot, p, "any"), start, goal, m_max)
+        best_seq = search(StateEvaluator(robot, p, "tension-margin"), start, goal, m_max)
+        assert any_seq.found == best_seq.found == (expected is not None)
+        if expected is None:
+            missing += 1
+            assert "blocking step" in best_seq.blocked or "no step allowed" in best_seq.blocked
+        else:
+            found += 1
+            assert best_seq.bottleneck == pytest.approx(expected, rel=1e-9)
+            assert any_seq.bottleneck <= best_seq.bottleneck + 1e-9
+    assert found >= 3 and missing >= 3
+
+
+def test_cli_plan_json_and_bad_input(robot, capsys):
+    rc = cli.main(["plan", "--robot", str(ROOT / "config/copacabana.yaml"), "--scenario", "experiment_1",
+                   "--objective", "any", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["success"]
+    for key in ("success", "message", "max_cables", "initial", "final", "transitions", "planning_time_s", "steps"):
+        assert key in out
+    for step in out["steps"]:
+        for key in ("action", "cable", "position", "orientation", "configuration", "tensions", "classification",
+                    "min_eigenvalue"):
+            assert key in step
+    verify(robot, out, C_INIT, C_FIN, R_INIT, R_FIN, 12)
+    rc = cli.main(["plan", "--robot", str(ROOT / "config/copacabana.yaml"), "--initial", "1:1,99:2",
+                   "--final", "1:1", "--initial-position", "1,2,1", "--final-position", "1,2,1"])
+    assert rc == 2 and "--initial" in capsys.readouterr().err
+    rc = cli.main(["plan", "--robot", str(ROOT / "config/copacabana.yaml"), "--scenario", "experiment_2",
+                   "--max-cables", "0"])
+    assert rc == 2 and "--max-cables" in capsys.readouterr().err
+    rc = cli.main(["plan", "--robot", str(ROOT / "config/copacabana.yaml"), "--scenario", "experiment_2", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out["success"] is False and out["steps"] == []
