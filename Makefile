@@ -10,8 +10,10 @@ STAMP := $(shell bash tools/bootstrap.sh --stamp-path)
 ROS_ENV := source tools/ros_env.sh &&
 VPY := $(VENV)/bin/python
 
-DEMO_ARGS := check --robot config/copacabana.yaml \
-	--cables 1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8 --position 1.35,2,1.83
+CLI := $(VENV)/bin/cdpr-reconfig
+ROBOT := --robot config/copacabana.yaml
+C_INIT := 1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8
+C_FIN := 8:1,4:2,5:3,7:4,16:5,12:6,13:7,15:8
 
 .PHONY: all venv bootstrap test demo bench clean
 all: test
@@ -24,14 +26,24 @@ $(STAMP):
 test: $(STAMP)
 	$(ROS_ENV) $(VPY) -m pytest test -q
 
+# The paper's scenario (Sec. 5) on the reference robot: criterion, workspaces, both experiments.
 demo: $(STAMP)
-	$(ROS_ENV) $(VENV)/bin/cdpr-reconfig $(DEMO_ARGS)
+	@mkdir -p out
+	@echo "== C_init at r_init (paper Eq. 27)"; $(ROS_ENV) $(CLI) check $(ROBOT) --cables $(C_INIT) --position 1.35,2,1.83
+	@echo; echo "== C_init at r_fin"; $(ROS_ENV) $(CLI) check $(ROBOT) --cables $(C_INIT) --position 4.05,2,1.83
+	@echo; echo "== minimal-stable workspace of C_init -> out/w_init.stl"
+	@$(ROS_ENV) $(CLI) workspace $(ROBOT) --cables $(C_INIT) --output out/w_init.stl
+	@echo; echo "== minimal-stable workspace of C_fin -> out/w_fin.stl"
+	@$(ROS_ENV) $(CLI) workspace $(ROBOT) --cables $(C_FIN) --output out/w_fin.stl
+	@echo; echo "== experiment 1 (m_max 12), paper poses"; $(ROS_ENV) $(CLI) plan $(ROBOT) --scenario experiment_1
+	@echo; echo "== experiment 2 (m_max 8), paper poses"; $(ROS_ENV) $(CLI) plan $(ROBOT) --scenario experiment_2
+	@echo; echo "== experiment 2 (m_max 8), --auto-pose"; $(ROS_ENV) $(CLI) plan $(ROBOT) --scenario experiment_2 --auto-pose
 
 bench: $(STAMP)
-	$(ROS_ENV) shopt -s nullglob; files=(bench/*.py); \
-	if [ $${#files[@]} -eq 0 ]; then echo "no bench/*.py scripts" >&2; exit 1; fi; \
+	$(ROS_ENV) shopt -s nullglob; files=(bench/bench_*.py); \
+	if [ $${#files[@]} -eq 0 ]; then echo "no bench/bench_*.py scripts" >&2; exit 1; fi; \
 	for f in "$${files[@]}"; do echo "== $$f"; $(VPY) "$$f"; done
 
 clean:
-	rm -rf .venv build install log .pytest_cache
+	rm -rf .venv build install log out .pytest_cache
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
