@@ -54,18 +54,23 @@ def _fmt(x: float | None, digits: int = 6) -> str:
     return "-" if x is None else f"{x:.{digits}g}"
 
 
+def _fields(pairs) -> list[str]:
+    """Table rows "label           value"."""
+    return [f"{label:<16}{value}" for label, value in pairs]
+
+
 def format_check(res: PoseCheck) -> str:
-    lines = [
-        f"cables          {cfg.format_cables(res.cables)}",
-        f"position [m]    {', '.join(_fmt(x) for x in res.position)}",
-        f"orientation     {', '.join(_fmt(x) for x in res.orientation)} (x, y, z, w)",
-        f"rank A^T        {res.rank}   rank [A^T|w] {res.rank_extended}   solvable {res.solvable}",
-        f"classification  {res.classification}   minimal-stable {res.minimal_stable}   stable {res.stable}",
-    ]
+    lines = _fields([
+        ("cables", cfg.format_cables(res.cables)),
+        ("position [m]", ', '.join(_fmt(x) for x in res.position)),
+        ("orientation", f"{', '.join(_fmt(x) for x in res.orientation)} (x, y, z, w)"),
+        ("rank A^T", f"{res.rank}   rank [A^T|w] {res.rank_extended}   solvable {res.solvable}"),
+        ("classification", f"{res.classification}   minimal-stable {res.minimal_stable}   stable {res.stable}"),
+    ])
     if res.eigenvalues is not None:
-        lines.append(f"eigenvalues     {', '.join(_fmt(x, 4) for x in res.eigenvalues)}")
+        lines += _fields([("eigenvalues", ", ".join(_fmt(x, 4) for x in res.eigenvalues))])
     if res.reason:
-        lines.append(f"reason          {res.reason}")
+        lines += _fields([("reason", res.reason)])
     if res.tensions is not None:
         feasible = "in limits" if res.tensions_feasible else "NOT in limits"
         lines.append(f"tensions [N] ({feasible}):")
@@ -82,19 +87,19 @@ def cmd_check(args) -> tuple[dict, str]:
 
 
 def format_workspace(ws: Workspace) -> str:
-    lines = [
-        f"workspace       {ws.kind} (Eq. {16 if ws.kind == 'stable' else 17})",
-        f"cables          {cfg.format_cables(ws.cables)}",
-        f"orientation     {', '.join(_fmt(x) for x in ws.orientation)} (x, y, z, w)",
-        f"start [m]       {', '.join(_fmt(x) for x in ws.start)}",
-        f"volume [m^3]    {_fmt(ws.volume)}",
-        f"area [m^2]      {_fmt(ws.area)}",
-        f"directions      {len(ws.directions)} (depth {ws.depth}), {int(ws.hit_box.sum())} ending on the frame box",
-        f"tolerance [m]   {_fmt(ws.tolerance)}",
-        f"evaluations     {ws.evaluations} in {ws.time_s:.3f} s",
-    ]
+    lines = _fields([
+        ("workspace", f"{ws.kind} (Eq. {16 if ws.kind == 'stable' else 17})"),
+        ("cables", cfg.format_cables(ws.cables)),
+        ("orientation", f"{', '.join(_fmt(x) for x in ws.orientation)} (x, y, z, w)"),
+        ("start [m]", ', '.join(_fmt(x) for x in ws.start)),
+        ("volume [m^3]", _fmt(ws.volume)),
+        ("area [m^2]", _fmt(ws.area)),
+        ("directions", f"{len(ws.directions)} (depth {ws.depth}), {int(ws.hit_box.sum())} ending on the frame box"),
+        ("tolerance [m]", _fmt(ws.tolerance)),
+        ("evaluations", f"{ws.evaluations} in {ws.time_s:.3f} s"),
+    ])
     if ws.output:
-        lines.append(f"output          {ws.output}")
+        lines += _fields([("output", ws.output)])
     return "\n".join(lines)
 
 
@@ -115,13 +120,13 @@ def cmd_workspace(args) -> tuple[dict, str]:
 
 
 def format_plan(result: Plan) -> str:
-    lines = [
-        f"success         {result.success}",
-        f"message         {result.message}",
-        f"max cables      {result.max_cables}   objective {result.objective}   auto-pose {result.auto_pose}",
-        f"transitions     {'; '.join(cfg.format_cables(t) for t in result.transitions) or '-'}",
-        f"planning time   {result.planning_time_s:.3f} s, {result.states_explored} states evaluated",
-    ]
+    lines = _fields([
+        ("success", result.success),
+        ("message", result.message),
+        ("max cables", f"{result.max_cables}   objective {result.objective}   auto-pose {result.auto_pose}"),
+        ("transitions", '; '.join(cfg.format_cables(t) for t in result.transitions) or '-'),
+        ("planning time", f"{result.planning_time_s:.3f} s, {result.states_explored} states evaluated"),
+    ])
     if result.steps:
         lines.append("  #  action  cable   position [m]             m  class     margin [N]  min eig")
         for i, st in enumerate(result.steps):

@@ -264,7 +264,7 @@ def _reason(batch, i, cables, tensions, lam, cls, robot) -> str | None:
         return (
             f"no tensions in [{robot.force_min:g}, {robot.force_max:g}] N balance the wrench; "
             f"the equilibrium nearest to f_ref = {robot.reference_tension:g} N needs cable {a}:{b} "
-            f"at {tensions[j]:.6g} N {limit}"
+            f"at {tensions[j]:.3f} N {limit}"
         )
     tol = robot.criterion.eigenvalue_tolerance * np.max(np.abs(lam))
     if cls == UNSTABLE:
