@@ -3,6 +3,8 @@
 import copy
 import json
 import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 import yaml
@@ -115,7 +117,8 @@ def test_bad_robot_file_exits_2(tmp_path, capsys):
 
 def test_installed_console_script_runs():
     """The console script of setup.py, as a user runs it (exit code and JSON on stdout)."""
-    proc = subprocess.run(["cdpr-reconfig", "check", "--robot", str(ROBOT_FILE), "--cables", "1:1",
+    script = Path(sys.executable).with_name("cdpr-reconfig")
+    proc = subprocess.run([str(script), "check", "--robot", str(ROBOT_FILE), "--cables", "1:1",
                            "--position", "1,2,1", "--json"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["classification"] == "infeasible"
