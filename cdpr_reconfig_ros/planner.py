@@ -27,7 +27,7 @@ import numpy as np
 from . import configuration as cfg
 from .errors import InputError
 from .kinematics import Pose
-from .criterion import evaluate_poses
+from .criterion import CLASSES, evaluate_poses
 from .motion import PathCheck, check_path, midpoint
 from .robot import OBJECTIVES, RobotModel
 from .sequence import StateEvaluator, StateInfo, StepSequence, next_states, search
@@ -342,11 +342,10 @@ def _steps(planner: _Planner, initial, initial_pose: Pose, legs: list) -> list[P
         if isinstance(leg, _Move):
             if _same(leg.start, leg.end):
                 continue
-            b = leg.path.batch
-            info = StateInfo(leg.cables, steps[-1].classification, tuple(float(x) for x in b.tensions[-1]),
-                             float(b.min_eigenvalue[-1]), float(b.tension_margin[-1]), 0.0)
-            info = replace(info, classification=("stable", "labile")[int(not b.stable[-1])])
-            steps.append(_info_step(MOVE, None, leg.end, info, leg.path.samples))
+            b = leg.path.batch  # the move's last sample is its end pose
+            steps.append(PlanStep(MOVE, None, leg.end, leg.cables, tuple(float(x) for x in b.tensions[-1]),
+                                  CLASSES[b.code[-1]], float(b.min_eigenvalue[-1]), float(b.tension_margin[-1]),
+                                  leg.path.samples))
             continue
         states = leg.sequence.states
         for before, after in zip(states, states[1:]):

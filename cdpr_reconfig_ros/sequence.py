@@ -59,7 +59,7 @@ class StateEvaluator:
 
     def __call__(self, states: Iterable[State]) -> list[StateInfo]:
         states = list(states)
-        new = list({s for s in states if s not in self.cache})
+        new = list(dict.fromkeys(s for s in states if s not in self.cache))
         if new:
             configs = [cfg.canonical(s) for s in new]
             batch = evaluate_configurations(self.robot, configs, self.pose.position, self.pose.orientation)
