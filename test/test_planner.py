@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROOT, reference_robot
+from scipy.spatial.transform import Rotation, Slerp
 
 from cdpr_reconfig_ros import cli
 from cdpr_reconfig_ros.configuration import anchor_arrays
@@ -25,12 +26,13 @@ def robot():
     return reference_robot()
 
 
-def _equilibrium_residual(robot, cables, position, tensions):
+def _equilibrium_residual(robot, cables, position, orientation, tensions):
     """|A^T f + w| from first principles (Eq. 3), no project code."""
     a, b = anchor_arrays(robot, cables)
-    vec = a - np.asarray(position) - b
+    rb = b @ Rotation.from_quat(orientation).as_matrix().T
+    vec = a - np.asarray(position) - rb
     u = vec / np.linalg.norm(vec, axis=1)[:, None]
-    at = np.vstack([u.T, np.cross(b, u).T])
+    at = np.vstack([u.T, np.cross(rb, u).T])
     w = np.concatenate([robot.mass * robot.gravity, np.zeros(3)])
     return np.linalg.norm(at @ np.asarray(tensions) + w)
 
@@ -41,7 +43,7 @@ def verify(robot, result: dict, initial, final, y_init, y_fin, m_max):
     steps = result["steps"]
     assert steps[0]["action"] == "start" and steps[0]["cable"] is None
     state = set(map(tuple, initial))
-    pose = tuple(y_init)
+    pose, quat = tuple(y_init), tuple(steps[0]["orientation"])
     for step in steps:
         cable = None if step["cable"] is None else tuple(step["cable"])
         if step["action"] == "attach":
@@ -54,10 +56,12 @@ def verify(robot, result: dict, initial, final, y_init, y_fin, m_max):
             assert cable is None and step["path_checked"]
             start, end = np.array(pose), np.array(step["position"])
             n = int(np.ceil(np.linalg.norm(end - start) / 0.01)) + 1
-            samples = start + np.linspace(0, 1, n)[:, None] * (end - start)
+            s = np.linspace(0, 1, n)
+            samples = start + s[:, None] * (end - start)
+            quats = Slerp([0, 1], Rotation.from_quat([quat, step["orientation"]]))(s).as_quat()
             assert step["path_samples"] >= n
-            assert evaluate_poses(robot, tuple(sorted(state)), samples).minimal_stable.all()
-            pose = tuple(step["position"])
+            assert evaluate_poses(robot, tuple(sorted(state)), samples, quats).minimal_stable.all()
+            pose, quat = tuple(step["position"]), tuple(step["orientation"])
         else:
             assert step["action"] == "start"
         config = [tuple(c) for c in step["configuration"]]
@@ -65,9 +69,10 @@ def verify(robot, result: dict, initial, final, y_init, y_fin, m_max):
         assert len({a for a, _ in config}) == len(config)  # one cable per frame anchor
         f = np.array(step["tensions"])
         assert np.all(f >= robot.force_min - 1e-6) and np.all(f <= robot.force_max + 1e-6)
-        assert _equilibrium_residual(robot, config, pose, f) < 1e-5
+        assert tuple(step["orientation"]) == quat
+        assert _equilibrium_residual(robot, config, pose, quat, f) < 1e-5
         assert step["classification"] in ("stable", "labile")
-        ev = evaluate_configurations(robot, [tuple(config)], pose)
+        ev = evaluate_configurations(robot, [tuple(config)], pose, quat)
         assert ev.minimal_stable[0]
         np.testing.assert_allclose(ev.tensions[0], f, rtol=1e-9, atol=1e-9)
     assert state == set(map(tuple, final)) and pose == tuple(y_fin)
@@ -86,6 +91,15 @@ def test_experiment_1_with_the_paper_poses(robot, objective):
            sc.initial_pose.position, sc.final_pose.position, 12)
     assert len(result.transitions) == 1 and len(result.transitions[0]) == 12
     assert sum(s.action == "move" for s in result.steps) == 1
+
+
+def test_rotated_reconfiguration_poses(robot):
+    """Yaw 5 degrees at y_init, 10 degrees at y_fin: the move interpolates the orientation."""
+    q0 = Rotation.from_euler("z", 5, degrees=True).as_quat()
+    q1 = Rotation.from_euler("z", 10, degrees=True).as_quat()
+    result = plan(robot, C_INIT, C_FIN, Pose.of(R_INIT, q0), Pose.of(R_FIN, q1), 12, objective="any")
+    verify(robot, result.to_dict(), C_INIT, C_FIN, R_INIT, R_FIN, 12)
+    assert np.allclose(result.steps[-1].pose.orientation, q1)
 
 
 def test_margin_objective_is_no_worse_than_any(robot):
