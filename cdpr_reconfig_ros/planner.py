@@ -254,8 +254,9 @@ class _Planner:
             failures.append(f"no reconfiguration poses found for the {label}")
         return None, failures
 
-    def _auto_via(self, ca, ya, moving, cb, yb, grid, keep: int = 3, tries: int = 16) -> _Route | None:
+    def _auto_via(self, ca, ya, moving, cb, yb, grid) -> _Route | None:
         """Best route with reconfiguration poses from the grid; ``moving`` None: one pose for all."""
+        keep, tries = self.settings.auto_pose_keep, self.settings.auto_pose_candidates
         if moving is None:
             ends = self._reconfiguration_poses(grid, ya.orientation, ca, cb, ya, None, keep, tries)
             pairs = [(y, y, None) for y in ends]

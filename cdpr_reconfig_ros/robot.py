@@ -41,6 +41,8 @@ class PlannerSettings:
     max_transition_depth: int = 2  # recursive path splits with further transition configurations
     auto_pose_spacing: float = 0.1  # m: candidate reconfiguration poses around the straight path
     auto_pose_radius: float = 0.3  # m: how far from the straight path candidates reach
+    auto_pose_candidates: int = 16  # grid poses tried per reconfiguration pose, best ranked first
+    auto_pose_keep: int = 3  # poses with a sequence kept per reconfiguration pose (pairs are combined)
 
 
 @dataclass(frozen=True)
@@ -247,10 +249,12 @@ def _planner_settings(section: dict) -> PlannerSettings:
     if not isinstance(flag, bool):
         raise InputError("planner.one_cable_per_frame_anchor", f"expected true or false, got {flag!r}")
     ints = {}
-    for key in ("seed", "max_transition_candidates", "max_transition_depth"):
+    minimum = {"seed": 0, "max_transition_candidates": 1, "max_transition_depth": 0, "auto_pose_candidates": 1,
+               "auto_pose_keep": 1}
+    for key, low in minimum.items():
         value = section.get(key, getattr(defaults, key))
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise InputError(f"planner.{key}", f"must be an integer >= 0, got {value!r}")
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise InputError(f"planner.{key}", f"must be an integer >= {low}, got {value!r}")
         ints[key] = value
     floats = {
         key: _number(section.get(key, getattr(defaults, key)), f"planner.{key}", positive=True)

@@ -67,3 +67,5 @@ planner:
   max_transition_depth: 2           # recursive path splits with further transition configurations
   auto_pose_spacing: 0.1            # m: grid of candidate reconfiguration poses (--auto-pose)
   auto_pose_radius: 0.3             # m: reach of that grid around the straight path
+  auto_pose_candidates: 16          # grid poses tried per reconfiguration pose (best ranked first)
+  auto_pose_keep: 3                 # poses with a sequence kept per reconfiguration pose
