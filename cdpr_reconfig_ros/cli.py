@@ -19,7 +19,7 @@ import numpy as np
 from . import configuration as cfg
 from .criterion import PoseCheck, check
 from .errors import InputError
-from .kinematics import Pose, quaternion_to_matrix
+from .kinematics import Pose, unit_quaternion
 from .planner import Plan, plan
 from .robot import FORCE_METHODS, OBJECTIVES, RobotModel, load_robot
 from .scenario import load_scenario
@@ -40,9 +40,7 @@ def parse_vector(text: str, size: int, field: str) -> np.ndarray:
 def parse_orientation(text: str | None, field: str = "--orientation") -> np.ndarray | None:
     if text is None:
         return None
-    q = parse_vector(text, 4, field)
-    quaternion_to_matrix(q, field)  # validates the unit norm
-    return q / np.linalg.norm(q)
+    return np.array(unit_quaternion(parse_vector(text, 4, field), field))
 
 
 def robot_and_cables(args) -> tuple[RobotModel, cfg.Configuration]:

@@ -73,6 +73,11 @@ class BatchEvaluation:
         return np.where(self.minimal_stable, value, -np.inf)
 
 
+def zero_tolerance(eigenvalues: np.ndarray, relative: float) -> np.ndarray:
+    """Per row of eigenvalues (N, 6): |lambda| at or below this counts as zero (Eqs. 13-15)."""
+    return relative * np.nanmax(np.abs(eigenvalues), axis=1, initial=0.0)
+
+
 def evaluate(
     robot: RobotModel,
     frame_anchors: np.ndarray,
@@ -110,7 +115,7 @@ def evaluate(
         lam[idx] = eigenvalues(k)
     code = np.full(n, CLASSES.index(INFEASIBLE))
     with np.errstate(invalid="ignore"):
-        zero_tol = settings.eigenvalue_tolerance * np.nanmax(np.abs(lam), axis=1, initial=0.0)
+        zero_tol = zero_tolerance(lam, settings.eigenvalue_tolerance)
         negative = np.any(lam < -zero_tol[:, None], axis=1)
         zero = np.any(np.abs(lam) <= zero_tol[:, None], axis=1)
     code[feasible & ~negative & ~zero] = CLASSES.index(STABLE)
@@ -266,7 +271,7 @@ def _reason(batch, i, cables, tensions, lam, cls, robot) -> str | None:
             f"the equilibrium nearest to f_ref = {robot.reference_tension:g} N needs cable {a}:{b} "
             f"at {tensions[j]:.3f} N {limit}"
         )
-    tol = robot.criterion.eigenvalue_tolerance * np.max(np.abs(lam))
+    tol = zero_tolerance(lam[None], robot.criterion.eigenvalue_tolerance)[0]
     if cls == UNSTABLE:
         return f"unstable: eigenvalue {lam[0]:.6g} < 0 of the stiffness matrix (Eq. 15)"
     n_zero = int(np.sum(np.abs(lam) <= tol))

@@ -39,9 +39,10 @@ class ForceDistribution:
     lp_fallbacks: int = 0
 
 
-def closed_form(structure: np.ndarray, wrench: np.ndarray, solv: Solvability, f_ref: np.ndarray) -> np.ndarray:
-    """Eq. (11) closed form on the reduced system: f = f_ref - A^T+ (w_r + A^T f_ref), (N, m)."""
-    rhs = solv.project(wrench) + np.einsum("nim,nm->ni", structure, f_ref)
+def closed_form(structure: np.ndarray, reduced_wrench: np.ndarray, solv: Solvability, f_ref: np.ndarray) -> np.ndarray:
+    """Eq. (11) closed form on the reduced system: f = f_ref - A^T+ (w_r + A^T f_ref), (N, m);
+    ``reduced_wrench`` is w_r = ``solv.project(w)``."""
+    rhs = reduced_wrench + np.einsum("nim,nm->ni", structure, f_ref)
     return f_ref - np.einsum("nmi,ni->nm", solv.pseudo_inverse(structure), rhs)
 
 
@@ -69,7 +70,7 @@ def distribute(
     """
     scale = max(float(np.max(upper, initial=0.0)), float(np.max(np.linalg.norm(wrench, axis=1), initial=0.0)), 1.0)
     w_r = solv.project(wrench)
-    f_cf = closed_form(structure, wrench, solv, f_ref)
+    f_cf = closed_form(structure, w_r, solv, f_ref)
     solvable = solv.solvable
     if method == "closed-form":
         ok = solvable & _within(f_cf, lower, upper, scale)

@@ -26,26 +26,24 @@ class Pose:
 
     @classmethod
     def of(cls, position, orientation=None) -> "Pose":
-        q = (0.0, 0.0, 0.0, 1.0) if orientation is None else np.asarray(orientation, float)
-        if orientation is not None:
-            quaternion_to_matrix(q)
-            q = q / np.linalg.norm(q)
-        return cls(tuple(float(x) for x in position), tuple(float(x) for x in q))
-
-    @property
-    def rotation(self) -> np.ndarray:
-        return quaternion_to_matrix(self.orientation)
+        q = (0.0, 0.0, 0.0, 1.0) if orientation is None else unit_quaternion(orientation)
+        return cls(tuple(float(x) for x in position), q)
 
 
-def quaternion_to_matrix(q, field: str = "orientation") -> np.ndarray:
-    """Rotation matrix (3, 3) of a quaternion (x, y, z, w); norms within 1e-3 of 1 are normalised."""
+def unit_quaternion(q, field: str = "orientation") -> tuple[float, float, float, float]:
+    """Validated quaternion (x, y, z, w): 4 finite numbers, norm within 1e-3 of 1, normalised."""
     q = np.asarray(q, dtype=float)
     if q.shape != (4,) or not np.all(np.isfinite(q)):
         raise InputError(field, f"expected 4 finite numbers qx,qy,qz,qw, got {q.tolist()}")
     n = np.linalg.norm(q)
     if abs(n - 1.0) > 1e-3:
         raise InputError(field, f"must be a unit quaternion (norm {n:.6g})")
-    x, y, z, w = q / n
+    return tuple(float(x) for x in q / n)
+
+
+def quaternion_to_matrix(q, field: str = "orientation") -> np.ndarray:
+    """Rotation matrix (3, 3) of a quaternion (x, y, z, w), validated by :func:`unit_quaternion`."""
+    x, y, z, w = unit_quaternion(q, field)
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],

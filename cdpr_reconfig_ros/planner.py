@@ -139,7 +139,7 @@ class _Planner:
         self.settings = robot.planner
         self._evaluators: dict[Pose, StateEvaluator] = {}
         self._paths: dict = {}
-        self.path_samples = 0
+        self.pose_evaluations = 0  # path samples and auto-pose grid poses
 
     def evaluator(self, pose: Pose) -> StateEvaluator:
         if pose not in self._evaluators:
@@ -148,7 +148,7 @@ class _Planner:
 
     @property
     def explored(self) -> int:
-        return sum(len(e.cache) for e in self._evaluators.values()) + self.path_samples
+        return sum(len(e.cache) for e in self._evaluators.values()) + self.pose_evaluations
 
     def state(self, cables, pose: Pose) -> StateInfo:
         return self.evaluator(pose)([frozenset(cables)])[0]
@@ -158,7 +158,7 @@ class _Planner:
         if key not in self._paths:
             self._paths[key] = check_path(self.robot, cfg.canonical(cables), a, b, self.settings.path_spacing,
                                           self.objective)
-            self.path_samples += self._paths[key].samples
+            self.pose_evaluations += self._paths[key].samples
         return self._paths[key]
 
     def search(self, start, goal, pose: Pose, best: bool | None = None) -> StepSequence:
@@ -318,7 +318,7 @@ class _Planner:
         """Up to ``keep`` grid poses by the weakest of: the margins of start and goal, and the best
         first step start -> goal (symmetric poses where every first step fails rank last)."""
         def margins(cables):
-            self.path_samples += len(grid)
+            self.pose_evaluations += len(grid)
             return evaluate_poses(self.robot, cfg.canonical(cables), grid, orientation).margin(self.objective)
 
         steps = next_states(frozenset(start), frozenset(goal), self.max_cables,

@@ -40,22 +40,19 @@ class Solvability:
         return np.einsum("nmk,nik->nmi", vs, self.basis)
 
 
-def _ranks(s: np.ndarray, tol: float) -> np.ndarray:
-    smax = s.max(axis=1, keepdims=True)
-    return np.sum(s > tol * smax, axis=1) * (smax[:, 0] > 0)
+def _significant(s: np.ndarray, tol: float) -> np.ndarray:
+    """Mask of singular values (N, k), sorted descending, above tol times the largest."""
+    return (s > tol * s[:, :1]) & (s[:, :1] > 0)
 
 
 def solvability(structure: np.ndarray, wrench: np.ndarray, tol: float = 1e-9) -> Solvability:
     """Ranks of A^T (N, 6, m) and [A^T | w] with w (N, 6), and the SVD basis of A^T."""
-    n, _, m = structure.shape
+    n = structure.shape[0]
     u, s, _ = np.linalg.svd(structure, full_matrices=True)
     s6 = np.zeros((n, 6))
     s6[:, : s.shape[1]] = s
-    rank = _ranks(s6, tol)
+    range_mask = _significant(s6, tol)
     wnorm = np.linalg.norm(wrench, axis=1, keepdims=True)
     w_unit = np.where(wnorm > 0, wrench / np.where(wnorm > 0, wnorm, 1.0), 0.0)
     s_ext = np.linalg.svd(np.concatenate([structure, w_unit[:, :, None]], axis=2), compute_uv=False)
-    rank_ext = _ranks(s_ext, tol)
-    smax = s6[:, :1]
-    range_mask = (s6 > tol * smax) & (smax > 0)
-    return Solvability(rank, rank_ext, u, s6, range_mask)
+    return Solvability(range_mask.sum(axis=1), _significant(s_ext, tol).sum(axis=1), u, s6, range_mask)

@@ -26,8 +26,9 @@ import numpy as np
 import trimesh
 
 from . import configuration as cfg
-from .criterion import BatchEvaluation, evaluate_poses, rotation_of
+from .criterion import BatchEvaluation, evaluate_poses
 from .errors import InputError
+from .kinematics import unit_quaternion
 from .robot import RobotModel
 
 KINDS = ("minimal-stable", "stable")
@@ -209,9 +210,7 @@ def compute_workspace(
     number = isinstance(tolerance, (int, float)) and not isinstance(tolerance, bool)
     if not (number and np.isfinite(tolerance) and 0 < tolerance < size):
         raise InputError("tolerance", f"must be a length in (0, {size:g}) m, got {tolerance!r}")
-    rotation_of(orientation)  # validates the quaternion
-    q = np.array([0.0, 0.0, 0.0, 1.0]) if orientation is None else np.asarray(orientation, dtype=float)
-    q = tuple(float(x) for x in q / np.linalg.norm(q))
+    q = (0.0, 0.0, 0.0, 1.0) if orientation is None else unit_quaternion(orientation)
 
     def ok(points: np.ndarray) -> np.ndarray:
         return _satisfies(kind, evaluate_poses(robot, cables, points, orientation))
