@@ -27,6 +27,7 @@ setup(
     entry_points={
         "console_scripts": [
             "cdpr-reconfig = cdpr_reconfig_ros.cli:main",
+            "winch_sim_node = cdpr_reconfig_ros.nodes.winch_sim_node:main",
         ],
     },
 )

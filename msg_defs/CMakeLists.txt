@@ -6,6 +6,7 @@ find_package(rosidl_default_generators REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/CableConnection.msg"
@@ -13,8 +14,11 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ReconfigurationPlan.msg"
   "msg/WinchState.msg"
   "msg/WinchStates.msg"
+  "msg/ExecutionStatus.msg"
   "srv/PlanReconfiguration.srv"
-  DEPENDENCIES builtin_interfaces geometry_msgs std_msgs
+  "srv/InjectFault.srv"
+  "action/ExecuteReconfiguration.action"
+  DEPENDENCIES action_msgs builtin_interfaces geometry_msgs std_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

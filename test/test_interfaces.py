@@ -8,9 +8,10 @@ import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 
 from builtin_interfaces.msg import Time
-from cdpr_reconfig_interfaces.msg import (CableConnection, ReconfigurationPlan,
+from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
+from cdpr_reconfig_interfaces.msg import (CableConnection, ExecutionStatus, ReconfigurationPlan,
                                           ReconfigurationStep, WinchState, WinchStates)
-from cdpr_reconfig_interfaces.srv import PlanReconfiguration
+from cdpr_reconfig_interfaces.srv import InjectFault, PlanReconfiguration
 from geometry_msgs.msg import Point, Pose, Quaternion
 from std_msgs.msg import Header
 
@@ -64,7 +65,18 @@ def make_plan():
 
 def make_winch(i):
     return WinchState(winch_id=i, attached=bool(i % 2), connection=cc(i, (i % 8) + 1),
-                      cable_length=2.5 + i, cable_velocity=-0.05 * i, tension=100.0 * i)
+                      cable_length=2.5 + i, cable_velocity=-0.05 * i, tension=100.0 * i,
+                      unstretched_length=2.499 + i, fault=WinchState.FAULT_WINCH_JAM)
+
+
+def make_status():
+    return ExecutionStatus(header=Header(stamp=Time(sec=3, nanosec=9), frame_id="world"),
+                           state=ExecutionStatus.STATE_HOLDING, step_index=4, step_count=18,
+                           steps_completed=4, step_action=ReconfigurationStep.ACTION_DETACH,
+                           step_progress=0.25, message="holding", configuration=config(C_FIN),
+                           tensions=[float(10 * i) for i in range(8)],
+                           planned_tensions=[float(11 * i) for i in range(8)],
+                           position_error=0.0015, orientation_error=2.5e-4)
 
 
 def make_request():
@@ -88,6 +100,19 @@ SAMPLES = {
         header=Header(stamp=Time(sec=42, nanosec=7), frame_id="k0"),
         winches=[make_winch(i) for i in range(1, 13)])),
     "PlanReconfiguration.Request": (PlanReconfiguration.Request, make_request),
+    "ExecutionStatus": (ExecutionStatus, make_status),
+    "InjectFault.Request": (InjectFault.Request, lambda: InjectFault.Request(
+        winch_id=7, fault=InjectFault.Request.FAULT_CABLE_BREAK)),
+    "InjectFault.Response": (InjectFault.Response, lambda: InjectFault.Response(success=True, message="broke")),
+    "ExecuteReconfiguration.Goal": (ExecuteReconfiguration.Goal, lambda: ExecuteReconfiguration.Goal(
+        plan=make_plan())),
+    "ExecuteReconfiguration.Result": (ExecuteReconfiguration.Result, lambda: ExecuteReconfiguration.Result(
+        success=True, final_configuration=config(C_FIN), final_pose=pose(4.05, 2.0, 1.83),
+        final_state=ExecutionStatus.STATE_DONE, failed_step=-1, message="done")),
+    "ExecuteReconfiguration.Feedback": (ExecuteReconfiguration.Feedback, lambda: ExecuteReconfiguration.Feedback(
+        step_index=3, step_count=18, action=ReconfigurationStep.ACTION_ATTACH, step_complete=True,
+        step_progress=1.0, configuration=config(C_INIT), tensions=[801.5] * 8, planned_tensions=[801.25] * 8,
+        position_error=1e-9, orientation_error=2e-9)),
     "PlanReconfiguration.Response": (PlanReconfiguration.Response, make_response),
 }
 
@@ -101,7 +126,8 @@ def test_round_trip_through_rclpy_serialization(name):
     assert isinstance(data, bytes) and len(data) > 4
     back = deserialize_message(data, msg_type)
     assert back == msg
-    assert serialize_message(back) == data
+    # a second trip decodes equal (bytes may differ: CDR alignment padding is left unset)
+    assert deserialize_message(serialize_message(back), msg_type) == msg
 
 
 def test_round_trip_field_values_survive():
@@ -120,6 +146,10 @@ def test_round_trip_field_values_survive():
     states = deserialize_message(serialize_message(SAMPLES["WinchStates"][1]()), WinchStates)
     assert [w.winch_id for w in states.winches] == list(range(1, 13))
     assert states.winches[2].tension == 300.0 and states.winches[2].attached is True
+    assert states.winches[2].unstretched_length == 2.499 + 3
+    status = deserialize_message(serialize_message(make_status()), ExecutionStatus)
+    assert status.position_error == 0.0015 and list(status.planned_tensions)[-1] == 77.0
+    assert status.state == ExecutionStatus.STATE_HOLDING and status.step_progress == 0.25
 
 
 def test_step_constants():
@@ -181,7 +211,8 @@ def test_interface_package_is_installed_in_the_prefix():
     share = Path(get_package_share_directory("cdpr_reconfig_interfaces"))
     for rel in ("msg/CableConnection.msg", "msg/ReconfigurationStep.msg",
                 "msg/ReconfigurationPlan.msg", "msg/WinchState.msg", "msg/WinchStates.msg",
-                "srv/PlanReconfiguration.srv", "package.xml"):
+                "srv/PlanReconfiguration.srv", "msg/ExecutionStatus.msg", "srv/InjectFault.srv",
+                "action/ExecuteReconfiguration.action", "package.xml"):
         assert (share / rel).is_file(), rel
     prefix = Path(get_package_prefix("cdpr_reconfig_interfaces"))
     assert Path(cdpr_reconfig_interfaces.__file__).resolve().is_relative_to(prefix.resolve())

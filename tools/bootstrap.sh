@@ -162,7 +162,8 @@ if [ ! -e "$VENV/.stamp-msgs-$MSG_HASH" ]; then
   run_logged msgs-install cmake --install "$BUILD_DIR"
   STEP="import the generated cdpr_reconfig_interfaces in a fresh interpreter"
   run_logged msgs-check "$VPY" -c '
-from cdpr_reconfig_interfaces.msg import CableConnection, ReconfigurationPlan, ReconfigurationStep, WinchState, WinchStates
+from cdpr_reconfig_interfaces.msg import CableConnection, ExecutionStatus, ReconfigurationPlan, ReconfigurationStep, WinchState, WinchStates
+from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 from rclpy.serialization import serialize_message, deserialize_message
 m = CableConnection(frame_anchor=1, platform_anchor=2)

@@ -1,0 +1,418 @@
+"""Step-by-step execution of a reconfiguration plan on the simulated cell, one control tick at a time.
+
+The way a cell tensions cables rather than teleporting them (every tick re-solves the plant):
+
+* attach: connect the cable at zero tension (l0 = l), then ramp all attached tensions linearly
+  from the previous step's planned values to this step's, f(s) = (1-s) f_prev + s f_step, by
+  paying out l0 = E*A l* / (E*A + f(s)) with l* the lengths at the planned pose;
+* detach: the same ramp with the cable's target 0 N, then release it;
+* move: the straight path (position linear, orientation slerp) at ``move_speed`` /
+  ``move_angular_speed``, l0 from inverse kinematics and the library's force distribution at
+  each intermediate pose.
+
+Both end points of a ramp balance the wrench at the same pose, so every f(s) does too and the
+platform stays put. Safety: before each step the state after it is solved in the plant's own
+physics (planned l0, jammed winches as they are) and must be held minimal-stably (Hessian >= 0)
+with tensions in [f_min, f_max] within ``max_pose_error`` of the planned pose, else the step is
+refused and the current state held. During a step the cell holds on a tension-limit violation
+or a pose error above the limits; a lost or unstable platform is a fault.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from . import configuration as cfg
+from .criterion import evaluate_poses
+from .errors import InputError
+from .kinematics import Pose, quaternion_to_matrix
+from .planner import ATTACH, DETACH, MOVE, START, PlanStep
+from .plant import CableSet, solve_equilibrium, unstretched_for
+from .winch_sim import NO_FAULT, WINCH_JAM, WinchSimulation
+
+IDLE, EXECUTING, HOLDING, REFUSED, DONE, FAULT = "idle", "executing", "holding", "refused", "done", "fault"
+STATES = (IDLE, EXECUTING, HOLDING, REFUSED, DONE, FAULT)  # index = ExecutionStatus.STATE_*
+ACTIONS = (START, ATTACH, DETACH, MOVE)  # index = ReconfigurationStep.ACTION_*
+
+
+@dataclass(frozen=True)
+class ExecutionSettings:
+    """Pace and limits of the execution (node parameters of the same names)."""
+
+    ramp_time: float = 1.0  # s per attach/detach tension ramp
+    move_speed: float = 0.5  # m/s along a move
+    move_angular_speed: float = 0.5  # rad/s along a move
+    max_pose_error: float = 0.005  # m between simulated and planned platform position
+    max_orientation_error: float = 0.01  # rad between simulated and planned orientation
+    tension_tolerance: float = 1e-6  # relative to f_max: slack of the tension-limit checks
+
+
+@dataclass(frozen=True)
+class StepReport:
+    """A finished step as measured at its end."""
+
+    index: int
+    action: str
+    configuration: cfg.Configuration
+    tensions: tuple[float, ...]  # measured [N], order of ``configuration``
+    planned_tensions: tuple[float, ...]  # the plan's [N]
+    position_error: float  # m
+    orientation_error: float  # rad
+
+
+@dataclass(frozen=True)
+class Status:
+    """What /cdpr/execution_status reports."""
+
+    state: str
+    step_index: int  # -1: none
+    step_count: int
+    steps_completed: int
+    action: str
+    progress: float  # 0..1 within the step
+    message: str
+    configuration: cfg.Configuration
+    tensions: tuple[float, ...]
+    planned_tensions: tuple[float, ...]
+    position_error: float
+    orientation_error: float
+
+
+def straight_path(start: Pose, end: Pose, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The n poses after ``start`` along the straight path to ``end`` (position linear,
+    orientation slerp), equally spaced: positions (n, 3) [m], quaternions (n, 4) (x, y, z, w)."""
+    s = np.arange(1, n + 1) / n
+    p0, p1 = np.asarray(start.position), np.asarray(end.position)
+    slerp = Slerp([0.0, 1.0], Rotation.from_quat([start.orientation, end.orientation]))
+    return p0 + s[:, None] * (p1 - p0), slerp(s).as_quat()
+
+
+def orientation_error(a: np.ndarray, b: np.ndarray) -> float:
+    """Rotation angle [rad] between two rotation matrices."""
+    return float(math.acos(max(-1.0, min(1.0, (np.trace(a.T @ b) - 1.0) / 2.0))))
+
+
+@dataclass
+class _Segment:
+    """Set-points of one step: per tick j the planned pose and tensions of ``cables``."""
+
+    cables: cfg.Configuration
+    positions: np.ndarray  # (n, 3) m
+    rotations: np.ndarray  # (n, 3, 3)
+    tensions: np.ndarray  # (n, len(cables)) N
+    ramping: cfg.Cable | None  # the attached/detached cable (may be below f_min while ramping)
+    feasible: bool = True  # moves: the library's criterion holds at every sample
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+
+class PlanExecution:
+    """One plan on one :class:`WinchSimulation`; advance with :meth:`tick` every control period."""
+
+    def __init__(self, sim: WinchSimulation, steps: Sequence[PlanStep], settings: ExecutionSettings, dt: float):
+        self.sim, self.steps, self.settings, self.dt = sim, list(steps), settings, dt
+        self.state, self.message = EXECUTING, "executing"
+        self.index, self.tick_in_step, self.completed = 0, 0, 0
+        self.reports: list[StepReport] = []
+        self.cancel_requested = False
+        self.segment: _Segment | None = None
+        self._planned: dict[cfg.Cable, float] = {}
+        why = self._start_mismatch()
+        if why:
+            self.state, self.message = REFUSED, why
+            return
+
+    # -- checks ---------------------------------------------------------------------------------
+    def _start_mismatch(self) -> str | None:
+        if not self.steps or self.steps[0].action != START:
+            return "plan refused: its first step must be START (the initial state)"
+        first, have = self.steps[0], self.sim.configuration()
+        if cfg.as_set(first.configuration) != cfg.as_set(have):
+            return (f"plan refused: its initial configuration {cfg.format_cables(cfg.canonical(first.configuration))} "
+                    f"is not the simulated one {cfg.format_cables(have)}")
+        dp, dq = self._pose_errors(first.pose)
+        if dp > self.settings.max_pose_error or dq > self.settings.max_orientation_error:
+            sim_pose = self.sim.pose
+            return (f"plan refused: its initial pose {_fmt_pose(first.pose)} is not the simulated pose "
+                    f"{_fmt_pose(sim_pose)} (error {dp * 1000:.2f} mm, {math.degrees(dq):.3f} deg; "
+                    f"max_pose_error {self.settings.max_pose_error * 1000:g} mm)")
+        for i, step in enumerate(self.steps[1:], 1):
+            if len(step.tensions) != len(step.configuration) or step.action not in ACTIONS[1:]:
+                return f"plan refused: step {i} is malformed ({step.action}, {len(step.configuration)} cables, " \
+                       f"{len(step.tensions)} tensions)"
+        return None
+
+    def _pose_errors(self, pose: Pose, eq=None) -> tuple[float, float]:
+        eq = eq or self.sim.equilibrium
+        dp = float(np.linalg.norm(eq.position - np.asarray(pose.position)))
+        return dp, orientation_error(quaternion_to_matrix(pose.orientation), eq.rotation)
+
+    def _structure(self, step: PlanStep) -> str | None:
+        """Bookkeeping of the step against the simulated set; None when consistent."""
+        have = cfg.as_set(self.sim.configuration())
+        after = cfg.as_set(step.configuration)
+        cable = None if step.cable is None else tuple(step.cable)
+        expected = {ATTACH: have | {cable}, DETACH: have - {cable}, MOVE: have}[step.action]
+        if step.action == ATTACH and cable in have:
+            return f"cable {cable[0]}:{cable[1]} is already attached"
+        if step.action == DETACH and cable not in have:
+            return f"cable {cable[0]}:{cable[1]} is not attached"
+        if after != expected:
+            return f"its configuration {cfg.format_cables(cfg.canonical(after))} does not follow from " \
+                   f"{cfg.format_cables(cfg.canonical(have))}"
+        if step.action == ATTACH and not any(w.connection is None and w.fault == NO_FAULT for w in self.sim.winches):
+            return f"no free winch for {cable[0]}:{cable[1]}"
+        return None
+
+    def _physics(self, step: PlanStep, segment: _Segment) -> str | None:
+        """Solve the state after the step in the plant; None when it is held as planned."""
+        robot = self.sim.robot
+        cables = tuple(map(tuple, step.configuration))
+        rot = quaternion_to_matrix(step.pose.orientation)
+        a, b = cfg.anchor_arrays(robot, cables)
+        lengths = np.linalg.norm(a - np.asarray(step.pose.position) - b @ rot.T, axis=1)
+        l0 = unstretched_for(lengths, np.asarray(step.tensions, dtype=float), robot.axial_stiffness)
+        for i, cable in enumerate(cables):  # a jammed winch cannot follow its set-point
+            winch = self.sim.winch_of(cable)
+            if winch is not None and winch.fault == WINCH_JAM:
+                l0[i] = winch.unstretched
+        eq = solve_equilibrium(CableSet(a, b, l0, robot.axial_stiffness), self.sim.load(),
+                               self.sim.equilibrium.position, self.sim.equilibrium.rotation, self.sim.bounds())
+        if not eq.held:
+            return f"the state after it is not held: {eq.message if eq.status == 'lost' else eq.status}" + (
+                f" (min eigenvalue {eq.eigenvalues[0]:.4g})" if eq.status != "lost" else "")
+        bad = self._limit_violation(cables, eq.tensions, None)
+        if bad:
+            return f"the state after it violates a tension limit: {bad}"
+        dp, dq = self._pose_errors(step.pose, eq)
+        if dp > self.settings.max_pose_error or dq > self.settings.max_orientation_error:
+            return (f"the platform would settle {dp * 1000:.2f} mm / {math.degrees(dq):.3f} deg from the planned "
+                    f"pose (max_pose_error {self.settings.max_pose_error * 1000:g} mm)")
+        return None
+
+    def _limit_violation(self, cables, tensions, ramping) -> str | None:
+        robot = self.sim.robot
+        tol = self.settings.tension_tolerance * robot.force_max
+        for cable, f in zip(cables, tensions):
+            low = 0.0 if tuple(cable) == ramping else robot.force_min
+            if f < low - tol or f > robot.force_max + tol:
+                limit = f"f_max = {robot.force_max:g} N" if f > robot.force_max else f"f_min = {low:g} N"
+                return f"cable {cable[0]}:{cable[1]} at {f:.2f} N beyond {limit}"
+        return None
+
+    # -- set-points -----------------------------------------------------------------------------
+    def _segment(self, step: PlanStep) -> _Segment:
+        cables = cfg.canonical(step.configuration)
+        planned = dict(zip(map(tuple, step.configuration), step.tensions))
+        if step.action == MOVE:
+            return self._move_segment(step, cables)
+        n = max(1, math.ceil(self.settings.ramp_time / self.dt - 1e-9))
+        s = np.arange(1, n + 1) / n
+        both = cfg.canonical(set(cables) | set(self.sim.configuration()))
+        before = np.array([self._planned.get(c, 0.0) for c in both])
+        after = np.array([planned.get(c, 0.0) for c in both])
+        pos = np.tile(np.asarray(step.pose.position, dtype=float), (n, 1))
+        rot = np.tile(quaternion_to_matrix(step.pose.orientation), (n, 1, 1))
+        return _Segment(both, pos, rot, (1 - s)[:, None] * before + s[:, None] * after, tuple(step.cable))
+
+    def _move_segment(self, step: PlanStep, cables) -> _Segment:
+        start = self.steps[self.index - 1].pose  # the planned path starts at the previous step's pose
+        dist = float(np.linalg.norm(np.asarray(step.pose.position) - start.position))
+        angle = orientation_error(quaternion_to_matrix(step.pose.orientation), quaternion_to_matrix(start.orientation))
+        duration = max(dist / self.settings.move_speed, angle / self.settings.move_angular_speed)
+        n = max(1, math.ceil(duration / self.dt - 1e-9))
+        positions, quats = straight_path(start, step.pose, n)
+        batch = evaluate_poses(self.sim.robot, cables, positions, quats)
+        return _Segment(cables, positions, Rotation.from_quat(quats).as_matrix(), batch.tensions, None,
+                        bool(batch.minimal_stable.all()))
+
+    # -- the control loop -----------------------------------------------------------------------
+    def tick(self) -> None:
+        """Advance one control period: start the next step or apply the next set-point."""
+        if self.state != EXECUTING:
+            return
+        if self.index == 0:  # the first tick reports the checked start state
+            self._finish(self.steps[0])
+            return
+        step = self.steps[self.index]
+        if self.segment is None and not self._begin(step):
+            return
+        seg = self.segment
+        j = self.tick_in_step
+        a, b = cfg.anchor_arrays(self.sim.robot, seg.cables)
+        lengths = np.linalg.norm(a - seg.positions[j] - b @ seg.rotations[j].T, axis=1)
+        l0 = unstretched_for(lengths, seg.tensions[j], self.sim.robot.axial_stiffness)
+        eq = self.sim.command({self.sim.winch_of(c).winch_id: x for c, x in zip(seg.cables, l0)})
+        self.tick_in_step += 1
+        if not eq.held:
+            self._stop(FAULT, f"step {self.index} ({_describe(step)}): {eq.status} platform: {eq.message}")
+            return
+        bad = self._limit_violation(self.sim.configuration(), self.sim.tensions(self.sim.configuration()),
+                                    seg.ramping)
+        dp = float(np.linalg.norm(eq.position - seg.positions[j]))
+        dq = orientation_error(seg.rotations[j], eq.rotation)
+        if bad or dp > self.settings.max_pose_error or dq > self.settings.max_orientation_error:
+            why = bad or f"platform {dp * 1000:.2f} mm / {math.degrees(dq):.3f} deg from the planned pose"
+            self._stop(HOLDING, f"holding in step {self.index} ({_describe(step)}): {why}")
+            return
+        if self.tick_in_step == len(seg):
+            self._finish(step)
+
+    def _begin(self, step: PlanStep) -> bool:
+        why = self._structure(step)
+        segment = None
+        if why is None:
+            segment = self._segment(step)
+            if not segment.feasible:
+                why = "the library's criterion fails along its path"
+            else:
+                why = self._physics(step, segment)
+        if why:
+            self._stop(REFUSED, f"step {self.index} ({_describe(step)}) refused, holding the current state: {why}")
+            return False
+        if step.action == ATTACH:
+            self.sim.connect(step.cable)
+        self.segment, self.tick_in_step = segment, 0
+        return True
+
+    def _finish(self, step: PlanStep) -> None:
+        if step.action == DETACH:
+            self.sim.release(step.cable)
+        self._record(self.index, step)
+        self.segment = None
+        self.index += 1
+        if self.index == len(self.steps):
+            self._stop(DONE, f"plan executed: {len(self.steps) - 1} steps after START, configuration "
+                             f"{cfg.format_cables(self.sim.configuration())}")
+        elif self.cancel_requested:
+            self._stop(IDLE, f"cancelled after step {self.index - 1} of {len(self.steps) - 1}")
+
+    def _record(self, index: int, step: PlanStep) -> None:
+        self._planned = dict(zip(map(tuple, step.configuration), step.tensions))
+        cables = tuple(map(tuple, step.configuration))
+        dp, dq = self._pose_errors(step.pose)
+        self.reports.append(StepReport(index, step.action, cables, tuple(self.sim.tensions(cables)),
+                                       tuple(step.tensions), dp, dq))
+        self.completed = index + 1
+
+    def _stop(self, state: str, message: str) -> None:
+        self.state, self.message = state, message
+
+    def cancel(self) -> None:
+        """Stop at the end of the current step (a checked state)."""
+        self.cancel_requested = True
+        if self.state == EXECUTING and self.segment is None:
+            self._stop(IDLE, f"cancelled before step {self.index} of {len(self.steps) - 1}")
+
+    def fault(self, message: str) -> None:
+        if self.state == EXECUTING:
+            self._stop(FAULT, message)
+
+    # -- reporting ------------------------------------------------------------------------------
+    def status(self) -> Status:
+        step = self.steps[min(self.index, len(self.steps) - 1)] if self.steps else None
+        seg = self.segment
+        have = self.sim.configuration()
+        planned = self._planned
+        dp = dq = 0.0
+        if seg is not None and self.tick_in_step > 0:
+            j = self.tick_in_step - 1
+            planned = dict(zip(seg.cables, seg.tensions[j]))
+            dp = float(np.linalg.norm(self.sim.equilibrium.position - seg.positions[j]))
+            dq = orientation_error(seg.rotations[j], self.sim.equilibrium.rotation)
+        elif step is not None:
+            dp, dq = self._pose_errors(self.steps[max(self.completed - 1, 0)].pose)
+        return Status(
+            state=self.state,
+            step_index=min(self.index, len(self.steps) - 1) if self.steps else -1,
+            step_count=len(self.steps),
+            steps_completed=self.completed,
+            action=step.action if step else START,
+            progress=0.0 if seg is None else self.tick_in_step / len(seg),
+            message=self.message,
+            configuration=have,
+            tensions=tuple(self.sim.tensions(have)),
+            planned_tensions=tuple(planned.get(c, 0.0) for c in have),
+            position_error=dp,
+            orientation_error=dq,
+        )
+
+
+def _describe(step: PlanStep) -> str:
+    if step.cable is None:
+        return f"{step.action} to {_fmt_pose(step.pose)}"
+    return f"{step.action} {step.cable[0]}:{step.cable[1]}"
+
+
+def _fmt_pose(pose: Pose) -> str:
+    p, q = pose.position, pose.orientation
+    return f"({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m, q = ({q[0]:.4f}, {q[1]:.4f}, {q[2]:.4f}, {q[3]:.4f})"
+
+
+@dataclass
+class Cell:
+    """The simulated cell as a node serves it: the winches and at most one execution at a time."""
+
+    sim: WinchSimulation
+    settings: ExecutionSettings
+    dt: float  # control period [s]
+    execution: PlanExecution | None = None
+    idle_message: str = "idle: no plan received yet"
+    fault_state: str | None = None
+    _serial: int = field(default=0)
+
+    @property
+    def busy(self) -> bool:
+        return self.execution is not None and self.execution.state == EXECUTING
+
+    def execute(self, steps: Sequence[PlanStep]) -> PlanExecution:
+        """Start executing ``steps``; raises InputError while another plan executes."""
+        if self.busy:
+            ex = self.execution
+            raise InputError("plan", f"another plan is executing (step {ex.index} of {len(ex.steps) - 1}); "
+                                     "cancel it or wait until it ends")
+        self.execution = PlanExecution(self.sim, steps, self.settings, self.dt)
+        self.fault_state = None
+        self._serial += 1
+        return self.execution
+
+    def tick(self) -> None:
+        if self.execution is not None:
+            self.execution.tick()
+        if not self.busy and self.sim.equilibrium.held:
+            self.sim.settle()  # every tick re-solves; a lost platform stays lost until commanded
+
+    def inject(self, winch_id: int, fault: str) -> str:
+        """Inject a fault; returns what the physics made of it."""
+        winch = next((w for w in self.sim.winches if w.winch_id == winch_id), None)
+        cable = None if winch is None else winch.connection
+        eq = self.sim.inject(winch_id, fault)
+        what = f"{fault} on winch {winch_id}" + (f" ({cable[0]}:{cable[1]})" if cable else "")
+        if eq.held:
+            p = eq.position
+            msg = f"{what}: platform settled at ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m, {eq.status}"
+        else:
+            msg = f"{what}: {eq.status} platform: {eq.message}"
+        if self.busy:
+            self.execution.fault(f"execution stopped: {msg}")
+        self.fault_state = msg
+        return msg
+
+    def status(self) -> Status:
+        if self.fault_state and not self.busy:
+            base = self._idle_status()
+            return Status(**{**base.__dict__, "state": FAULT, "message": self.fault_state})
+        if self.execution is None:
+            return self._idle_status()
+        return self.execution.status()
+
+    def _idle_status(self) -> Status:
+        have = self.sim.configuration()
+        return Status(IDLE, -1, 0, 0, START, 0.0, self.idle_message, have, tuple(self.sim.tensions(have)), (),
+                      0.0, 0.0)

@@ -1,0 +1,126 @@
+"""Library values <-> cdpr_reconfig_interfaces messages. Every float field is assigned a Python
+float (the rclpy wheels serialise an int in a float64 field as garbage)."""
+
+from __future__ import annotations
+
+import math
+
+from cdpr_reconfig_interfaces.msg import (CableConnection, ExecutionStatus, ReconfigurationPlan, ReconfigurationStep,
+                                         WinchState)
+from geometry_msgs.msg import Point, Pose as PoseMsg, Quaternion
+
+from .. import configuration as cfg
+from ..criterion import CLASSES
+from ..errors import InputError
+from ..execution import ACTIONS, STATES, Status
+from ..kinematics import Pose, unit_quaternion
+from ..planner import Plan, PlanStep
+from ..winch_sim import FAULTS, WinchReading
+
+
+def cable_msg(cable: cfg.Cable | None) -> CableConnection:
+    if cable is None:
+        return CableConnection()
+    return CableConnection(frame_anchor=int(cable[0]), platform_anchor=int(cable[1]))
+
+
+def cables_msg(cables) -> list[CableConnection]:
+    return [cable_msg(c) for c in cables]
+
+
+def cables_of(msgs) -> cfg.Configuration:
+    return tuple((int(c.frame_anchor), int(c.platform_anchor)) for c in msgs)
+
+
+def pose_msg(pose: Pose) -> PoseMsg:
+    x, y, z = (float(v) for v in pose.position)
+    qx, qy, qz, qw = (float(v) for v in pose.orientation)
+    return PoseMsg(position=Point(x=x, y=y, z=z), orientation=Quaternion(x=qx, y=qy, z=qz, w=qw))
+
+
+def pose_of(msg: PoseMsg, field: str = "pose") -> Pose:
+    """A validated library pose (finite position, unit quaternion) from a geometry_msgs/Pose."""
+    p, q = msg.position, msg.orientation
+    position = (p.x, p.y, p.z)
+    if not all(math.isfinite(v) for v in position):
+        raise InputError(f"{field}.position", f"must be finite, got {list(position)}")
+    return Pose(tuple(float(v) for v in position), unit_quaternion((q.x, q.y, q.z, q.w), f"{field}.orientation"))
+
+
+def step_msg(step: PlanStep) -> ReconfigurationStep:
+    return ReconfigurationStep(
+        action=ACTIONS.index(step.action),
+        cable=cable_msg(step.cable),
+        pose=pose_msg(step.pose),
+        configuration=cables_msg(step.configuration),
+        tensions=[float(f) for f in step.tensions],
+        classification=CLASSES.index(step.classification),
+        min_eigenvalue=float(step.min_eigenvalue),
+        path_checked=step.action == "move",
+    )
+
+
+def step_of(msg: ReconfigurationStep, index: int) -> PlanStep:
+    """A library plan step from a message; raises InputError naming ``steps[index]``."""
+    field = f"steps[{index}]"
+    if msg.action >= len(ACTIONS):
+        raise InputError(f"{field}.action", f"unknown action {msg.action}")
+    if msg.classification >= len(CLASSES):
+        raise InputError(f"{field}.classification", f"unknown classification {msg.classification}")
+    action = ACTIONS[msg.action]
+    cable = (int(msg.cable.frame_anchor), int(msg.cable.platform_anchor))
+    if action in ("attach", "detach") and 0 in cable:
+        raise InputError(f"{field}.cable", f"an {action} step needs a cable, got {cable[0]}:{cable[1]}")
+    tensions = tuple(float(f) for f in msg.tensions)
+    if not all(math.isfinite(f) for f in tensions):
+        raise InputError(f"{field}.tensions", "must be finite")
+    return PlanStep(action, cable if action in ("attach", "detach") else None, pose_of(msg.pose, f"{field}.pose"),
+                    cables_of(msg.configuration), tensions, CLASSES[msg.classification],
+                    float(msg.min_eigenvalue), float("nan"))
+
+
+def steps_of(plan_msg) -> list[PlanStep]:
+    return [step_of(s, i) for i, s in enumerate(plan_msg.steps)]
+
+
+def plan_msg(plan: Plan, robot_name: str, frame_id: str, stamp=None) -> ReconfigurationPlan:
+    """A library plan as a message (steps[0] is START; empty steps when the plan failed)."""
+    msg = ReconfigurationPlan(
+        success=bool(plan.success), message=plan.message, robot_name=robot_name, max_cables=int(plan.max_cables),
+        initial_configuration=cables_msg(plan.initial), initial_pose=pose_msg(plan.initial_pose),
+        final_configuration=cables_msg(plan.final), final_pose=pose_msg(plan.final_pose),
+        steps=[step_msg(s) for s in plan.steps], planning_time=float(plan.planning_time_s))
+    msg.header.frame_id = frame_id
+    if stamp is not None:
+        msg.header.stamp = stamp
+    return msg
+
+
+def winch_msg(reading: WinchReading) -> WinchState:
+    return WinchState(
+        winch_id=int(reading.winch_id),
+        attached=reading.connection is not None,
+        connection=cable_msg(reading.connection),
+        cable_length=float(reading.length),
+        cable_velocity=float(reading.velocity),
+        tension=float(reading.tension),
+        unstretched_length=float(reading.unstretched),
+        fault=FAULTS.index(reading.fault),
+    )
+
+
+def status_msg(status: Status) -> ExecutionStatus:
+    return ExecutionStatus(
+        state=STATES.index(status.state),
+        step_index=int(status.step_index),
+        step_count=int(status.step_count),
+        steps_completed=int(status.steps_completed),
+        step_action=ACTIONS.index(status.action),
+        step_progress=float(status.progress),
+        message=status.message,
+        configuration=cables_msg(status.configuration),
+        tensions=[float(f) for f in status.tensions],
+        planned_tensions=[float(f) for f in status.planned_tensions],
+        position_error=float(status.position_error),
+        orientation_error=float(status.orientation_error),
+    )

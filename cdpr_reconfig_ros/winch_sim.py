@@ -1,0 +1,193 @@
+"""Winches and platform of a cable cell, simulated: the state that :mod:`.execution` drives.
+
+m_max winches, each free or attached to a connection (frame anchor : platform anchor) with an
+unstretched length l0 [m]. The platform pose is always the static equilibrium of
+:mod:`.plant` for the attached cables, re-solved (warm-started) after every change; pose and
+tensions come out of that physics only. Faults: a broken cable leaves its connection and
+carries nothing; a jammed winch keeps its l0 whatever it is commanded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from . import configuration as cfg
+from .criterion import check
+from .errors import InputError
+from .kinematics import Pose, quaternion_to_matrix
+from .plant import CableSet, Equilibrium, Load, solve_equilibrium, unstretched_for
+from .robot import RobotModel
+
+NO_FAULT, CABLE_BREAK, WINCH_JAM = "none", "cable-break", "winch-jam"
+FAULTS = (NO_FAULT, CABLE_BREAK, WINCH_JAM)  # index = WinchState.FAULT_* code
+LOST_MARGIN = 1.0  # m: the platform is lost when its equilibrium leaves frame.bounds by more
+
+
+@dataclass
+class Winch:
+    """One winch: its cable's connection (None: free) and unstretched length l0 [m]."""
+
+    winch_id: int
+    connection: cfg.Cable | None = None
+    unstretched: float = 0.0
+    fault: str = NO_FAULT
+
+
+@dataclass(frozen=True)
+class WinchReading:
+    """What a winch reports: free length l [m], its rate [m/s], tension [N]."""
+
+    winch_id: int
+    connection: cfg.Cable | None
+    length: float
+    velocity: float
+    tension: float
+    unstretched: float
+    fault: str
+
+
+@dataclass
+class WinchSimulation:
+    """The simulated cell: winches plus the platform's equilibrium (see module doc)."""
+
+    robot: RobotModel
+    winches: list[Winch]
+    equilibrium: Equilibrium
+    _previous_lengths: dict = field(default_factory=dict)
+
+    @classmethod
+    def start(cls, robot: RobotModel, n_winches: int, cables, pose: Pose) -> "WinchSimulation":
+        """Winches 1..m hold ``cables`` at ``pose`` with l0 set so that the tensions are the
+        library's force distribution there; raises InputError if that state is not minimal-stable
+        or does not fit the winches."""
+        cables = cfg.validate(robot, cables, "initial_configuration")
+        if len(cables) > n_winches:
+            raise InputError("initial_configuration", f"{len(cables)} cables but only {n_winches} winches")
+        position = np.asarray(pose.position, dtype=float)
+        if not np.all(np.isfinite(position)) or np.any(position < robot.bounds_min) or np.any(position > robot.bounds_max):
+            raise InputError("initial_position", f"{list(pose.position)} m is not inside frame.bounds "
+                                                 f"{robot.bounds_min.tolist()}..{robot.bounds_max.tolist()} m")
+        state = check(robot, cables, pose.position, pose.orientation)
+        if not state.minimal_stable:
+            raise InputError("initial_configuration",
+                             f"{cfg.format_cables(cables)} is not minimal-stable at {list(pose.position)}: {state.reason}")
+        winches = [Winch(i + 1) for i in range(n_winches)]
+        rot = quaternion_to_matrix(pose.orientation)
+        a, b = cfg.anchor_arrays(robot, cables)
+        lengths = np.linalg.norm(a - np.asarray(pose.position) - b @ rot.T, axis=1)
+        l0 = unstretched_for(lengths, state.tensions, robot.axial_stiffness)
+        for winch, cable, length in zip(winches, cables, l0):
+            winch.connection, winch.unstretched = cable, float(length)
+        sim = cls(robot, winches, equilibrium=None)  # type: ignore[arg-type]
+        sim.equilibrium = sim.solve(np.asarray(pose.position, dtype=float), rot)
+        sim._previous_lengths = sim._lengths()
+        return sim
+
+    # -- state ------------------------------------------------------------------------------
+    def attached(self) -> list[Winch]:
+        return [w for w in self.winches if w.connection is not None]
+
+    def configuration(self) -> cfg.Configuration:
+        """The attached set, canonical order."""
+        return cfg.canonical(w.connection for w in self.attached())
+
+    def winch_of(self, cable: cfg.Cable) -> Winch | None:
+        return next((w for w in self.winches if w.connection == tuple(cable)), None)
+
+    def tension(self, cable: cfg.Cable) -> float:
+        i = [w.connection for w in self.attached()].index(tuple(cable))
+        return float(self.equilibrium.tensions[i])
+
+    def tensions(self, cables) -> np.ndarray:
+        """Measured tensions [N] of ``cables`` (order given)."""
+        return np.array([self.tension(c) for c in cables])
+
+    def cable_set(self, unstretched: dict | None = None) -> CableSet:
+        """The attached cables, with l0 overridden per winch id by ``unstretched``."""
+        att = self.attached()
+        a, b = cfg.anchor_arrays(self.robot, [w.connection for w in att]) if att else (np.zeros((0, 3)),) * 2
+        l0 = [(unstretched or {}).get(w.winch_id, w.unstretched) for w in att]
+        return CableSet(a, b, np.array(l0, dtype=float), self.robot.axial_stiffness)
+
+    def load(self) -> Load:
+        return Load(self.robot.gravity_wrench(), self.robot.center_of_mass)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.robot.bounds_min - LOST_MARGIN, self.robot.bounds_max + LOST_MARGIN
+
+    def solve(self, position=None, rotation=None, unstretched: dict | None = None) -> Equilibrium:
+        """Equilibrium of the attached cables (warm start: the current pose), not committed."""
+        position = self.equilibrium.position if position is None else position
+        rotation = self.equilibrium.rotation if rotation is None else rotation
+        return solve_equilibrium(self.cable_set(unstretched), self.load(), position, rotation, self.bounds())
+
+    # -- commands (each re-solves the equilibrium) ---------------------------------------------
+    def command(self, unstretched: dict[int, float]) -> Equilibrium:
+        """Pay cables in/out to the given l0 [m] per winch id (jammed winches do not move)."""
+        for winch in self.attached():
+            if winch.winch_id in unstretched and winch.fault != WINCH_JAM:
+                winch.unstretched = float(unstretched[winch.winch_id])
+        return self.settle()
+
+    def connect(self, cable: cfg.Cable) -> Winch:
+        """Attach ``cable`` to the lowest free healthy winch at zero tension (l0 = l)."""
+        winch = next((w for w in self.winches if w.connection is None and w.fault == NO_FAULT), None)
+        if winch is None:
+            raise InputError("cable", f"no free winch for {cable[0]}:{cable[1]}")
+        a, b = cfg.anchor_arrays(self.robot, [tuple(cable)])
+        eq = self.equilibrium
+        winch.connection = tuple(cable)
+        winch.unstretched = float(np.linalg.norm(a[0] - eq.position - eq.rotation @ b[0]))
+        self.settle()
+        return winch
+
+    def release(self, cable: cfg.Cable) -> Equilibrium:
+        winch = self.winch_of(cable)
+        winch.connection, winch.unstretched = None, 0.0
+        return self.settle()
+
+    def inject(self, winch_id: int, fault: str) -> Equilibrium:
+        """Break the cable of, or jam, winch ``winch_id``; the physics decides what follows."""
+        winch = next((w for w in self.winches if w.winch_id == winch_id), None)
+        if winch is None:
+            raise InputError("winch_id", f"no winch {winch_id} (winches 1..{len(self.winches)})")
+        if fault not in (CABLE_BREAK, WINCH_JAM):
+            raise InputError("fault", f"unknown fault {fault!r}")
+        if fault == CABLE_BREAK and winch.connection is None:
+            raise InputError("winch_id", f"winch {winch_id} has no attached cable to break")
+        winch.fault = fault
+        if fault == CABLE_BREAK:
+            winch.connection, winch.unstretched = None, 0.0
+        return self.settle()
+
+    def settle(self) -> Equilibrium:
+        """Re-solve and commit the equilibrium (a lost platform keeps its last pose)."""
+        eq = self.solve()
+        self.equilibrium = eq
+        return eq
+
+    # -- readings -----------------------------------------------------------------------------
+    def _lengths(self) -> dict[int, float]:
+        return {w.winch_id: float(l) for w, l in zip(self.attached(), self.equilibrium.lengths)}
+
+    def readings(self, dt: float) -> list[WinchReading]:
+        """Every winch's reading; velocities are differences over the last ``dt`` [s]."""
+        lengths = self._lengths()
+        tensions = {w.winch_id: float(f) for w, f in zip(self.attached(), self.equilibrium.tensions)}
+        out = []
+        for w in self.winches:
+            length = lengths.get(w.winch_id, 0.0)
+            before = self._previous_lengths.get(w.winch_id, length)
+            velocity = (length - before) / dt if dt > 0 and w.winch_id in lengths else 0.0
+            out.append(WinchReading(w.winch_id, w.connection, length, velocity, tensions.get(w.winch_id, 0.0),
+                                    w.unstretched, w.fault))
+        self._previous_lengths = lengths
+        return out
+
+    @property
+    def pose(self) -> Pose:
+        """The simulated platform pose (the truth)."""
+        return Pose.of(self.equilibrium.position, Rotation.from_matrix(self.equilibrium.rotation).as_quat())
