@@ -62,6 +62,15 @@ def skew(v: np.ndarray) -> np.ndarray:
     return out
 
 
+def rotation_vector_matrix(theta: np.ndarray) -> np.ndarray:
+    """exp([theta]x) (3, 3) for a rotation vector theta [rad] (Rodrigues' formula)."""
+    angle = float(np.linalg.norm(theta))
+    k = skew(np.asarray(theta, dtype=float))
+    if angle < 1e-12:
+        return np.eye(3) + k
+    return np.eye(3) + np.sin(angle) / angle * k + (1.0 - np.cos(angle)) / angle**2 * (k @ k)
+
+
 @dataclass(frozen=True)
 class CableGeometry:
     """Batched cable geometry at N poses: lengths (N, m) [m], unit vectors and moment arms (N, m, 3)."""

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kinematics import skew
+from .kinematics import rotation_vector_matrix, skew
 
 STABLE, LABILE, UNSTABLE, LOST = "stable", "labile", "unstable", "lost"
 GRADIENT_TOLERANCE = 1e-9  # |grad U| relative to the load scale sum|f| + |F| [N]
@@ -83,15 +83,6 @@ class Equilibrium:
     def held(self) -> bool:
         """True when the platform rests in a (minimal-)stable equilibrium."""
         return self.status in (STABLE, LABILE)
-
-
-def rotation_vector_matrix(theta: np.ndarray) -> np.ndarray:
-    """exp([theta]x) (3, 3) for a rotation vector theta [rad] (Rodrigues' formula)."""
-    angle = float(np.linalg.norm(theta))
-    k = skew(np.asarray(theta, dtype=float))
-    if angle < 1e-12:
-        return np.eye(3) + k
-    return np.eye(3) + np.sin(angle) / angle * k + (1.0 - np.cos(angle)) / angle**2 * (k @ k)
 
 
 def cable_forces(cables: CableSet, position: np.ndarray, rotation: np.ndarray) -> CableForces:

@@ -8,9 +8,9 @@ from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.criterion import check
-from cdpr_reconfig_ros.kinematics import cable_geometry
+from cdpr_reconfig_ros.kinematics import cable_geometry, rotation_vector_matrix
 from cdpr_reconfig_ros.plant import (LABILE, LOST, STABLE, UNSTABLE, CableSet, Load, gradient_hessian, potential,
-                                     rotation_vector_matrix, solve_equilibrium, unstretched_for)
+                                     solve_equilibrium, unstretched_for)
 from cdpr_reconfig_ros.stiffness import stiffness_matrix
 
 ROTATED = (0.0, np.sin(np.radians(5)), 0.0, np.cos(np.radians(5)))  # 10 deg pitch
