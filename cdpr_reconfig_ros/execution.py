@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+import dataclasses
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
@@ -33,7 +34,7 @@ from .errors import InputError
 from .kinematics import Pose, quaternion_to_matrix
 from .planner import ATTACH, DETACH, MOVE, START, PlanStep
 from .plant import CableSet, solve_equilibrium, unstretched_for
-from .winch_sim import NO_FAULT, WINCH_JAM, WinchSimulation
+from .winch_sim import CABLE_BREAK, NO_FAULT, WINCH_JAM, WinchSimulation
 
 IDLE, EXECUTING, HOLDING, REFUSED, DONE, FAULT = "idle", "executing", "holding", "refused", "done", "fault"
 STATES = (IDLE, EXECUTING, HOLDING, REFUSED, DONE, FAULT)  # index = ExecutionStatus.STATE_*
@@ -126,7 +127,6 @@ class PlanExecution:
         why = self._start_mismatch()
         if why:
             self.state, self.message = REFUSED, why
-            return
 
     # -- checks ---------------------------------------------------------------------------------
     def _start_mismatch(self) -> str | None:
@@ -364,8 +364,7 @@ class Cell:
     dt: float  # control period [s]
     execution: PlanExecution | None = None
     idle_message: str = "idle: no plan received yet"
-    fault_state: str | None = None
-    _serial: int = field(default=0)
+    fault_state: str | None = None  # the last injected fault, reported while no plan executes
 
     @property
     def busy(self) -> bool:
@@ -379,7 +378,6 @@ class Cell:
                                      "cancel it or wait until it ends")
         self.execution = PlanExecution(self.sim, steps, self.settings, self.dt)
         self.fault_state = None
-        self._serial += 1
         return self.execution
 
     def tick(self) -> None:
@@ -399,15 +397,14 @@ class Cell:
             msg = f"{what}: platform settled at ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m, {eq.status}"
         else:
             msg = f"{what}: {eq.status} platform: {eq.message}"
-        if self.busy:
+        if self.busy and fault == CABLE_BREAK:  # the tension drop is detected: the cell stops
             self.execution.fault(f"execution stopped: {msg}")
-        self.fault_state = msg
+        self.fault_state = msg  # a jam goes unnoticed until its consequences trip a limit
         return msg
 
     def status(self) -> Status:
         if self.fault_state and not self.busy:
-            base = self._idle_status()
-            return Status(**{**base.__dict__, "state": FAULT, "message": self.fault_state})
+            return dataclasses.replace(self._idle_status(), state=FAULT, message=self.fault_state)
         if self.execution is None:
             return self._idle_status()
         return self.execution.status()

@@ -9,7 +9,7 @@ from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROOT, reference_robot
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros.criterion import check
-from cdpr_reconfig_ros.execution import DONE, EXECUTING, FAULT, IDLE, REFUSED, Cell, ExecutionSettings
+from cdpr_reconfig_ros.execution import DONE, FAULT, HOLDING, IDLE, REFUSED, Cell, ExecutionSettings
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import DETACH, START, PlanStep, plan
 from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
@@ -167,15 +167,29 @@ def test_breaking_the_upper_cables_loses_the_platform(robot):
     assert "platform lost" in message and cell.status().state == FAULT
 
 
-def test_a_jammed_winch_cannot_follow_and_the_step_is_refused_or_held(robot, experiment_1):
+def test_a_jam_before_the_move_makes_the_move_refused(robot, experiment_1):
     cell = new_cell(robot)
-    changing = [c for c in C_INIT if c not in C_FIN]
-    cell.inject(cell.sim.winch_of(changing[0]).winch_id, WINCH_JAM)
-    cell.execute(experiment_1.steps)
+    cell.inject(cell.sim.winch_of((9, 5)).winch_id, WINCH_JAM)
+    ex = cell.execute(experiment_1.steps)
     run(cell)
-    status = cell.status()
-    assert status.state in (REFUSED, "holding", FAULT) and status.state != DONE
-    assert cell.sim.equilibrium.held or status.state == FAULT
+    move = next(i for i, s in enumerate(experiment_1.steps) if s.action == "move")
+    assert ex.state == REFUSED and f"step {move} (move" in ex.message and "tension limit" in ex.message
+    assert ex.completed == move and cell.sim.equilibrium.held
+
+
+def test_a_jam_during_the_move_trips_a_limit_and_the_cell_holds(robot, experiment_1):
+    cell = new_cell(robot)
+    ex = cell.execute(experiment_1.steps)
+    move = next(i for i, s in enumerate(experiment_1.steps) if s.action == "move")
+    while ex.index < move or ex.tick_in_step < 10:
+        cell.tick()
+    cell.inject(cell.sim.winch_of((9, 5)).winch_id, WINCH_JAM)  # unnoticed by itself
+    assert cell.busy
+    run(cell)
+    assert ex.state == HOLDING and f"holding in step {move} (move" in ex.message, ex.message
+    assert "beyond f_max" in ex.message or "mm from the planned pose" in ex.message
+    jammed = next(r for r in cell.sim.readings(DT) if r.connection == (9, 5))
+    assert jammed.fault == WINCH_JAM
 
 
 def test_experiment_1_at_default_pace_is_under_30_s(robot, experiment_1):

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
 from cdpr_reconfig_interfaces.msg import (CableConnection, ExecutionStatus, ReconfigurationPlan, ReconfigurationStep,
                                          WinchState)
 from geometry_msgs.msg import Point, Pose as PoseMsg, Quaternion
@@ -12,7 +13,7 @@ from geometry_msgs.msg import Point, Pose as PoseMsg, Quaternion
 from .. import configuration as cfg
 from ..criterion import CLASSES
 from ..errors import InputError
-from ..execution import ACTIONS, STATES, Status
+from ..execution import ACTIONS, STATES, Status, StepReport
 from ..kinematics import Pose, unit_quaternion
 from ..planner import Plan, PlanStep
 from ..winch_sim import FAULTS, WinchReading
@@ -124,3 +125,22 @@ def status_msg(status: Status) -> ExecutionStatus:
         position_error=float(status.position_error),
         orientation_error=float(status.orientation_error),
     )
+
+
+def status_feedback(status: Status) -> ExecuteReconfiguration.Feedback:
+    """Progress feedback of the running step."""
+    return ExecuteReconfiguration.Feedback(
+        step_index=max(int(status.step_index), 0), step_count=int(status.step_count),
+        action=ACTIONS.index(status.action), step_complete=False, step_progress=float(status.progress),
+        configuration=cables_msg(status.configuration), tensions=[float(f) for f in status.tensions],
+        planned_tensions=[float(f) for f in status.planned_tensions],
+        position_error=float(status.position_error), orientation_error=float(status.orientation_error))
+
+
+def report_feedback(report: StepReport, step_count: int) -> ExecuteReconfiguration.Feedback:
+    """Feedback of a finished step, as measured at its end."""
+    return ExecuteReconfiguration.Feedback(
+        step_index=int(report.index), step_count=int(step_count), action=ACTIONS.index(report.action),
+        step_complete=True, step_progress=1.0, configuration=cables_msg(report.configuration),
+        tensions=[float(f) for f in report.tensions], planned_tensions=[float(f) for f in report.planned_tensions],
+        position_error=float(report.position_error), orientation_error=float(report.orientation_error))

@@ -202,12 +202,12 @@ class WinchSimNode(Node):
                     execution.cancel()
                 reports, status, state = list(execution.reports), execution.status(), execution.state
             for report in reports[sent:]:
-                goal_handle.publish_feedback(self._feedback(status, report))
+                goal_handle.publish_feedback(conv.report_feedback(report, status.step_count))
             sent = len(reports)
             if state != EXECUTING:
                 break
             if time.monotonic() - last_feedback >= FEEDBACK_PERIOD:
-                goal_handle.publish_feedback(self._feedback(status, None))
+                goal_handle.publish_feedback(conv.status_feedback(status))
                 last_feedback = time.monotonic()
             time.sleep(self.dt / 2)
         if state != DONE:
@@ -229,25 +229,6 @@ class WinchSimNode(Node):
             goal_handle.succeed()
         self.get_logger().info(f"action result: {'success' if result.success else 'failed'}: {message}")
         return result
-
-    @staticmethod
-    def _feedback(status, report) -> ExecuteReconfiguration.Feedback:
-        fb = ExecuteReconfiguration.Feedback(step_count=int(status.step_count))
-        if report is None:
-            fb.step_index, fb.action, fb.step_progress = max(status.step_index, 0), conv.ACTIONS.index(status.action), \
-                float(status.progress)
-            fb.configuration = conv.cables_msg(status.configuration)
-            fb.tensions = [float(f) for f in status.tensions]
-            fb.planned_tensions = [float(f) for f in status.planned_tensions]
-            fb.position_error, fb.orientation_error = float(status.position_error), float(status.orientation_error)
-            return fb
-        fb.step_index, fb.action, fb.step_complete, fb.step_progress = report.index, \
-            conv.ACTIONS.index(report.action), True, 1.0
-        fb.configuration = conv.cables_msg(report.configuration)
-        fb.tensions = [float(f) for f in report.tensions]
-        fb.planned_tensions = [float(f) for f in report.planned_tensions]
-        fb.position_error, fb.orientation_error = float(report.position_error), float(report.orientation_error)
-        return fb
 
     # -- faults -----------------------------------------------------------------------------------
     def _on_fault(self, request, response):
