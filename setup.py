@@ -13,6 +13,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", sorted(glob("config/*.yaml"))),
+        ("share/" + package_name + "/launch", sorted(glob("launch/*.launch.py"))),
     ],
     python_requires=">=3.10",
     # Runtime deps; the ROS 2 ones (rclpy, cdpr_reconfig_interfaces, geometry_msgs, std_msgs)
@@ -28,6 +29,8 @@ setup(
         "console_scripts": [
             "cdpr-reconfig = cdpr_reconfig_ros.cli:main",
             "winch_sim_node = cdpr_reconfig_ros.nodes.winch_sim_node:main",
+            "planner_node = cdpr_reconfig_ros.nodes.planner_node:main",
+            "cell_controller = cdpr_reconfig_ros.nodes.cell_controller:main",
         ],
     },
 )

@@ -191,6 +191,7 @@ if [ ! -e "$VENV/.stamp-pkg-$PKG_HASH" ] || [ ! -x "$VENV/bin/cdpr-reconfig" ]; 
   ln -sfn "$ROOT/resource/cdpr_reconfig_ros" "$VENV/share/ament_index/resource_index/packages/cdpr_reconfig_ros"
   ln -sfn "$ROOT/package.xml" "$VENV/share/cdpr_reconfig_ros/package.xml"
   ln -sfn "$ROOT/config" "$VENV/share/cdpr_reconfig_ros/config"
+  ln -sfn "$ROOT/launch" "$VENV/share/cdpr_reconfig_ros/launch"
   touch "$VENV/.stamp-pkg-$PKG_HASH"
 fi
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
@@ -73,3 +74,13 @@ def declare(node, specs: list[ParamSpec], on_change: Callable[[dict], None] | No
 
     node.add_on_set_parameters_callback(on_set)
     return values
+
+
+def default_robot_file() -> str:
+    """The installed ``config/copacabana.yaml`` (ament index), else the source tree's."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        return str(Path(get_package_share_directory("cdpr_reconfig_ros")) / "config" / "copacabana.yaml")
+    except (ImportError, LookupError, ValueError):
+        return str(Path(__file__).resolve().parents[2] / "config" / "copacabana.yaml")

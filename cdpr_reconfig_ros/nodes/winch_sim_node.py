@@ -13,12 +13,9 @@ import threading
 import time
 from pathlib import Path
 
-import rclpy
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
 from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
@@ -33,22 +30,12 @@ from ..robot import load_robot
 from ..scenario import load_scenario
 from ..winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
 from . import conversions as conv
-from .parameters import ParamSpec, declare
+from .parameters import ParamSpec, declare, default_robot_file
+from .qos import LATCHED, STATE, STATUS
+from .spin import run
 
-PLAN_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 STATUS_PERIOD = 0.5  # s between status publications when nothing changes
 FEEDBACK_PERIOD = 0.2  # s between progress feedbacks of the action
-
-
-def default_robot_file() -> str:
-    """The installed ``config/copacabana.yaml`` (ament index), else the source tree's."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return str(Path(get_package_share_directory("cdpr_reconfig_ros")) / "config" / "copacabana.yaml")
-    except (ImportError, LookupError, ValueError):
-        return str(Path(__file__).resolve().parents[2] / "config" / "copacabana.yaml")
 
 
 PARAMETERS = [
@@ -108,13 +95,13 @@ class WinchSimNode(Node):
         n = self.params["max_cables"] or robot.max_cables
         self.dt = 1.0 / self.params["rate"]
         self.cell = Cell(WinchSimulation.start(robot, n, cables, pose), self._settings(self.params), self.dt)
-        self.states_pub = self.create_publisher(WinchStates, "/cdpr/winch_states", STATE_QOS)
-        self.pose_pub = self.create_publisher(PoseStamped, "/cdpr/platform_pose", STATE_QOS)
-        self.status_pub = self.create_publisher(ExecutionStatus, "/cdpr/execution_status", PLAN_QOS)
+        self.states_pub = self.create_publisher(WinchStates, "/cdpr/winch_states", STATE)
+        self.pose_pub = self.create_publisher(PoseStamped, "/cdpr/platform_pose", STATE)
+        self.status_pub = self.create_publisher(ExecutionStatus, "/cdpr/execution_status", STATUS)
         self._last_status, self._last_status_time = None, 0.0
         self.create_timer(self.dt, self._tick, callback_group=MutuallyExclusiveCallbackGroup())
         services = ReentrantCallbackGroup()
-        self.create_subscription(ReconfigurationPlan, "/cdpr/reconfiguration_plan", self._on_plan, PLAN_QOS,
+        self.create_subscription(ReconfigurationPlan, "/cdpr/reconfiguration_plan", self._on_plan, LATCHED,
                                  callback_group=services)
         self.create_service(InjectFault, "/cdpr/sim/inject_fault", self._on_fault, callback_group=services)
         self.action = ActionServer(self, ExecuteReconfiguration, "/cdpr/execute_reconfiguration", self._execute,
@@ -248,23 +235,7 @@ class WinchSimNode(Node):
 
 def main(args=None) -> int:
     """Console script ``winch_sim_node``: exit 0 on SIGINT/SIGTERM, 2 on bad parameters or files."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = WinchSimNode()
-        executor = MultiThreadedExecutor(num_threads=4)
-        executor.add_node(node)
-        executor.spin()
-    except InputError as exc:
-        print(f"winch_sim_node: {exc}", file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run(WinchSimNode, "winch_sim_node", args, threads=4)
 
 
 if __name__ == "__main__":

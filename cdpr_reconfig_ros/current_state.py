@@ -1,0 +1,89 @@
+"""The robot's current state as a cell without a pose sensor knows it, and whether it is safe.
+
+From winch readings (attached connections, measured free lengths l_i [m], measured tensions
+f_i [N]) the configuration is the attached set and the pose is estimated by forward kinematics
+(:mod:`.forward_kinematics`, warm-started). The state is minimal-stable *as measured* when
+
+* the measured tensions balance the platform at the estimated pose: |A^T f + w| within
+  ``force_tolerance`` [N] for the force and ``force_tolerance`` x 1 m [N m] for the moment;
+* every tension lies in [f_min, f_max];
+* no eigenvalue of K = K_O + K_G (+ dead load), evaluated with the *measured* tensions, is
+  negative (zero within the criterion's eigenvalue tolerance).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import configuration as cfg
+from .criterion import zero_tolerance
+from .forward_kinematics import PoseEstimate, estimate_pose
+from .kinematics import cable_geometry, external_wrench
+from .robot import RobotModel
+from .stiffness import eigenvalues, stiffness_matrix
+
+FORCE_TOLERANCE = 2.0  # N (and N m per m of moment): default equilibrium residual allowed
+
+
+@dataclass(frozen=True)
+class MeasuredState:
+    """Attached cables (order of the readings), their measured lengths [m] and tensions [N]."""
+
+    cables: cfg.Configuration
+    lengths: np.ndarray
+    tensions: np.ndarray
+
+
+@dataclass(frozen=True)
+class StateAssessment:
+    """The estimated pose and the measured state's criterion; ``reason`` is None when minimal-stable."""
+
+    cables: cfg.Configuration
+    estimate: PoseEstimate
+    residual_force: float  # N
+    residual_moment: float  # N m
+    eigenvalues: np.ndarray  # (6,) with the measured tensions
+    reason: str | None
+
+    @property
+    def minimal_stable(self) -> bool:
+        return self.reason is None
+
+
+def assess(robot: RobotModel, state: MeasuredState, position: np.ndarray, rotation: np.ndarray,
+           force_tolerance: float = FORCE_TOLERANCE) -> StateAssessment:
+    """Estimate the pose (warm start ``position``, ``rotation``) and check the measured state."""
+    cables = tuple(state.cables)
+    if not cables:
+        empty = estimate_pose(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), position, rotation)
+        return StateAssessment(cables, empty, np.inf, np.inf, np.full(6, np.nan), "no cable is attached")
+    a, b = cfg.anchor_arrays(robot, cables)
+    est = estimate_pose(a, b, state.lengths, position, rotation)
+    geo = cable_geometry(a, b, est.position[None], est.rotation)
+    f = np.asarray(state.tensions, dtype=float)
+    wrench = geo.structure_matrix[0] @ f + external_wrench(robot.gravity_wrench(), est.rotation, robot.center_of_mass)[0]
+    k = stiffness_matrix(geo, f[None], robot.axial_stiffness, robot.gravity_wrench(),
+                         (est.rotation @ robot.center_of_mass)[None])
+    lam = eigenvalues(k)[0]
+    res_f, res_m = float(np.linalg.norm(wrench[:3])), float(np.linalg.norm(wrench[3:]))
+    reason = _reason(robot, cables, est, f, res_f, res_m, lam, force_tolerance)
+    return StateAssessment(cables, est, res_f, res_m, lam, reason)
+
+
+def _reason(robot, cables, est, f, res_f, res_m, lam, tol) -> str | None:
+    if not est.observable:
+        return (f"the pose is not determined by the {len(cables)} measured cable lengths "
+                f"(rank {est.rank} < 6), so the state cannot be checked")
+    if res_f > tol or res_m > tol:
+        return (f"the measured tensions do not balance the platform at the estimated pose: residual "
+                f"{res_f:.3g} N, {res_m:.3g} N m (tolerance {tol:g})")
+    for (a, b), t in zip(cables, f):
+        if t < robot.force_min or t > robot.force_max:
+            limit = f"< f_min = {robot.force_min:g} N" if t < robot.force_min else f"> f_max = {robot.force_max:g} N"
+            return f"cable {a}:{b} measures {max(t, 0.0):.3f} N {limit}"
+    tol_eig = zero_tolerance(lam[None], robot.criterion.eigenvalue_tolerance)[0]
+    if lam[0] < -tol_eig:
+        return f"unstable: stiffness eigenvalue {lam[0]:.6g} < 0 with the measured tensions"
+    return None

@@ -1,0 +1,88 @@
+"""Start ``planner_node`` and ``winch_sim_node`` as child processes with one ROS 2 parameter file
+(what ``ros2 launch cdpr_reconfig_ros reconfiguration.launch.py`` does where ``launch`` exists),
+report when both are ready, and stop both on Ctrl-C or SIGTERM."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+from ..errors import InputError
+
+NODES = ("planner_node", "winch_sim_node")
+READY = "ready"  # both nodes log "<name> ready: ..." once they serve
+
+
+def default_params_file() -> str:
+    """The installed ``config/nodes.yaml`` (ament index), else the source tree's."""
+    from .parameters import default_robot_file
+
+    return str(Path(default_robot_file()).with_name("nodes.yaml"))
+
+
+def executable(name: str) -> str:
+    """The console script next to this interpreter, else on PATH."""
+    here = Path(sys.executable).with_name(name)
+    found = str(here) if here.exists() else shutil.which(name)
+    if not found:
+        raise InputError("bringup", f"executable {name} not found (is cdpr_reconfig_ros installed?)")
+    return found
+
+
+class Bringup:
+    """The two node processes; output lines are prefixed with the node name and echoed."""
+
+    def __init__(self, params_file: str, echo=print):
+        if not Path(params_file).is_file():
+            raise InputError("--params", f"no such parameter file: {params_file}")
+        self.echo, self.ready = echo, {name: threading.Event() for name in NODES}
+        self.procs = {name: subprocess.Popen([executable(name), "--ros-args", "--params-file", params_file],
+                                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
+                                             stdin=subprocess.DEVNULL, start_new_session=True)
+                      for name in NODES}
+        self.readers = [threading.Thread(target=self._read, args=(n,), daemon=True) for n in NODES]
+        for t in self.readers:
+            t.start()
+
+    def _read(self, name: str) -> None:
+        for line in self.procs[name].stdout:
+            line = line.rstrip("\n")
+            if f"{name} {READY}" in line:
+                self.ready[name].set()
+            self.echo(f"[{name}] {line}")
+
+    def wait_ready(self, timeout: float) -> None:
+        deadline = time.monotonic() + timeout
+        for name, event in self.ready.items():
+            while not event.wait(0.1):
+                if self.procs[name].poll() is not None:
+                    raise InputError("bringup", f"{name} exited with code {self.procs[name].returncode} "
+                                                "before it was ready (see its output above)")
+                if time.monotonic() > deadline:
+                    raise InputError("bringup", f"{name} not ready within {timeout:g} s")
+
+    def failed(self) -> str | None:
+        """The node that exited, if any."""
+        return next((n for n, p in self.procs.items() if p.poll() is not None), None)
+
+    def stop(self, timeout: float = 10.0) -> dict[str, int]:
+        """SIGINT to both (a clean rclpy shutdown), SIGKILL after ``timeout``; their exit codes."""
+        for p in self.procs.values():
+            if p.poll() is None:
+                os.kill(p.pid, signal.SIGINT)
+        codes = {}
+        for name, p in self.procs.items():
+            try:
+                codes[name] = p.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                codes[name] = p.wait()
+        for t in self.readers:
+            t.join(timeout=2)
+        return codes

@@ -1,0 +1,33 @@
+"""The one ``main`` of every node: init, spin a multi-threaded executor, exit cleanly."""
+
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+
+from ..errors import InputError
+
+
+def run(make_node, name: str, args=None, threads: int = 4) -> int:
+    """Spin ``make_node()`` until SIGINT/SIGTERM (exit 0); bad parameters or files exit 2 with one line."""
+    rclpy.init(args=args)
+    node = executor = None
+    try:
+        node = make_node()
+        executor = MultiThreadedExecutor(num_threads=threads)
+        executor.add_node(node)
+        executor.spin()
+    except InputError as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if executor is not None:
+            executor.shutdown(timeout_sec=2.0)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

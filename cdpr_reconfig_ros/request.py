@@ -1,0 +1,120 @@
+"""A reconfiguration request against the current state: validated, checked, planned.
+
+The planner node's whole answer, without ROS: a request (goal configuration, optional goal pose,
+m_max, auto-pose) is checked in this order, and the first failure is the answer, named by an
+error code of ``PlanReconfiguration.srv``:
+
+1. ERROR_STATE_NOT_STABLE: the current state, as measured, is not minimal-stable (see
+   :mod:`.current_state`);
+2. ERROR_INVALID_REQUEST naming the field: empty goal, unknown anchor id, duplicate connection,
+   a frame anchor used twice (when ``planner.one_cable_per_frame_anchor``), a non-finite goal
+   position, a non-unit quaternion, a goal position outside ``frame.bounds``, max_cables smaller
+   than the current or the goal set or more than the winches there are;
+3. ERROR_GOAL_NOT_STABLE: the goal configuration is not minimal-stable at the goal pose;
+4. ERROR_NO_PLAN with the planner's blocking step; otherwise ERROR_NONE and the plan from the
+   current configuration at the estimated pose.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from . import configuration as cfg
+from .criterion import check
+from .current_state import StateAssessment
+from .errors import InputError
+from .kinematics import Pose, unit_quaternion
+from .planner import Plan, plan
+from .robot import RobotModel
+
+ERROR_NONE, ERROR_INVALID_REQUEST, ERROR_GOAL_NOT_STABLE, ERROR_NO_PLAN = (
+    "ERROR_NONE", "ERROR_INVALID_REQUEST", "ERROR_GOAL_NOT_STABLE", "ERROR_NO_PLAN")
+ERROR_STATE_NOT_STABLE = "ERROR_STATE_NOT_STABLE"
+
+
+@dataclass(frozen=True)
+class Request:
+    """What the service receives: goal cables, goal pose (None: the current pose), m_max (0: the
+    robot's), auto-pose."""
+
+    goal: cfg.Configuration
+    goal_position: tuple[float, float, float] | None
+    goal_orientation: tuple[float, float, float, float] | None
+    max_cables: int
+    auto_pose: bool
+
+
+@dataclass(frozen=True)
+class Answer:
+    """The service's answer: an error code name, a message, and the plan when one was made."""
+
+    code: str
+    message: str
+    plan: Plan | None = None
+
+    @property
+    def success(self) -> bool:
+        return self.code == ERROR_NONE
+
+
+def current_pose(assessment: StateAssessment) -> Pose:
+    """The estimated pose as a library pose (quaternion x, y, z, w)."""
+    return Pose.of(assessment.estimate.position, Rotation.from_matrix(assessment.estimate.rotation).as_quat())
+
+
+def validate(robot: RobotModel, request: Request, current: cfg.Configuration, here: Pose,
+             n_winches: int) -> tuple[cfg.Configuration, Pose, int]:
+    """The goal set, goal pose and m_max of a well-formed request; raises InputError naming the field."""
+    if not request.goal:
+        raise InputError("goal_configuration", "is empty: name at least one cable")
+    goal = cfg.validate(robot, request.goal, "goal_configuration")
+    if robot.planner.one_cable_per_frame_anchor:
+        anchors = [a for a, _ in goal]
+        twice = sorted({a for a in anchors if anchors.count(a) > 1})
+        if twice:
+            raise InputError("goal_configuration", f"frame anchor {twice[0]} is used twice (one cable per frame "
+                                                   "anchor: planner.one_cable_per_frame_anchor)")
+    pose = here if request.goal_position is None else _goal_pose(robot, request)
+    m_max = request.max_cables or robot.max_cables
+    for name, cables in (("current", current), ("goal", goal)):
+        if m_max < len(cables):
+            raise InputError("max_cables", f"{m_max} is smaller than the {name} configuration's {len(cables)} cables")
+    if m_max > n_winches:
+        raise InputError("max_cables", f"{m_max} exceeds the {n_winches} winches of the cell")
+    return goal, pose, m_max
+
+
+def _goal_pose(robot: RobotModel, request: Request) -> Pose:
+    position = request.goal_position
+    if not all(math.isfinite(x) for x in position):
+        raise InputError("goal_pose.position", f"must be finite, got {list(position)}")
+    p = np.asarray(position)
+    if np.any(p < robot.bounds_min) or np.any(p > robot.bounds_max):
+        raise InputError("goal_pose.position", f"{list(position)} m is outside frame.bounds "
+                                               f"{robot.bounds_min.tolist()}..{robot.bounds_max.tolist()} m")
+    return Pose(tuple(float(x) for x in position), unit_quaternion(request.goal_orientation, "goal_pose.orientation"))
+
+
+def answer(robot: RobotModel, request: Request, assessment: StateAssessment, n_winches: int,
+           objective: str | None = None) -> Answer:
+    """Check the current state and the request, then plan (see the module doc for the order)."""
+    if not assessment.minimal_stable:
+        return Answer(ERROR_STATE_NOT_STABLE, f"the current state {cfg.format_cables(assessment.cables)} is not "
+                                              f"minimal-stable as measured: {assessment.reason}")
+    here = current_pose(assessment)
+    try:
+        goal, goal_pose, m_max = validate(robot, request, assessment.cables, here, n_winches)
+    except InputError as exc:
+        return Answer(ERROR_INVALID_REQUEST, str(exc))
+    at_goal = check(robot, goal, goal_pose.position, goal_pose.orientation)
+    if not at_goal.minimal_stable:
+        return Answer(ERROR_GOAL_NOT_STABLE, f"the goal configuration {cfg.format_cables(goal)} is not "
+                                             f"minimal-stable at the goal pose: {at_goal.reason}")
+    result = plan(robot, assessment.cables, goal, here, goal_pose, m_max, request.auto_pose, objective)
+    if not result.success:
+        return Answer(ERROR_NO_PLAN, result.message, result)
+    return Answer(ERROR_NONE, result.message, result)

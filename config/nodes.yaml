@@ -1,0 +1,25 @@
+# ROS 2 parameter file of the two nodes (ros2 launch cdpr_reconfig_ros reconfiguration.launch.py,
+# or cdpr-reconfig bringup [--params FILE]). Every parameter is listed with its default; see the
+# README's tables for units and meaning. An empty robot_file means the installed copacabana.yaml.
+planner_node:
+  ros__parameters:
+    robot_file: ""
+    max_cables: 0              # default m_max of requests with max_cables 0 (0: the robot file's)
+    objective: ""              # any | tension-margin | eigenvalue-margin ("" : the robot file's)
+    frame_id: world
+    state_timeout: 1.0         # s: an older winch state is stale
+    equilibrium_tolerance: 2.0 # N (and N m per m): residual of the measured tensions' wrench
+winch_sim_node:
+  ros__parameters:
+    robot_file: ""
+    scenarios_file: ""
+    scenario: experiment_1     # start state: the scenario's initial configuration and pose
+    max_cables: 0              # number of winches (0: the robot file's max_cables)
+    frame_id: world
+    rate: 50.0                 # Hz
+    ramp_time: 1.0             # s per attach/detach ramp
+    move_speed: 0.5            # m/s
+    move_angular_speed: 0.5    # rad/s
+    max_pose_error: 0.005      # m
+    max_orientation_error: 0.01  # rad
+    auto_execute: true

@@ -1,0 +1,33 @@
+"""planner_node's refusals that depend on the cell's state, over real DDS: no state yet, an
+unstable state after an injected cable break, a stale state once the simulation stops."""
+
+import time
+
+from physics_cases import C_FIN, R_FIN
+from test_planner_node import PLANNER, SIM, Operator, goal_request
+
+from cdpr_reconfig_interfaces.srv import InjectFault, PlanReconfiguration
+
+R = PlanReconfiguration.Response
+
+
+def test_not_ready_then_stale_then_not_stable_after_a_cable_break(ros_node, ros_process, service_caller):
+    planner = ros_process(PLANNER + ["--ros-args", "-p", "state_timeout:=0.5"], ready="planner_node ready")
+    op = Operator(ros_node, "states")
+    assert op.call(service_caller, goal_request(C_FIN, R_FIN)).error_code == R.ERROR_NOT_READY
+    sim = ros_process(SIM, ready="winch_sim_node ready")
+    op.spin_until(lambda: op.estimated, 20, "an estimated pose")
+    broken = op.node.create_client(InjectFault, "/cdpr/sim/inject_fault")
+    winch = 5  # winch 5 holds C_init's fifth cable 9:5, an upper one
+    reply = service_caller(op.executor, broken, InjectFault.Request(winch_id=winch, fault=1))
+    assert reply.success and "9:5" in reply.message
+    time.sleep(0.3)
+    answer = op.call(service_caller, goal_request(C_FIN, R_FIN))
+    assert answer.error_code == R.ERROR_STATE_NOT_STABLE and not answer.success, answer.message
+    assert "not minimal-stable as measured" in answer.message
+    sim.stop()
+    time.sleep(0.8)
+    stale = op.call(service_caller, goal_request(C_FIN, R_FIN))
+    assert stale.error_code == R.ERROR_STALE_STATE and "old" in stale.message
+    assert planner.popen.poll() is None  # still serving
+
