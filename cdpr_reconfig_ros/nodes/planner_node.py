@@ -66,6 +66,7 @@ class PlannerNode(Node):
         self.create_service(PlanReconfiguration, "/cdpr/plan_reconfiguration", self._on_request,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self.requests = 0
+        self.states_received = 0  # winch-state messages taken, also while a request is planned
         self.get_logger().info(f"planner_node ready: robot {self.robot.name} ({path}), objective "
                                f"{self.params['objective'] or self.robot.planner.objective}")
 
@@ -89,6 +90,7 @@ class PlannerNode(Node):
             self.get_logger().error(f"winch state not usable: {exc}", throttle_duration_sec=5.0)
             return
         self.latest = (time.monotonic(), len(msg.winches), assessment)
+        self.states_received += 1
         pose = PoseStamped(pose=conv.pose_msg(current_pose(assessment)))
         pose.header.stamp, pose.header.frame_id = msg.header.stamp, self.params["frame_id"]
         self.pose_pub.publish(pose)
@@ -101,7 +103,7 @@ class PlannerNode(Node):
         self.get_logger().info(f"request {n}: goal {cfg.format_cables(goal) or '(empty)'}"
                                f"{' at the goal pose' if request.use_goal_pose else ' at the current pose'}, "
                                f"max_cables {request.max_cables}, auto_pose {request.auto_pose}")
-        t0 = time.perf_counter()
+        t0, states0 = time.perf_counter(), self.states_received
         try:
             result = self._answer(request)
         except Exception as exc:  # noqa: BLE001 - the node keeps serving whatever happens
@@ -117,7 +119,9 @@ class PlannerNode(Node):
             response.plan.success, response.plan.message = False, result.message
         if result.success:
             self.plan_pub.publish(response.plan)
-        self.get_logger().info(f"request {n}: {result.code} in {time.perf_counter() - t0:.3f} s: {result.message}")
+        elapsed, states = time.perf_counter() - t0, self.states_received - states0
+        self.get_logger().info(f"request {n}: {result.code} in {elapsed:.3f} s ({states} winch states taken meanwhile, "
+                               f"{states / elapsed:.0f} Hz): {result.message}")
         return response
 
     def _answer(self, request) -> Answer:
