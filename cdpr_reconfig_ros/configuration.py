@@ -12,6 +12,7 @@ import numpy as np
 
 from .errors import InputError
 from .robot import RobotModel
+from .schema import is_integer, show
 
 Cable = tuple[int, int]
 Configuration = tuple[Cable, ...]
@@ -38,8 +39,9 @@ def format_cables(cables: Iterable[Cable]) -> str:
 
 
 def validate(robot: RobotModel, cables: Iterable[Cable], field: str = "--cables") -> Configuration:
-    """Check ids exist and no connection repeats; returns the configuration as a tuple."""
-    cables = tuple((int(a), int(b)) for a, b in cables)
+    """Check each cable is a pair of integer ids (1.5 or true is refused, not truncated), the ids
+    exist and no connection repeats; returns the configuration as a tuple of int pairs."""
+    cables = tuple(_pair(c, field) for c in cables)
     if not cables:
         raise InputError(field, "a configuration needs at least one cable")
     seen = set()
@@ -54,6 +56,29 @@ def validate(robot: RobotModel, cables: Iterable[Cable], field: str = "--cables"
             raise InputError(field, f"duplicate cable {a}:{b}")
         seen.add((a, b))
     return cables
+
+
+def _pair(cable, field: str) -> Cable:
+    try:
+        a, b = cable
+    except (TypeError, ValueError):
+        raise InputError(field, f"expected a [frame anchor, platform anchor] pair, got {show(cable)}") from None
+    if not (is_integer(a) and is_integer(b)):
+        raise InputError(field, f"anchor ids must be integers, got {show(cable)}")
+    return int(a), int(b)
+
+
+def require_one_cable_per_frame_anchor(robot: RobotModel, cables: Configuration, field: str) -> None:
+    """InputError naming ``field`` when ``planner.one_cable_per_frame_anchor`` is on and two
+    cables of the set share a frame anchor (one winch per pulley)."""
+    if not robot.planner.one_cable_per_frame_anchor:
+        return
+    seen: dict[int, Cable] = {}
+    for a, b in cables:
+        if a in seen:
+            raise InputError(field, f"frame anchor {a} is used twice ({format_cables([seen[a], (a, b)])}), "
+                                    "but planner.one_cable_per_frame_anchor is on in the robot file")
+        seen[a] = (a, b)
 
 
 def as_set(cables: Iterable[Cable]) -> frozenset[Cable]:

@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
 
 from .configuration import Configuration
 from .criterion import BatchEvaluation, evaluate_poses
@@ -29,21 +28,31 @@ class PathCheck:
     batch: BatchEvaluation
 
 
+def path_samples(start: Pose, end: Pose, spacing: float) -> int:
+    """Number of poses :func:`interpolate` makes: both ends and at most ``spacing`` [m] apart."""
+    length = np.linalg.norm(np.asarray(end.position) - np.asarray(start.position))
+    return max(2, int(np.ceil(length / spacing)) + 1)
+
+
 def interpolate(start: Pose, end: Pose, spacing: float) -> tuple[np.ndarray, np.ndarray]:
     """Positions (n, 3) [m] and quaternions (n, 4) along the path, consecutive ones <= spacing apart."""
     p0, p1 = np.asarray(start.position), np.asarray(end.position)
-    n = max(2, int(np.ceil(np.linalg.norm(p1 - p0) / spacing)) + 1)
+    n = path_samples(start, end, spacing)
     s = np.linspace(0.0, 1.0, n)
     positions = p0 + s[:, None] * (p1 - p0)
     if np.allclose(start.orientation, end.orientation):
         quats = np.tile(start.orientation, (n, 1))
     else:
+        from scipy.spatial.transform import Rotation, Slerp
+
         quats = Slerp([0.0, 1.0], Rotation.from_quat([start.orientation, end.orientation]))(s).as_quat()
     return positions, quats
 
 
 def midpoint(start: Pose, end: Pose) -> Pose:
     """The pose halfway along the straight path."""
+    from scipy.spatial.transform import Rotation, Slerp
+
     rot = Slerp([0.0, 1.0], Rotation.from_quat([start.orientation, end.orientation]))([0.5])
     return Pose.of(0.5 * (np.asarray(start.position) + np.asarray(end.position)), rot.as_quat()[0])
 

@@ -25,10 +25,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import configuration as cfg
+from .budget import Budget, BudgetExhausted
 from .errors import InputError
 from .kinematics import Pose
 from .criterion import CLASSES, evaluate_poses
-from .motion import PathCheck, check_path, midpoint
+from .motion import PathCheck, check_path, midpoint, path_samples
 from .robot import OBJECTIVES, RobotModel
 from .sequence import StateEvaluator, StateInfo, StepSequence, next_states, search
 from .transition import transition_candidates
@@ -134,8 +135,8 @@ def _same(a: Pose, b: Pose) -> bool:
 class _Planner:
     """Search state of one planning call: evaluators (one per pose) and path checks are cached."""
 
-    def __init__(self, robot: RobotModel, max_cables: int, objective: str):
-        self.robot, self.max_cables, self.objective = robot, max_cables, objective
+    def __init__(self, robot: RobotModel, max_cables: int, objective: str, budget: Budget):
+        self.robot, self.max_cables, self.objective, self.budget = robot, max_cables, objective, budget
         self.settings = robot.planner
         self._evaluators: dict[Pose, StateEvaluator] = {}
         self._paths: dict = {}
@@ -143,7 +144,7 @@ class _Planner:
 
     def evaluator(self, pose: Pose) -> StateEvaluator:
         if pose not in self._evaluators:
-            self._evaluators[pose] = StateEvaluator(self.robot, pose, self.objective)
+            self._evaluators[pose] = StateEvaluator(self.robot, pose, self.objective, budget=self.budget)
         return self._evaluators[pose]
 
     @property
@@ -156,6 +157,7 @@ class _Planner:
     def path(self, cables: cfg.Configuration, a: Pose, b: Pose) -> PathCheck:
         key = (frozenset(cables), a, b)
         if key not in self._paths:
+            self.budget.charge(path_samples(a, b, self.settings.path_spacing))
             self._paths[key] = check_path(self.robot, cfg.canonical(cables), a, b, self.settings.path_spacing,
                                           self.objective)
             self.pose_evaluations += self._paths[key].samples
@@ -194,8 +196,8 @@ class _Planner:
             if route is None:
                 failures.append(f"moving in the {label} {cfg.format_cables(moving)}: {why}")
                 continue
-            if moving in tra:
-                route.transitions.append(moving)
+            if moving in tra and frozenset(moving) not in (frozenset(ca), frozenset(cb)):
+                route.transitions.append(moving)  # a real transition: neither end's set
             if self.objective == "any":
                 return route, []
             if best is None or route.score > best.score:
@@ -242,7 +244,12 @@ class _Planner:
 
     # -- automatic reconfiguration poses ------------------------------------------------------
     def auto(self, ca, ya: Pose, cb, yb: Pose) -> tuple[_Route | None, list[str]]:
-        """Reconfiguration poses chosen on a grid around the straight path (auto-pose)."""
+        """Reconfiguration poses chosen on a grid around the straight path (auto-pose); with the
+        same set at both ends the direct move comes first (a detour only when it fails)."""
+        if frozenset(ca) == frozenset(cb):
+            route, _ = self.segment(ca, ya, cb, yb, 0)
+            if route is not None:
+                return route, []
         grid = self._grid(ya, yb)
         failures = []
         options = [("final configuration (one reconfiguration pose)", None)]
@@ -318,6 +325,7 @@ class _Planner:
         """Up to ``keep`` grid poses by the weakest of: the margins of start and goal, and the best
         first step start -> goal (symmetric poses where every first step fails rank last)."""
         def margins(cables):
+            self.budget.charge(len(grid))
             self.pose_evaluations += len(grid)
             return evaluate_poses(self.robot, cfg.canonical(cables), grid, orientation).margin(self.objective)
 
@@ -356,6 +364,24 @@ def _steps(planner: _Planner, initial, initial_pose: Pose, legs: list) -> list[P
     return steps
 
 
+def _checked_request(robot: RobotModel, initial, final, initial_pose: Pose, final_pose: Pose, max_cables,
+                     objective) -> tuple[cfg.Configuration, cfg.Configuration, int, str]:
+    """Validated (initial, final, m_max, objective); InputError for malformed input."""
+    initial = cfg.validate(robot, initial, "initial")
+    final = cfg.validate(robot, final, "final")
+    for name, cables in (("initial", initial), ("final", final)):
+        cfg.require_one_cable_per_frame_anchor(robot, cables, name)
+    for name, pose in (("initial_pose", initial_pose), ("final_pose", final_pose)):
+        robot.require_inside(pose.position, name)
+    m_max = robot.max_cables if max_cables in (None, 0) else max_cables
+    if isinstance(m_max, bool) or not isinstance(m_max, int) or m_max < 1:
+        raise InputError("max_cables", f"must be an integer >= 1, got {max_cables!r}")
+    objective = objective or robot.planner.objective
+    if objective not in OBJECTIVES:
+        raise InputError("objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    return initial, final, m_max, objective
+
+
 def plan(
     robot: RobotModel,
     initial,
@@ -365,40 +391,34 @@ def plan(
     max_cables: int | None = None,
     auto_pose: bool = False,
     objective: str | None = None,
+    budget: Budget | None = None,
 ) -> Plan:
     """Plan C_init at ``initial_pose`` -> C_fin at ``final_pose`` (the reconfiguration poses).
 
-    Raises InputError for malformed input (unknown anchors, duplicates, bad max_cables or
-    objective); a request that is well formed but has no plan returns ``success=False``.
+    Raises InputError for malformed input (unknown or non-integer anchors, duplicates, a frame
+    anchor used twice while ``one_cable_per_frame_anchor`` is on, a pose outside the frame box, bad
+    max_cables or objective); a request that is well formed but has no plan, or exhausts the
+    ``budget`` (default: the robot's planner.budget_s / budget_evaluations), returns ``success=False``.
     """
     t0 = time.perf_counter()
-    initial = cfg.validate(robot, initial, "initial")
-    final = cfg.validate(robot, final, "final")
-    m_max = robot.max_cables if max_cables in (None, 0) else max_cables
-    if isinstance(m_max, bool) or not isinstance(m_max, int) or m_max < 1:
-        raise InputError("max_cables", f"must be an integer >= 1, got {max_cables!r}")
-    objective = objective or robot.planner.objective
-    if objective not in OBJECTIVES:
-        raise InputError("objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
-    planner = _Planner(robot, m_max, objective)
+    initial, final, m_max, objective = _checked_request(robot, initial, final, initial_pose, final_pose,
+                                                        max_cables, objective)
+    budget = budget or Budget.of(robot.planner)
+    planner = _Planner(robot, m_max, objective, budget)
     base = Plan(False, "", m_max, initial, final, initial_pose, final_pose, objective, auto_pose)
 
     def failed(message: str) -> Plan:
         return replace(base, message=message, states_explored=planner.explored,
                        planning_time_s=time.perf_counter() - t0)
 
-    for name, cables in (("initial", initial), ("final", final)):
-        if len(cables) > m_max:
-            return failed(f"the {name} configuration has {len(cables)} cables, more than max_cables={m_max}")
-    for name, cables, pose in (("initial", initial, initial_pose), ("final", final, final_pose)):
-        if not planner.state(cables, pose).minimal_stable:
-            reason = planner.evaluator(pose).reason(frozenset(cables))
-            return failed(f"the {name} configuration is not minimal-stable at the {name} pose: {reason}")
-    if auto_pose:
-        route, failures = planner.auto(initial, initial_pose, final, final_pose)
-    else:
-        route, failures = planner.segment(initial, initial_pose, final, final_pose,
-                                          robot.planner.max_transition_depth)
+    try:
+        blocked = _ends_failure(planner, initial, final, initial_pose, final_pose)
+        if blocked:
+            return failed(blocked)
+        route, failures = _search(planner, initial, final, initial_pose, final_pose, auto_pose)
+    except BudgetExhausted as exc:
+        differ = len(set(initial) ^ set(final))
+        return failed(exc.budget.message(exc.limit, f" (C_init and C_fin differ by {differ} cables)"))
     if route is None:
         shown = failures[:3] + ([f"... and {len(failures) - 3} more options fail"] if len(failures) > 3 else [])
         return failed("no stable reconfiguration sequence: " + "; ".join(shown))
@@ -415,3 +435,23 @@ def plan(
         states_explored=planner.explored,
         planning_time_s=time.perf_counter() - t0,
     )
+
+
+def _ends_failure(planner: _Planner, initial, final, initial_pose: Pose, final_pose: Pose) -> str | None:
+    """Why no plan can start or end (too many cables, an end not minimal-stable), or None."""
+    ends = (("initial", initial, initial_pose), ("final", final, final_pose))
+    for name, cables, _ in ends:
+        if len(cables) > planner.max_cables:
+            return f"the {name} configuration has {len(cables)} cables, more than max_cables={planner.max_cables}"
+    for name, cables, pose in ends:
+        if not planner.state(cables, pose).minimal_stable:
+            reason = planner.evaluator(pose).reason(frozenset(cables))
+            return f"the {name} configuration is not minimal-stable at the {name} pose: {reason}"
+    return None
+
+
+def _search(planner: _Planner, initial, final, initial_pose: Pose, final_pose: Pose, auto_pose: bool):
+    """(route or None, failure reasons) between two minimal-stable ends."""
+    if auto_pose:
+        return planner.auto(initial, initial_pose, final, final_pose)
+    return planner.segment(initial, initial_pose, final, final_pose, planner.settings.max_transition_depth)

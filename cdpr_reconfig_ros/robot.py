@@ -11,12 +11,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from .choices import FORCE_METHODS, OBJECTIVES
 from .errors import InputError
-
-FORCE_METHODS = ("nearest-feasible", "closed-form")
-OBJECTIVES = ("any", "tension-margin", "eigenvalue-margin")
+from .schema import Section, integer, vector
+from .yamlfile import load_yaml
 
 
 @dataclass(frozen=True)
@@ -43,6 +42,8 @@ class PlannerSettings:
     auto_pose_radius: float = 0.3  # m: how far from the straight path candidates reach
     auto_pose_candidates: int = 16  # grid poses tried per reconfiguration pose, best ranked first
     auto_pose_keep: int = 3  # poses with a sequence kept per reconfiguration pose (pairs are combined)
+    budget_s: float = 8.0  # s: wall time of one planning call before it gives up (see .budget)
+    budget_evaluations: int = 2_000_000  # criterion evaluations of one planning call before it gives up
 
 
 @dataclass(frozen=True)
@@ -100,180 +101,137 @@ class RobotModel:
     def frame_anchor(self, anchor_id: int) -> np.ndarray:
         return self.frame_anchors[self.frame_index(anchor_id)]
 
-
-def _vector(value, field: str, size: int = 3) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(field, f"expected {size} numbers, got {value!r}") from None
-    if arr.shape != (size,):
-        raise InputError(field, f"expected {size} numbers, got {value!r}")
-    if not np.all(np.isfinite(arr)):
-        raise InputError(field, f"must be finite, got {value!r}")
-    return arr
-
-
-def _number(value, field: str, positive: bool = False, nonnegative: bool = False) -> float:
-    if isinstance(value, str):  # YAML 1.1 reads 9.0e10 (no sign in the exponent) as a string
-        try:
-            value = float(value)
-        except ValueError:
-            raise InputError(field, f"expected a number, got {value!r}") from None
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(field, f"expected a number, got {value!r}")
-    x = float(value)
-    if not math.isfinite(x):
-        raise InputError(field, f"must be finite, got {value!r}")
-    if positive and x <= 0.0:
-        raise InputError(field, f"must be > 0, got {value!r}")
-    if nonnegative and x < 0.0:
-        raise InputError(field, f"must be >= 0, got {value!r}")
-    return x
+    def require_inside(self, position, field: str) -> None:
+        """InputError naming ``field`` and the bound unless ``position`` [m] (3,) is finite and
+        inside the frame box ``frame.bounds`` (which bounds every pose)."""
+        p = np.asarray(position, dtype=float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise InputError(field, f"expected a finite position x, y, z [m], got {p.tolist()}")
+        for k, axis in enumerate("xyz"):
+            if p[k] < self.bounds_min[k]:
+                raise InputError(field, f"{axis} = {p[k]:g} m is below frame.bounds.min {axis} = "
+                                        f"{self.bounds_min[k]:g} m (poses lie inside the frame box)")
+            if p[k] > self.bounds_max[k]:
+                raise InputError(field, f"{axis} = {p[k]:g} m is above frame.bounds.max {axis} = "
+                                        f"{self.bounds_max[k]:g} m (poses lie inside the frame box)")
 
 
-def _require(mapping, key: str, path: str):
-    if not isinstance(mapping, dict):
-        raise InputError(path, "expected a mapping")
-    if key not in mapping:
-        raise InputError(f"{path}.{key}" if path else key, "missing")
-    return mapping[key]
+# Sanity ranges of the robot file: they keep every product of the criterion finite in float64.
+MAX_COORDINATE = 1e4  # m: anchors, bounds, centre of mass
+MAX_FORCE = 1e9  # N
+MAX_ANCHOR_ID = 65535  # uint16 of CableConnection
+MAX_TOLERANCE = 1e-3  # relative rank and eigenvalue tolerances lie in (0, 1e-3]
+MAX_PATH_SAMPLES = 100_000  # poses along the frame box diagonal at planner.path_spacing
+MAX_GRID_POINTS = 1_000_000  # auto-pose lattice over the frame box (+ radius) at auto_pose_spacing
+TOP_KEYS = ("name", "gravity", "frame", "platform", "cables", "criterion", "planner")
+CABLE_KEYS = ("force_min", "force_max", "youngs_modulus", "diameter", "max_cables")
+CRITERION_KEYS = ("force_method", "reference_tension", "rank_tolerance", "eigenvalue_tolerance")
 
 
-def _check_keys(mapping: dict, allowed: set[str], path: str) -> None:
-    unknown = sorted(set(mapping) - allowed)
-    if unknown:
-        where = f"{path}.{unknown[0]}" if path else unknown[0]
-        raise InputError(where, f"unknown key (allowed: {', '.join(sorted(allowed))})")
+def _anchors(value, path: str) -> tuple[tuple[int, ...], np.ndarray]:
+    """Anchor mapping id -> [x, y, z] [m], sorted by id."""
+    if not isinstance(value, dict) or not value:
+        raise InputError(path, f"expected a non-empty mapping id -> [x, y, z], got {value!r}")
+    items = sorted((integer(key, f"{path}.{key}", 1, MAX_ANCHOR_ID), point) for key, point in value.items())
+    ids = tuple(i for i, _ in items)
+    points = np.array([vector(point, f"{path}.{i}", 3, MAX_COORDINATE) for i, point in items])
+    return ids, points
 
 
-def _anchors(mapping, path: str) -> tuple[tuple[int, ...], np.ndarray]:
-    if not isinstance(mapping, dict) or not mapping:
-        raise InputError(path, "expected a non-empty mapping id -> [x, y, z]")
-    ids, points = [], []
-    for key, value in mapping.items():
-        if isinstance(key, bool) or not isinstance(key, int) or key < 1:
-            raise InputError(f"{path}.{key}", "anchor ids must be integers >= 1")
-        ids.append(key)
-        points.append(_vector(value, f"{path}.{key}"))
-    order = np.argsort(ids)
-    return tuple(int(ids[i]) for i in order), np.array([points[i] for i in order])
-
-
-def robot_from_dict(data: dict) -> RobotModel:
-    """Build and validate a :class:`RobotModel`; raises :class:`InputError` naming the bad key."""
-    if not isinstance(data, dict):
-        raise InputError("robot", "expected a mapping at the top level")
-    _check_keys(data, {"name", "gravity", "frame", "platform", "cables", "criterion", "planner"}, "")
-    frame = _require(data, "frame", "")
-    _check_keys(frame, {"anchors", "bounds"}, "frame")
-    platform = _require(data, "platform", "")
-    _check_keys(platform, {"mass", "center_of_mass", "anchors"}, "platform")
-    cables = _require(data, "cables", "")
-    _check_keys(cables, {"force_min", "force_max", "youngs_modulus", "diameter", "max_cables"}, "cables")
-
-    frame_ids, frame_anchors = _anchors(_require(frame, "anchors", "frame"), "frame.anchors")
-    platform_ids, platform_anchors = _anchors(_require(platform, "anchors", "platform"), "platform.anchors")
-    mass = _number(_require(platform, "mass", "platform"), "platform.mass", positive=True)
-    com = _vector(platform.get("center_of_mass", [0.0, 0.0, 0.0]), "platform.center_of_mass")
-    gravity = _vector(data.get("gravity", [0.0, 0.0, -9.81]), "gravity")
-
-    f_min = _number(_require(cables, "force_min", "cables"), "cables.force_min", nonnegative=True)
-    f_max = _number(_require(cables, "force_max", "cables"), "cables.force_max", positive=True)
-    if f_min >= f_max:
-        raise InputError("cables.force_min", f"must be < cables.force_max ({f_min} >= {f_max})")
-    modulus = _number(_require(cables, "youngs_modulus", "cables"), "cables.youngs_modulus", positive=True)
-    diameter = _number(_require(cables, "diameter", "cables"), "cables.diameter", positive=True)
-    m_max = _require(cables, "max_cables", "cables")
-    if isinstance(m_max, bool) or not isinstance(m_max, int) or m_max < 1:
-        raise InputError("cables.max_cables", f"must be an integer >= 1, got {m_max!r}")
-
-    bounds = frame.get("bounds")
-    if bounds is None:
-        lo, hi = frame_anchors.min(axis=0), frame_anchors.max(axis=0)
+def _bounds(frame: Section, anchors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The frame box [m]; default: the bounding box of the frame anchors."""
+    if frame.data.get("bounds") is None:
+        lo, hi, where = anchors.min(axis=0), anchors.max(axis=0), "frame.anchors (give frame.bounds)"
     else:
-        _check_keys(bounds, {"min", "max"}, "frame.bounds")
-        lo = _vector(_require(bounds, "min", "frame.bounds"), "frame.bounds.min")
-        hi = _vector(_require(bounds, "max", "frame.bounds"), "frame.bounds.max")
+        box = frame.section("bounds", ("min", "max"), ("min", "max"))
+        lo = np.array(box.vector("min", bound=MAX_COORDINATE))
+        hi = np.array(box.vector("max", bound=MAX_COORDINATE))
+        where = "frame.bounds"
     if np.any(lo >= hi):
-        raise InputError("frame.bounds", f"min must be < max in every axis ({lo} vs {hi})")
+        raise InputError(where, f"min must be < max in every axis, got min {lo.tolist()}, max {hi.tolist()}")
+    return lo, hi
 
-    crit = data.get("criterion") or {}
-    _check_keys(crit, {"force_method", "reference_tension", "rank_tolerance", "eigenvalue_tolerance"}, "criterion")
-    method = crit.get("force_method", "nearest-feasible")
-    if method not in FORCE_METHODS:
-        raise InputError("criterion.force_method", f"must be one of {', '.join(FORCE_METHODS)}, got {method!r}")
-    ref = crit.get("reference_tension")
-    ref = float("nan") if ref is None else _number(ref, "criterion.reference_tension")
-    if not math.isnan(ref) and not f_min <= ref <= f_max:
-        raise InputError("criterion.reference_tension", f"must lie in [force_min, force_max], got {ref}")
-    settings = CriterionSettings(
-        force_method=method,
+
+def _criterion_settings(crit: Section, f_min: float, f_max: float) -> CriterionSettings:
+    ref = crit.data.get("reference_tension")
+    ref = float("nan") if ref is None else crit.number("reference_tension", low=f_min, high=f_max)
+    return CriterionSettings(
+        force_method=crit.choice("force_method", FORCE_METHODS, "nearest-feasible"),
         reference_tension=ref,
-        rank_tolerance=_number(crit.get("rank_tolerance", 1e-9), "criterion.rank_tolerance", positive=True),
-        eigenvalue_tolerance=_number(
-            crit.get("eigenvalue_tolerance", 1e-9), "criterion.eigenvalue_tolerance", positive=True
-        ),
+        rank_tolerance=crit.number("rank_tolerance", 1e-9, 0.0, MAX_TOLERANCE, open_low=True),
+        eigenvalue_tolerance=crit.number("eigenvalue_tolerance", 1e-9, 0.0, MAX_TOLERANCE, open_low=True),
     )
-    planner = _planner_settings(data.get("planner") or {})
-    name = data.get("name", "robot")
-    if not isinstance(name, str):
-        raise InputError("name", f"expected a string, got {name!r}")
+
+
+def robot_from_dict(data) -> RobotModel:
+    """Build and validate a :class:`RobotModel`; raises :class:`InputError` naming the bad key and value."""
+    top = Section(data, "", TOP_KEYS, ("frame", "platform", "cables"))
+    frame = top.section("frame", ("anchors", "bounds"), ("anchors",))
+    platform = top.section("platform", ("mass", "center_of_mass", "anchors"), ("mass", "anchors"))
+    cables = top.section("cables", CABLE_KEYS, CABLE_KEYS)
+    frame_ids, frame_anchors = _anchors(frame.get("anchors"), "frame.anchors")
+    platform_ids, platform_anchors = _anchors(platform.get("anchors"), "platform.anchors")
+    f_min = cables.number("force_min", low=0.0, high=MAX_FORCE)
+    f_max = cables.number("force_max", low=0.0, high=MAX_FORCE, open_low=True)
+    if f_min >= f_max:
+        raise InputError("cables.force_min", f"must be < cables.force_max ({f_min:g} >= {f_max:g})")
+    lo, hi = _bounds(frame, frame_anchors)
     return RobotModel(
-        name=name,
+        name=top.string("name", "robot"),
         frame_ids=frame_ids,
         frame_anchors=frame_anchors,
         platform_ids=platform_ids,
         platform_anchors=platform_anchors,
-        mass=mass,
-        center_of_mass=com,
-        gravity=gravity,
+        mass=platform.number("mass", low=0.0, high=1e6, open_low=True),
+        center_of_mass=np.array(platform.vector("center_of_mass", [0.0, 0.0, 0.0], bound=MAX_COORDINATE)),
+        gravity=np.array(top.vector("gravity", [0.0, 0.0, -9.81], bound=1e3)),
         force_min=f_min,
         force_max=f_max,
-        youngs_modulus=modulus,
-        diameter=diameter,
-        max_cables=m_max,
+        youngs_modulus=cables.number("youngs_modulus", low=0.0, high=1e13, open_low=True),
+        diameter=cables.number("diameter", low=0.0, high=1.0, open_low=True),
+        max_cables=cables.integer("max_cables", low=1, high=MAX_ANCHOR_ID),
         bounds_min=lo,
         bounds_max=hi,
-        criterion=settings,
-        planner=planner,
+        criterion=_criterion_settings(top.section("criterion", CRITERION_KEYS, optional=True), f_min, f_max),
+        planner=_planner_settings(top.section("planner", PlannerSettings.__dataclass_fields__, optional=True), lo, hi),
     )
 
 
-def _planner_settings(section: dict) -> PlannerSettings:
-    defaults = PlannerSettings()
-    _check_keys(section, set(PlannerSettings.__dataclass_fields__), "planner")
-    objective = section.get("objective", defaults.objective)
-    if objective not in OBJECTIVES:
-        raise InputError("planner.objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
-    flag = section.get("one_cable_per_frame_anchor", defaults.one_cable_per_frame_anchor)
-    if not isinstance(flag, bool):
-        raise InputError("planner.one_cable_per_frame_anchor", f"expected true or false, got {flag!r}")
-    ints = {}
-    minimum = {"seed": 0, "max_transition_candidates": 1, "max_transition_depth": 0, "auto_pose_candidates": 1,
-               "auto_pose_keep": 1}
-    for key, low in minimum.items():
-        value = section.get(key, getattr(defaults, key))
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise InputError(f"planner.{key}", f"must be an integer >= {low}, got {value!r}")
-        ints[key] = value
-    floats = {
-        key: _number(section.get(key, getattr(defaults, key)), f"planner.{key}", positive=True)
-        for key in ("path_spacing", "auto_pose_spacing", "auto_pose_radius")
-    }
-    return PlannerSettings(objective=objective, one_cable_per_frame_anchor=flag, **ints, **floats)
+def _planner_settings(section: Section, lo: np.ndarray, hi: np.ndarray) -> PlannerSettings:
+    d = PlannerSettings()
+    length = float(np.linalg.norm(hi - lo))
+    settings = PlannerSettings(
+        objective=section.choice("objective", OBJECTIVES, d.objective),
+        path_spacing=section.number("path_spacing", d.path_spacing, 0.0, length, open_low=True),
+        one_cable_per_frame_anchor=section.flag("one_cable_per_frame_anchor", d.one_cable_per_frame_anchor),
+        seed=section.integer("seed", d.seed, 0, 2**32 - 1),
+        max_transition_candidates=section.integer("max_transition_candidates", d.max_transition_candidates, 1),
+        max_transition_depth=section.integer("max_transition_depth", d.max_transition_depth, 0, 8),
+        auto_pose_spacing=section.number("auto_pose_spacing", d.auto_pose_spacing, 0.0, length, open_low=True),
+        auto_pose_radius=section.number("auto_pose_radius", d.auto_pose_radius, 0.0, length, open_low=True),
+        auto_pose_candidates=section.integer("auto_pose_candidates", d.auto_pose_candidates, 1),
+        auto_pose_keep=section.integer("auto_pose_keep", d.auto_pose_keep, 1),
+        budget_s=section.number("budget_s", d.budget_s, 0.0, 86400.0, open_low=True),
+        budget_evaluations=section.integer("budget_evaluations", d.budget_evaluations, 1),
+    )
+    samples = length / settings.path_spacing
+    if samples > MAX_PATH_SAMPLES:
+        raise InputError("planner.path_spacing", f"{settings.path_spacing:g} m makes {samples:.3g} samples along the "
+                                                 f"frame box diagonal (at most {MAX_PATH_SAMPLES}); use >= "
+                                                 f"{length / MAX_PATH_SAMPLES:.3g} m")
+    reach = (hi - lo) + 2.0 * settings.auto_pose_radius
+    points = float(np.prod(np.floor(reach / settings.auto_pose_spacing) + 1.0))
+    if points > MAX_GRID_POINTS:
+        raise InputError("planner.auto_pose_spacing",
+                         f"{settings.auto_pose_spacing:g} m with auto_pose_radius {settings.auto_pose_radius:g} m "
+                         f"makes up to {points:.3g} candidate poses (at most {MAX_GRID_POINTS}); use a larger spacing")
+    return settings
 
 
 def load_robot(path: str | Path) -> RobotModel:
-    """Load a robot YAML file (see ``config/copacabana.yaml``)."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError("--robot", f"cannot read {path}: {exc.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise InputError("--robot", f"{path} is not valid YAML: {exc}") from None
+    """Load and validate a robot YAML file (see ``config/copacabana.yaml``); InputError names the
+    key path, the value and the file."""
+    data = load_yaml(path, "--robot")
     try:
         return robot_from_dict(data)
     except InputError as exc:

@@ -1,18 +1,23 @@
-"""Reconfiguration scenarios from YAML (``config/scenarios.yaml``): C_init, C_fin, poses, m_max."""
+"""Reconfiguration scenarios from YAML (``config/scenarios.yaml``): C_init, C_fin, poses, m_max.
+
+The whole file is validated against the robot (every scenario, not only the one asked for):
+names are strings, cables are pairs of integer anchor ids, poses are finite, inside the frame box
+and unit quaternions, ``max_cables`` an integer >= 1. Errors name the key path, value and file.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
 from . import configuration as cfg
 from .errors import InputError
-from .kinematics import Pose
-from .robot import RobotModel
+from .kinematics import Pose, unit_quaternion
+from .robot import MAX_ANCHOR_ID, RobotModel
+from .schema import Section, show
+from .yamlfile import load_yaml
 
-KEYS = {"description", "initial", "final", "initial_pose", "final_pose", "max_cables"}
+KEYS = ("description", "initial", "final", "initial_pose", "final_pose", "max_cables")
 
 
 @dataclass(frozen=True)
@@ -26,66 +31,58 @@ class Scenario:
     max_cables: int | None  # None: the robot's m_max
 
 
-def _pose(value, field: str) -> Pose:
-    if not isinstance(value, dict) or "position" not in value:
-        raise InputError(field, "expected {position: [x, y, z], orientation: [x, y, z, w]}")
-    unknown = sorted(set(value) - {"position", "orientation"})
-    if unknown:
-        raise InputError(f"{field}.{unknown[0]}", "unknown key (allowed: orientation, position)")
-    position = value["position"]
-    if not (isinstance(position, list) and len(position) == 3 and all(isinstance(x, (int, float)) for x in position)):
-        raise InputError(f"{field}.position", f"expected [x, y, z] in m, got {position!r}")
-    orientation = value.get("orientation")
-    if orientation is not None and not (isinstance(orientation, list) and len(orientation) == 4):
-        raise InputError(f"{field}.orientation", f"expected [x, y, z, w], got {orientation!r}")
-    try:
-        return Pose.of(position, orientation)
-    except InputError as exc:
-        raise InputError(f"{field}.orientation", exc.message) from None
+def _pose(robot: RobotModel, section: Section, key: str) -> Pose:
+    pose = section.section(key, ("position", "orientation"), ("position",))
+    position = pose.vector("position")
+    robot.require_inside(position, pose.at("position"))
+    orientation = pose.data.get("orientation")
+    if orientation is not None:
+        orientation = unit_quaternion(pose.vector("orientation", size=4), pose.at("orientation"))
+    return Pose.of(position, orientation)
 
 
-def _cables(robot: RobotModel, value, field: str) -> cfg.Configuration:
-    if not isinstance(value, list) or not all(isinstance(c, list) and len(c) == 2 for c in value):
-        raise InputError(field, f"expected a list of [frame anchor, platform anchor] pairs, got {value!r}")
-    return cfg.validate(robot, [tuple(c) for c in value], field)
+def _cables(robot: RobotModel, section: Section, key: str) -> cfg.Configuration:
+    value, field = section.get(key), section.at(key)
+    if not isinstance(value, list) or not value:
+        raise InputError(field, f"expected a list of [frame anchor, platform anchor] pairs, got {show(value)}")
+    cables = cfg.validate(robot, value, field)
+    cfg.require_one_cable_per_frame_anchor(robot, cables, field)
+    return cables
 
 
-def scenario_from_dict(robot: RobotModel, name: str, data) -> Scenario:
-    path = f"scenarios.{name}"
-    if not isinstance(data, dict):
-        raise InputError(path, "expected a mapping")
-    unknown = sorted(set(data) - KEYS)
-    if unknown:
-        raise InputError(f"{path}.{unknown[0]}", f"unknown key (allowed: {', '.join(sorted(KEYS))})")
-    for key in ("initial", "final", "initial_pose", "final_pose"):
-        if key not in data:
-            raise InputError(f"{path}.{key}", "missing")
-    m_max = data.get("max_cables")
-    if m_max is not None and (isinstance(m_max, bool) or not isinstance(m_max, int) or m_max < 1):
-        raise InputError(f"{path}.max_cables", f"must be an integer >= 1, got {m_max!r}")
+def scenario_from_dict(robot: RobotModel, name, data) -> Scenario:
+    """One validated scenario; ``name`` is its key in the file."""
+    if not isinstance(name, str):
+        raise InputError(f"scenarios.{name}", f"scenario names must be strings, got {show(name)}")
+    section = Section(data, f"scenarios.{name}", KEYS, ("initial", "final", "initial_pose", "final_pose"))
+    m_max = None if data.get("max_cables") is None else section.integer("max_cables", low=1, high=MAX_ANCHOR_ID)
     return Scenario(
         name=name,
-        description=str(data.get("description", "")),
-        initial=_cables(robot, data["initial"], f"{path}.initial"),
-        final=_cables(robot, data["final"], f"{path}.final"),
-        initial_pose=_pose(data["initial_pose"], f"{path}.initial_pose"),
-        final_pose=_pose(data["final_pose"], f"{path}.final_pose"),
+        description=section.string("description", ""),
+        initial=_cables(robot, section, "initial"),
+        final=_cables(robot, section, "final"),
+        initial_pose=_pose(robot, section, "initial_pose"),
+        final_pose=_pose(robot, section, "final_pose"),
         max_cables=m_max,
     )
 
 
+def scenarios_from_dict(robot: RobotModel, data) -> dict[str, Scenario]:
+    """Every scenario of a scenarios file's data ({scenarios: {name: {...}}})."""
+    top = Section(data, "", ("scenarios",), ("scenarios",))
+    scenarios = top.get("scenarios")
+    if not isinstance(scenarios, dict) or not scenarios:
+        raise InputError("scenarios", f"expected a non-empty mapping name -> scenario, got {show(scenarios)}")
+    return {name: scenario_from_dict(robot, name, value) for name, value in scenarios.items()}
+
+
 def load_scenario(robot: RobotModel, path: str | Path, name: str) -> Scenario:
-    """Scenario ``name`` of a scenarios file, validated against ``robot``."""
-    path = Path(path)
+    """Scenario ``name`` of a scenarios file, the whole file validated against ``robot``."""
+    data = load_yaml(path, "--scenarios")
     try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise InputError("--scenarios", f"cannot read {path}: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise InputError("--scenarios", f"{path} is not valid YAML: {exc}") from None
-    scenarios = data.get("scenarios") if isinstance(data, dict) else None
-    if not isinstance(scenarios, dict):
-        raise InputError("--scenarios", f"{path} has no 'scenarios' mapping")
+        scenarios = scenarios_from_dict(robot, data)
+    except InputError as exc:
+        raise InputError(exc.field, f"{exc.message} (in {path})") from None
     if name not in scenarios:
         raise InputError("--scenario", f"unknown scenario {name!r} (in {path}: {', '.join(sorted(scenarios))})")
-    return scenario_from_dict(robot, name, scenarios[name])
+    return scenarios[name]

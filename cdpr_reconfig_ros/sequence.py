@@ -25,6 +25,7 @@ from functools import partial
 import numpy as np
 
 from . import configuration as cfg
+from .budget import Budget
 from .criterion import CLASSES, check, evaluate_configurations
 from .kinematics import Pose
 from .robot import RobotModel
@@ -50,17 +51,20 @@ class StateInfo:
 
 @dataclass
 class StateEvaluator:
-    """Evaluates cable sets at one pose, each set once."""
+    """Evaluates cable sets at one pose, each set once; charges ``budget`` before evaluating."""
 
     robot: RobotModel
     pose: Pose
     objective: str
     cache: dict = field(default_factory=dict)
+    budget: Budget | None = None
 
     def __call__(self, states: Iterable[State]) -> list[StateInfo]:
         states = list(states)
         new = list(dict.fromkeys(s for s in states if s not in self.cache))
         if new:
+            if self.budget is not None:
+                self.budget.charge(len(new))
             configs = [cfg.canonical(s) for s in new]
             batch = evaluate_configurations(self.robot, configs, self.pose.position, self.pose.orientation)
             margin = batch.margin(self.objective)

@@ -26,12 +26,12 @@ import numpy as np
 import trimesh
 
 from . import configuration as cfg
+from .choices import KINDS
 from .criterion import BatchEvaluation, evaluate_poses
 from .errors import InputError
 from .kinematics import unit_quaternion
 from .robot import RobotModel
 
-KINDS = ("minimal-stable", "stable")
 MAX_DEPTH = 6  # 40962 directions
 EXPORT_SUFFIXES = (".stl", ".ply", ".glb")
 START_GRID = 11  # candidate start points per axis of the frame box

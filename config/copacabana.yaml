@@ -46,7 +46,7 @@ platform:
 cables:
   force_min: 5.0                    # N
   force_max: 1600.0                 # N
-  youngs_modulus: 9.0e10            # Pa (6 mm Dyneema); k_i = E*A/l_i
+  youngs_modulus: 9.0e+10           # Pa (6 mm Dyneema); k_i = E*A/l_i
   diameter: 0.006                   # m
   max_cables: 12                    # m_max: winches available (paper's experiment 1)
 criterion:

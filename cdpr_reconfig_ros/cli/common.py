@@ -1,0 +1,73 @@
+"""Parsing and formatting shared by the command groups; no heavy imports at module level."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+
+from ..errors import InputError
+from ..numfmt import general
+
+
+def parse_vector(text: str, size: int, field: str):
+    """``"x,y,z"`` -> numpy array of ``size`` finite numbers; raises InputError naming ``field``."""
+    import numpy as np
+
+    try:
+        values = [float(v) for v in text.split(",")]
+    except (AttributeError, ValueError):
+        raise InputError(field, f"expected {size} comma-separated numbers, got {text!r}") from None
+    if len(values) != size or not all(math.isfinite(v) for v in values):
+        raise InputError(field, f"expected {size} comma-separated finite numbers, got {text!r}")
+    return np.array(values)
+
+
+def parse_orientation(text: str | None, field: str = "--orientation"):
+    """``"qx,qy,qz,qw"`` -> unit quaternion array, or None when not given."""
+    if text is None:
+        return None
+    import numpy as np
+
+    from ..kinematics import unit_quaternion
+
+    return np.array(unit_quaternion(parse_vector(text, 4, field), field))
+
+
+def parse_position(robot, text: str, field: str):
+    """A platform position x,y,z [m] inside the robot's frame box."""
+    position = parse_vector(text, 3, field)
+    robot.require_inside(position, field)
+    return position
+
+
+def robot_and_cables(args):
+    """The robot of ``--robot`` and the validated configuration of ``--cables``."""
+    from .. import configuration as cfg
+    from ..robot import load_robot
+
+    robot = load_robot(args.robot)
+    cables = cfg.validate(robot, cfg.parse_cables(args.cables))
+    cfg.require_one_cable_per_frame_anchor(robot, cables, "--cables")
+    return robot, cables
+
+
+def vector(values, digits: int = 6) -> str:
+    return ", ".join(general(x, digits) for x in values)
+
+
+def fields(pairs) -> list[str]:
+    """Table rows "label           value"."""
+    return [f"{label:<16}{value}" for label, value in pairs]
+
+
+def add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", required=True, help="robot YAML file (e.g. config/copacabana.yaml)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+
+
+def dumps(payload: dict) -> str:
+    """JSON with two-space indentation and innermost arrays ([x, y, z], [a, b]) on one line."""
+    text = json.dumps(payload, indent=2)
+    return re.sub(r"\[\s+([^\[\]{}]*?)\s+\]", lambda m: "[" + re.sub(r"\s+", " ", m.group(1)) + "]", text)

@@ -1,0 +1,60 @@
+"""The parser of ``cdpr-reconfig`` and the dispatch to one module per group of commands.
+
+Each command module (:mod:`.check`, :mod:`.workspace`, :mod:`.plan`) adds its sub-parser and
+imports the heavy library modules only when its command runs, so ``--help`` and ``check`` start
+fast. A new group of commands is a new module listed in ``COMMAND_MODULES``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+
+from ..errors import InputError
+from . import check, plan, workspace
+
+COMMAND_MODULES = (check, workspace, plan)
+
+DESCRIPTION = "Stability-checked cable reconfiguration planning for cable-driven parallel robots."
+
+EPILOG = """\
+conventions:
+  cables      a:b,... (frame anchor id : platform anchor id), e.g. 1:1,3:2,4:3
+  positions   x,y,z [m] of the platform origin in the global frame K0, inside the robot
+              file's frame.bounds; write negatives as --position=-1,2,3
+  orientation qx,qy,qz,qw, a unit quaternion (default 0,0,0,1)
+  output      a readable table, or one JSON object with --json
+  exit codes  0 the command ran (also for "not stable" or "no plan"), 2 bad input (the
+              message on stderr names the argument, or the file, key and value), 130
+              interrupted (Ctrl-C)
+The robot and scenario file formats and the JSON keys of every command are documented in
+docs/contract.md of the cdpr_reconfig_ros repository; `cdpr-reconfig COMMAND --help` lists
+the options of one command."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="cdpr-reconfig", description=DESCRIPTION, epilog=EPILOG,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    for module in COMMAND_MODULES:
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one command; returns the exit code (0 ran, 2 bad input, 130 interrupted)."""
+    from .common import dumps
+
+    try:
+        args = build_parser().parse_args(argv)
+        handler: Callable = args.handler
+        payload, table = handler(args)
+    except InputError as exc:
+        print(f"cdpr-reconfig {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("cdpr-reconfig: interrupted", file=sys.stderr)
+        return 130
+    print(dumps(payload) if args.json else table)
+    return 0
