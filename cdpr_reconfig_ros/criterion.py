@@ -18,7 +18,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from . import configuration as cfg
 from .forces import distribute
@@ -144,6 +143,8 @@ def rotation_of(orientation) -> np.ndarray:
     q = np.asarray(orientation, dtype=float)
     if q.ndim == 1:
         return quaternion_to_matrix(q)
+    from scipy.spatial.transform import Rotation  # batches only; imported here to keep start-up fast
+
     return Rotation.from_quat(q).as_matrix()
 
 

@@ -21,7 +21,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linprog
 
 from .solvability import Solvability
 
@@ -175,6 +174,8 @@ def _dual_newton(at, w, lo, hi, f_ref, scale):
 
 def _lp_nearest(at, w, lo, hi, f_ref):
     """Exact fallback: the L1-nearest tensions to f_ref in the limits (HiGHS LP), or None."""
+    from scipy.optimize import linprog  # rare; imported here to keep start-up fast
+
     m = at.shape[1]
     # variables f, d+ , d-:  f - f_ref = d+ - d-,  min sum(d+ + d-)
     c = np.concatenate([np.zeros(m), np.ones(2 * m)])
