@@ -22,6 +22,7 @@ import numpy as np
 from . import configuration as cfg
 from .forces import distribute
 from .kinematics import cable_geometry, external_wrench, quaternion_to_matrix
+from .numfmt import fixed
 from .robot import RobotModel
 from .solvability import solvability
 from .stiffness import eigenvalues, stiffness_matrix
@@ -270,7 +271,7 @@ def _reason(batch, i, cables, tensions, lam, cls, robot) -> str | None:
         return (
             f"no tensions in [{robot.force_min:g}, {robot.force_max:g}] N balance the wrench; "
             f"the equilibrium nearest to f_ref = {robot.reference_tension:g} N needs cable {a}:{b} "
-            f"at {tensions[j]:.3f} N {limit}"
+            f"at {fixed(tensions[j])} N {limit}"
         )
     tol = zero_tolerance(lam[None], robot.criterion.eigenvalue_tolerance)[0]
     if cls == UNSTABLE:

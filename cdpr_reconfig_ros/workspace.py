@@ -62,8 +62,9 @@ class Workspace:
 
     @property
     def volume(self) -> float:
-        """Enclosed volume [m^3]."""
-        return float(self.mesh.volume)
+        """Enclosed volume [m^3] (0 for a flat hull, without trimesh's division warnings)."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return float(self.mesh.volume)
 
     @property
     def area(self) -> float:
@@ -141,7 +142,8 @@ def _edges_cross(a: trimesh.Trimesh, b: trimesh.Trimesh) -> bool:
     return bool(np.any(t <= length[ray]))
 
 
-def _satisfies(kind: str, batch: BatchEvaluation) -> np.ndarray:
+def satisfies(kind: str, batch: BatchEvaluation) -> np.ndarray:
+    """(N,) bool: the batch's poses meet the workspace criterion ``kind``."""
     return batch.stable if kind == "stable" else batch.minimal_stable
 
 
@@ -163,11 +165,11 @@ def find_start(robot: RobotModel, cables: cfg.Configuration, orientation=None, k
     a, _ = cfg.anchor_arrays(robot, cables)
     lo, hi = robot.bounds_min, robot.bounds_max
     centroid = np.clip(a.mean(axis=0), lo, hi)
-    if _satisfies(kind, evaluate_poses(robot, cables, centroid[None], orientation))[0]:
+    if satisfies(kind, evaluate_poses(robot, cables, centroid[None], orientation))[0]:
         return centroid, 1
     axes = [lo[k] + (np.arange(START_GRID) + 0.5) * (hi[k] - lo[k]) / START_GRID for k in range(3)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    ok = _satisfies(kind, evaluate_poses(robot, cables, grid, orientation))
+    ok = satisfies(kind, evaluate_poses(robot, cables, grid, orientation))
     if not ok.any():
         raise InputError(
             "start",
@@ -213,7 +215,7 @@ def compute_workspace(
     q = (0.0, 0.0, 0.0, 1.0) if orientation is None else unit_quaternion(orientation)
 
     def ok(points: np.ndarray) -> np.ndarray:
-        return _satisfies(kind, evaluate_poses(robot, cables, points, orientation))
+        return satisfies(kind, evaluate_poses(robot, cables, points, orientation))
 
     if start is None:
         start, evaluations = find_start(robot, cables, orientation, kind)

@@ -43,7 +43,19 @@ def format_workspace(ws) -> str:
     return "\n".join(lines)
 
 
+def format_hull_check(hc) -> str:
+    lines = fields([
+        ("hull check", f"{hc.inside_failing} of {hc.inside_samples} inside samples fail (worst "
+                       f"{general(hc.worst_depth, 3)} m deep), {hc.face_failing} of {hc.face_samples} on faces, "
+                       f"{hc.rays_not_star_shaped} rays not star-shaped"),
+    ])
+    if hc.warning:
+        lines += fields([("warning", hc.warning)])
+    return "\n".join(lines)
+
+
 def run(args) -> tuple[dict, str]:
+    from ..hull_check import check_hull
     from ..workspace import compute_workspace, export_path
 
     robot, cables = robot_and_cables(args)
@@ -58,4 +70,5 @@ def run(args) -> tuple[dict, str]:
         if exc.field in ("start", "depth", "tolerance", "kind", "output"):
             raise InputError(f"--{exc.field}", exc.message) from None
         raise
-    return ws.to_dict(), format_workspace(ws)
+    hc = check_hull(robot, ws)
+    return {**ws.to_dict(), "hull_check": hc.to_dict()}, format_workspace(ws) + "\n" + format_hull_check(hc)
