@@ -18,11 +18,12 @@ MAX_BUDGET_S = 86400.0
 
 
 class BudgetExhausted(Exception):
-    """A limit of the budget was reached; carries the budget (its progress) and the limit."""
+    """A limit of the budget was reached; carries the budget (its progress), the limit and the
+    number of evaluations that were about to be made."""
 
-    def __init__(self, budget: "Budget", limit: str):
+    def __init__(self, budget: "Budget", limit: str, pending: int):
         super().__init__(limit)
-        self.budget, self.limit = budget, limit
+        self.budget, self.limit, self.pending = budget, limit, pending  # limit "time" or "evaluations"
 
 
 @dataclass
@@ -55,22 +56,24 @@ class Budget:
         return time.perf_counter() - self.started
 
     def charge(self, n: int) -> None:
-        """Account for ``n`` evaluations about to be made; BudgetExhausted when a limit is passed."""
+        """Account for ``n`` evaluations about to be made. BudgetExhausted when they would pass the
+        evaluation limit, when the time is up, or when at the rate so far (s per evaluation) they
+        would end after the time limit: a batch that cannot finish in time is not started."""
+        elapsed = self.elapsed
         if self.used + n > self.evaluations:
-            raise BudgetExhausted(self, "evaluations")
-        if self.elapsed > self.seconds:
-            raise BudgetExhausted(self, "time")
+            raise BudgetExhausted(self, "evaluations", n)
+        if elapsed > self.seconds or (self.used and elapsed + n * elapsed / self.used > self.seconds):
+            raise BudgetExhausted(self, "time", n)
         self.used += n
 
-    def message(self, limit: str, detail: str = "") -> str:
+    def message(self, exc: "BudgetExhausted", detail: str = "") -> str:
         """Why the plan stopped, how far it got and what to raise."""
-        if limit == "time":
+        if exc.limit == "time":
             what, raise_ = f"the wall-time limit of {self.seconds:g} s", self.seconds_setting
         else:
             what, raise_ = f"the limit of {self.evaluations} evaluations", self.evaluations_setting
-        return (f"planning budget exhausted: {what} was reached after {self.used} criterion evaluations in "
-                f"{self.elapsed:.2f} s{detail}; raise {raise_} to search longer")
-
+        return (f"planning budget exhausted: the next {exc.pending} evaluations would pass {what}, after "
+                f"{self.used} criterion evaluations in {self.elapsed:.2f} s{detail}; raise {raise_} to search longer")
 
 def _hint(setting: str, option: str | None) -> str:
     return f"{setting} in the robot file or {option}" if option else setting

@@ -418,7 +418,7 @@ def plan(
         route, failures = _search(planner, initial, final, initial_pose, final_pose, auto_pose)
     except BudgetExhausted as exc:
         differ = len(set(initial) ^ set(final))
-        return failed(exc.budget.message(exc.limit, f" (C_init and C_fin differ by {differ} cables)"))
+        return failed(exc.budget.message(exc, f" (C_init and C_fin differ by {differ} cables)"))
     if route is None:
         shown = failures[:3] + ([f"... and {len(failures) - 3} more options fail"] if len(failures) > 3 else [])
         return failed("no stable reconfiguration sequence: " + "; ".join(shown))

@@ -1,0 +1,100 @@
+"""Benchmark: planning cost against |C_init delta C_fin| and against the auto-pose settings, and the
+budget stopping a plan that would run longer.
+
+1. Reconfiguration at one pose (the centre of the frame, m_max 16) between two minimal-stable
+   8-cable sets (drawn with a fixed seed) that share 8 - d/2 cables and use disjoint frame
+   anchors otherwise, for |C_init delta C_fin| = d: time, criterion evaluations, peak memory
+   growth, with a budget large enough to finish (up to LIMIT_S).
+2. The same largest case under the default budget (planner.budget_s): it must stop within it.
+3. Experiment 2 with --auto-pose for several auto_pose_spacing / auto_pose_radius settings.
+
+Run: make bench (one core; numbers are medians of RUNS where it says so).
+"""
+
+import dataclasses
+import resource
+import time
+
+import numpy as np
+from common import ROBOT_FILE, SCENARIOS_FILE, pin_one_core
+
+from cdpr_reconfig_ros.budget import Budget
+from cdpr_reconfig_ros.criterion import evaluate_configurations
+from cdpr_reconfig_ros.kinematics import Pose
+from cdpr_reconfig_ros.planner import plan
+from cdpr_reconfig_ros.robot import load_robot
+from cdpr_reconfig_ros.scenario import load_scenario
+
+CENTRE = Pose.of((2.7, 2.0, 1.83))
+DIFFERENCES = (8, 10, 12, 14, 16)
+LIMIT_S = 300.0
+SEED = 3
+
+
+def stable_sets(robot, n: int = 4000) -> list[frozenset]:
+    """Minimal-stable 8-cable sets at the centre, one cable per frame anchor (seeded draws)."""
+    rng = np.random.default_rng(SEED)
+    sets = []
+    for _ in range(n):
+        frame = rng.choice(np.arange(1, 21), 8, replace=False)
+        sets.append(tuple(sorted(zip(frame.tolist(), rng.permutation(np.arange(1, 9)).tolist()))))
+    ok = evaluate_configurations(robot, sets, CENTRE.position).minimal_stable
+    return [frozenset(s) for s, good in zip(sets, ok) if good]
+
+
+def pair_with_difference(sets: list[frozenset], d: int) -> tuple[frozenset, frozenset]:
+    """Two sets whose symmetric difference has d cables on pairwise different frame anchors."""
+    for a in sets:
+        for b in sets:
+            diff = a ^ b
+            if len(diff) == d and len({f for f, _ in diff}) == d:
+                return a, b
+    raise SystemExit(f"no pair with |delta| = {d}")
+
+
+def run(robot, a, b, budget: Budget):
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    t0 = time.perf_counter()
+    result = plan(robot, sorted(a), sorted(b), CENTRE, CENTRE, 16, budget=budget)
+    grown = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024
+    return time.perf_counter() - t0, result, grown
+
+
+def difference_table(robot) -> None:
+    sets = stable_sets(robot)
+    print("| delta | time [s] | evaluations | peak memory growth [MB] | success |")
+    print("|---|---|---|---|---|")
+    largest = None
+    for d in DIFFERENCES:
+        a, b = pair_with_difference(sets, d)
+        t, result, grown = run(robot, a, b, Budget(LIMIT_S, 10**9))
+        print(f"| {d} | {t:.2f} | {result.states_explored} | {grown:.0f} | {result.success} |")
+        largest = (a, b)
+    t, result, _ = run(robot, *largest, Budget.of(robot.planner))
+    print(f"\ndefault budget ({robot.planner.budget_s:g} s, {robot.planner.budget_evaluations} evaluations), "
+          f"delta {DIFFERENCES[-1]}: returned after {t:.2f} s, success {result.success}: {result.message}")
+
+
+def auto_pose_table(robot) -> None:
+    sc = load_scenario(robot, SCENARIOS_FILE, "experiment_2")
+    print("\n| auto_pose_spacing [m] | auto_pose_radius [m] | time [s] | evaluations | success |")
+    print("|---|---|---|---|---|")
+    for spacing, radius in ((0.1, 0.3), (0.05, 0.3), (0.025, 0.3), (0.1, 0.6), (0.05, 0.6)):
+        settings = dataclasses.replace(robot.planner, auto_pose_spacing=spacing, auto_pose_radius=radius)
+        variant = dataclasses.replace(robot, planner=settings)
+        t0 = time.perf_counter()
+        result = plan(variant, sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables, True,
+                      budget=Budget(LIMIT_S, 10**9))
+        print(f"| {spacing} | {radius} | {time.perf_counter() - t0:.2f} | {result.states_explored} | "
+              f"{result.success} |")
+
+
+def main() -> None:
+    pin_one_core()
+    robot = load_robot(ROBOT_FILE)
+    difference_table(robot)
+    auto_pose_table(robot)
+
+
+if __name__ == "__main__":
+    main()
