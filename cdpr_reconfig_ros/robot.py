@@ -14,7 +14,7 @@ import numpy as np
 
 from .choices import FORCE_METHODS, OBJECTIVES
 from .errors import InputError
-from .schema import Section, integer, vector
+from .schema import Section, integer, show, vector
 from .yamlfile import load_yaml
 
 
@@ -131,7 +131,7 @@ CRITERION_KEYS = ("force_method", "reference_tension", "rank_tolerance", "eigenv
 def _anchors(value, path: str) -> tuple[tuple[int, ...], np.ndarray]:
     """Anchor mapping id -> [x, y, z] [m], sorted by id."""
     if not isinstance(value, dict) or not value:
-        raise InputError(path, f"expected a non-empty mapping id -> [x, y, z], got {value!r}")
+        raise InputError(path, f"expected a non-empty mapping id -> [x, y, z], got {show(value)}")
     items = sorted((integer(key, f"{path}.{key}", 1, MAX_ANCHOR_ID), point) for key, point in value.items())
     ids = tuple(i for i, _ in items)
     points = np.array([vector(point, f"{path}.{i}", 3, MAX_COORDINATE) for i, point in items])

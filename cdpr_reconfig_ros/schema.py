@@ -16,9 +16,19 @@ MISSING = object()
 
 
 def show(value) -> str:
-    """A value as a message quotes it (YAML-like, at most 60 characters)."""
-    text = "null" if value is None else "true" if value is True else "false" if value is False else repr(value)
+    """A value as a message quotes it: YAML-like (null, true, [1, 2]), at most 60 characters."""
+    text = _yamlish(value)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _yamlish(value) -> str:
+    if value is None or isinstance(value, bool):
+        return {None: "null", True: "true", False: "false"}[value]
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_yamlish(x) for x in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{_yamlish(k)}: {_yamlish(v)}" for k, v in value.items()) + "}"
+    return repr(value)
 
 
 def join(path: str, key) -> str:
