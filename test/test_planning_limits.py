@@ -1,0 +1,147 @@
+"""Planning budget, poses inside the frame box, one cable per frame anchor, honest counts."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROBOT_FILE, reference_robot
+
+from cdpr_reconfig_ros import cli
+from cdpr_reconfig_ros.budget import Budget, BudgetExhausted
+from cdpr_reconfig_ros.errors import InputError
+from cdpr_reconfig_ros.kinematics import Pose
+from cdpr_reconfig_ros.planner import plan
+
+CENTRE = (2.7, 2.0, 1.83)
+# Two minimal-stable sets at CENTRE differing by 16 cables on 16 different frame anchors: the
+# state space at one pose is large (bench/bench_budget.py: about 45 s on one core without a budget).
+BIG_A = ((3, 1), (4, 3), (6, 4), (9, 8), (10, 2), (15, 7), (18, 6), (20, 5))
+BIG_B = ((1, 8), (2, 5), (7, 3), (11, 4), (12, 2), (13, 1), (14, 7), (17, 6))
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return reference_robot()
+
+
+def test_evaluation_limit_ends_the_plan_with_its_progress(robot):
+    result = plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), 12, budget=Budget(60.0, 500))
+    assert not result.success and not result.steps
+    assert "planning budget exhausted" in result.message and "limit of 500 evaluations" in result.message
+    assert "raise planner.budget_evaluations" in result.message and "differ by 16 cables" in result.message
+    assert 0 < result.states_explored <= 500
+    assert plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), 12, budget=Budget(60.0, 10**6)).success
+
+
+def test_budget_refuses_a_batch_that_cannot_finish_in_time():
+    budget = Budget(1.0, 10**6, used=100, started=time.perf_counter() - 0.5)  # 5 ms per evaluation so far
+    budget.charge(50)  # ends near 0.75 s
+    with pytest.raises(BudgetExhausted) as exc:
+        budget.charge(200)  # would end near 1.75 s
+    assert exc.value.limit == "time" and exc.value.pending == 200 and budget.used == 150
+
+
+def test_time_budget_from_the_command_line(capsys):
+    rc = cli.main(["plan", "--robot", str(ROBOT_FILE), "--scenario", "experiment_1", "--budget-s", "0.05", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and not out["success"]
+    assert "wall-time limit of 0.05 s" in out["message"] and "--budget-s" in out["message"]
+    assert out["planning_time_s"] < 2.0
+
+
+@pytest.mark.parametrize("option, value", [("--budget-s", "nan"), ("--budget-s", "-1"),
+                                           ("--budget-evaluations", "0")])
+def test_bad_budget_options_exit_2(option, value, capsys):
+    rc = cli.main(["plan", "--robot", str(ROBOT_FILE), "--scenario", "experiment_1", f"{option}={value}"])
+    assert rc == 2 and option in capsys.readouterr().err
+
+
+def test_default_budget_stops_a_large_plan_in_time(robot):
+    t0 = time.perf_counter()
+    result = plan(robot, BIG_A, BIG_B, Pose.of(CENTRE), Pose.of(CENTRE), 16)
+    assert time.perf_counter() - t0 < robot.planner.budget_s + 2.0  # one batch of slack at most
+    assert not result.success and "planning budget exhausted" in result.message
+
+
+def test_ctrl_c_exits_130_with_one_line(tmp_path):
+    args = ["plan", "--robot", str(ROBOT_FILE), "--initial", ",".join(f"{a}:{b}" for a, b in BIG_A),
+            "--final", ",".join(f"{a}:{b}" for a, b in BIG_B), "--initial-position", "2.7,2,1.83",
+            "--final-position", "2.7,2,1.83", "--max-cables", "16", "--budget-s", "120"]
+    proc = subprocess.Popen([sys.executable, "-m", "cdpr_reconfig_ros.cli", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130 and out == ""
+    assert err == "cdpr-reconfig: interrupted\n"
+
+
+@pytest.mark.parametrize("args, field, bound", [
+    (["--final-position=4.05,2,-1"], "--final-position", "below frame.bounds.min z = 0 m"),
+    (["--initial-position=1.35,4.5,1"], "--initial-position", "above frame.bounds.max y = 4 m"),
+])
+def test_plan_poses_outside_the_frame_exit_2(args, field, bound, capsys):
+    base = {"--initial-position": "1.35,2,1.83", "--final-position": "4.05,2,1.83"}
+    for a in args:
+        base.pop(a.split("=")[0])
+    rc = cli.main(["plan", "--robot", str(ROBOT_FILE), "--initial", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
+                   "--final", "8:1,4:2,5:3,7:4,16:5,12:6,13:7,15:8", *[f"{k}={v}" for k, v in base.items()], *args])
+    err = capsys.readouterr().err
+    assert rc == 2 and field in err and bound in err
+
+
+def test_check_pose_outside_the_frame_exits_2(capsys):
+    rc = cli.main(["check", "--robot", str(ROBOT_FILE), "--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
+                   "--position=1.35,2,-3"])
+    assert rc == 2 and "z = -3 m is below frame.bounds.min z = 0 m" in capsys.readouterr().err
+
+
+def test_library_plan_refuses_poses_outside_the_frame(robot):
+    with pytest.raises(InputError) as err:
+        plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of((4.05, 2.0, -1.0)))
+    assert err.value.field == "final_pose"
+
+
+def test_auto_pose_moves_stay_inside_the_frame(robot):
+    result = plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), 8, auto_pose=True)
+    assert result.success
+    for step in result.steps:
+        assert all(robot.bounds_min <= step.pose.position) and all(step.pose.position <= robot.bounds_max)
+
+
+def test_one_cable_per_frame_anchor_is_checked_for_both_ends(robot, capsys):
+    twice = C_INIT + ((1, 2),)
+    with pytest.raises(InputError) as err:
+        plan(robot, twice, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN))
+    assert err.value.field == "initial" and "frame anchor 1 is used twice" in err.value.message
+    with pytest.raises(InputError) as err:
+        plan(robot, C_INIT, C_FIN + ((8, 2),), Pose.of(R_INIT), Pose.of(R_FIN))
+    assert err.value.field == "final"
+    rc = cli.main(["check", "--robot", str(ROBOT_FILE), "--cables", "1:1,1:2,3:3", "--position", "1,2,1"])
+    assert rc == 2 and "planner.one_cable_per_frame_anchor" in capsys.readouterr().err
+    free = dataclasses.replace(robot, planner=dataclasses.replace(robot.planner, one_cable_per_frame_anchor=False))
+    assert plan(free, twice, C_INIT, Pose.of(R_INIT), Pose.of(R_INIT)).success
+
+
+def test_a_move_in_one_set_counts_no_transition(robot):
+    result = plan(robot, C_INIT, C_INIT, Pose.of(R_INIT), Pose.of((1.45, 2.0, 1.83)))
+    assert result.success and result.transitions == ()
+    assert [s.action for s in result.steps] == ["start", "move"]
+    assert result.message == "0 cable steps, 1 moves, 0 transition configuration(s)"
+
+
+def test_auto_pose_with_nothing_to_do_adds_no_moves(robot):
+    result = plan(robot, C_INIT, C_INIT, Pose.of(R_INIT), Pose.of(R_INIT), auto_pose=True)
+    assert result.success and [s.action for s in result.steps] == ["start"]
+
+
+def test_the_paper_plan_still_counts_its_transition(robot):
+    result = plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), 12)
+    assert result.success and len(result.transitions) == 1
+    assert set(result.transitions[0]) not in (set(C_INIT), set(C_FIN))
