@@ -209,7 +209,7 @@ class PoseCheck:
         return None if self.eigenvalues is None else self.eigenvalues[0]
 
     def to_dict(self) -> dict:
-        """The JSON object of ../shared/design.md (``check``)."""
+        """The JSON object of ``cdpr-reconfig check`` (docs/contract.md)."""
         return {
             "cables": [list(c) for c in self.cables],
             "position": list(self.position),

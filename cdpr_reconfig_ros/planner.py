@@ -86,7 +86,7 @@ class Plan:
     planning_time_s: float = 0.0
 
     def to_dict(self) -> dict:
-        """The JSON object of ../shared/design.md (``plan``)."""
+        """The JSON object of ``cdpr-reconfig plan`` (docs/contract.md)."""
         return {
             "success": self.success,
             "message": self.message,

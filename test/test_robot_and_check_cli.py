@@ -1,4 +1,4 @@
-"""Robot YAML validation (bad key named) and ``cdpr-reconfig check`` (design.md contract)."""
+"""Robot YAML validation (bad key named) and ``cdpr-reconfig check`` (docs/contract.md)."""
 
 import copy
 import json
