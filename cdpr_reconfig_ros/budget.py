@@ -15,6 +15,7 @@ from .errors import InputError
 from .schema import integer, number
 
 MAX_BUDGET_S = 86400.0
+CHUNK = 1024  # evaluations charged (and evaluated) at a time: about 1 s at the slowest (16-cable sets)
 
 
 class BudgetExhausted(Exception):
@@ -56,13 +57,12 @@ class Budget:
         return time.perf_counter() - self.started
 
     def charge(self, n: int) -> None:
-        """Account for ``n`` evaluations about to be made. BudgetExhausted when they would pass the
-        evaluation limit, when the time is up, or when at the rate so far (s per evaluation) they
-        would end after the time limit: a batch that cannot finish in time is not started."""
-        elapsed = self.elapsed
+        """Account for ``n`` evaluations about to be made; BudgetExhausted when they would pass the
+        evaluation limit or the time is up. Callers charge in chunks of at most CHUNK evaluations,
+        so a plan overruns the time limit by one chunk at most."""
         if self.used + n > self.evaluations:
             raise BudgetExhausted(self, "evaluations", n)
-        if elapsed > self.seconds or (self.used and elapsed + n * elapsed / self.used > self.seconds):
+        if self.elapsed > self.seconds:
             raise BudgetExhausted(self, "time", n)
         self.used += n
 
@@ -72,8 +72,8 @@ class Budget:
             what, raise_ = f"the wall-time limit of {self.seconds:g} s", self.seconds_setting
         else:
             what, raise_ = f"the limit of {self.evaluations} evaluations", self.evaluations_setting
-        return (f"planning budget exhausted: the next {exc.pending} evaluations would pass {what}, after "
-                f"{self.used} criterion evaluations in {self.elapsed:.2f} s{detail}; raise {raise_} to search longer")
+        return (f"planning budget exhausted: {what} was reached after {self.used} criterion evaluations in "
+                f"{self.elapsed:.2f} s{detail}; raise {raise_} to search longer")
 
 def _hint(setting: str, option: str | None) -> str:
     return f"{setting} in the robot file or {option}" if option else setting

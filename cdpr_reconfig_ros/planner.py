@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import configuration as cfg
-from .budget import Budget, BudgetExhausted
+from .budget import CHUNK, Budget, BudgetExhausted
 from .errors import InputError
 from .kinematics import Pose
 from .criterion import CLASSES, evaluate_poses
@@ -325,9 +325,13 @@ class _Planner:
         """Up to ``keep`` grid poses by the weakest of: the margins of start and goal, and the best
         first step start -> goal (symmetric poses where every first step fails rank last)."""
         def margins(cables):
-            self.budget.charge(len(grid))
-            self.pose_evaluations += len(grid)
-            return evaluate_poses(self.robot, cfg.canonical(cables), grid, orientation).margin(self.objective)
+            parts = []
+            for i in range(0, len(grid), CHUNK):  # chunks: the budget is charged between them
+                part = grid[i:i + CHUNK]
+                self.budget.charge(len(part))
+                self.pose_evaluations += len(part)
+                parts.append(evaluate_poses(self.robot, cfg.canonical(cables), part, orientation).margin(self.objective))
+            return np.concatenate(parts)
 
         steps = next_states(frozenset(start), frozenset(goal), self.max_cables,
                             self.settings.one_cable_per_frame_anchor)

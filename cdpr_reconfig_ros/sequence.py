@@ -25,7 +25,7 @@ from functools import partial
 import numpy as np
 
 from . import configuration as cfg
-from .budget import Budget
+from .budget import CHUNK, Budget
 from .criterion import CLASSES, check, evaluate_configurations
 from .kinematics import Pose
 from .robot import RobotModel
@@ -62,13 +62,14 @@ class StateEvaluator:
     def __call__(self, states: Iterable[State]) -> list[StateInfo]:
         states = list(states)
         new = list(dict.fromkeys(s for s in states if s not in self.cache))
-        if new:
+        for start in range(0, len(new), CHUNK):  # chunks: the budget is charged between them
+            part = new[start:start + CHUNK]
             if self.budget is not None:
-                self.budget.charge(len(new))
-            configs = [cfg.canonical(s) for s in new]
+                self.budget.charge(len(part))
+            configs = [cfg.canonical(s) for s in part]
             batch = evaluate_configurations(self.robot, configs, self.pose.position, self.pose.orientation)
             margin = batch.margin(self.objective)
-            for i, (s, c) in enumerate(zip(new, configs)):
+            for i, (s, c) in enumerate(zip(part, configs)):
                 self.cache[s] = StateInfo(
                     cables=c,
                     classification=CLASSES[batch.code[i]],

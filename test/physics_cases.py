@@ -26,6 +26,20 @@ def reference_dict() -> dict:
     return yaml.safe_load(ROBOT_FILE.read_text())
 
 
+def with_value(data, path, value):
+    """Copy of nested ``data`` with the key at ``path`` set to ``value`` (deleted for KeyError)."""
+    data = copy.deepcopy(data)
+    *head, last = path
+    node = data
+    for key in head:
+        node = node[key]
+    if value is KeyError:
+        del node[last]
+    else:
+        node[last] = value
+    return data
+
+
 def variant(**changes) -> RobotModel:
     """The reference robot with top-level sections updated, e.g. variant(platform={...})."""
     data = copy.deepcopy(reference_dict())

@@ -3,30 +3,14 @@ the value, never a traceback, a truncation or a wrong verdict (generated files, 
 
 from __future__ import annotations
 
-import copy
-
 import pytest
 import yaml
-from physics_cases import ROBOT_FILE, reference_dict
+from physics_cases import ROBOT_FILE, reference_dict, with_value
 
 from cdpr_reconfig_ros import cli
 
 SCENARIOS_FILE = ROBOT_FILE.with_name("scenarios.yaml")
 CHECK = ["--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8", "--position", "1.35,2,1.83"]
-
-
-def _set(data, path, value):
-    """Copy of ``data`` with the key at ``path`` set to ``value`` (deleted when value is KeyError)."""
-    data = copy.deepcopy(data)
-    *head, last = path
-    node = data
-    for key in head:
-        node = node[key]
-    if value is KeyError:
-        del node[last]
-    else:
-        node[last] = value
-    return data
 
 
 def _run(capsys, argv) -> tuple[int, str]:
@@ -84,7 +68,7 @@ ROBOT_CASES = [
                                                                          for c in ROBOT_CASES])
 def test_bad_robot_content_exits_2_naming_file_key_and_value(tmp_path, capsys, path, value, key, shown):
     bad = tmp_path / "robot.yaml"
-    bad.write_text(yaml.safe_dump(_set(reference_dict(), path, value)))
+    bad.write_text(yaml.safe_dump(with_value(reference_dict(), path, value)))
     rc, err = _run(capsys, ["check", "--robot", str(bad), *CHECK])
     assert rc == 2
     assert f"{key}:" in err and shown in err and str(bad) in err
@@ -153,7 +137,7 @@ SCENARIO_CASES = [
                          ids=[".".join(map(str, c[0][1:])) + f"={c[1]!r}" for c in SCENARIO_CASES])
 def test_bad_scenario_content_exits_2_naming_file_key_and_value(tmp_path, capsys, path, value, key, shown):
     bad = tmp_path / "scenarios.yaml"
-    bad.write_text(yaml.safe_dump(_set(yaml.safe_load(SCENARIOS_FILE.read_text()), path, value)))
+    bad.write_text(yaml.safe_dump(with_value(yaml.safe_load(SCENARIOS_FILE.read_text()), path, value)))
     rc, err = _run(capsys, ["plan", "--robot", str(ROBOT_FILE), "--scenarios", str(bad), "--scenario", "experiment_2"])
     assert rc == 2
     assert key in err and shown in err and str(bad) in err

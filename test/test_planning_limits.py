@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import signal
 import subprocess
@@ -13,14 +14,15 @@ import pytest
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROBOT_FILE, reference_robot
 
 from cdpr_reconfig_ros import cli
-from cdpr_reconfig_ros.budget import Budget, BudgetExhausted
+from cdpr_reconfig_ros.budget import CHUNK, Budget, BudgetExhausted
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import plan
+from cdpr_reconfig_ros.sequence import StateEvaluator
 
 CENTRE = (2.7, 2.0, 1.83)
 # Two minimal-stable sets at CENTRE differing by 16 cables on 16 different frame anchors: the
-# state space at one pose is large (bench/bench_budget.py: about 45 s on one core without a budget).
+# state space at one pose is large (bench/bench_budget.py: several seconds on one core).
 BIG_A = ((3, 1), (4, 3), (6, 4), (9, 8), (10, 2), (15, 7), (18, 6), (20, 5))
 BIG_B = ((1, 8), (2, 5), (7, 3), (11, 4), (12, 2), (13, 1), (14, 7), (17, 6))
 
@@ -39,12 +41,26 @@ def test_evaluation_limit_ends_the_plan_with_its_progress(robot):
     assert plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), 12, budget=Budget(60.0, 10**6)).success
 
 
-def test_budget_refuses_a_batch_that_cannot_finish_in_time():
-    budget = Budget(1.0, 10**6, used=100, started=time.perf_counter() - 0.5)  # 5 ms per evaluation so far
-    budget.charge(50)  # ends near 0.75 s
+def test_budget_limits_and_progress():
+    budget = Budget(1.0, 100)
+    budget.charge(60)
     with pytest.raises(BudgetExhausted) as exc:
-        budget.charge(200)  # would end near 1.75 s
-    assert exc.value.limit == "time" and exc.value.pending == 200 and budget.used == 150
+        budget.charge(41)
+    assert exc.value.limit == "evaluations" and exc.value.pending == 41 and budget.used == 60
+    late = Budget(0.5, 10**6, started=time.perf_counter() - 0.6)
+    with pytest.raises(BudgetExhausted) as exc:
+        late.charge(1)
+    assert exc.value.limit == "time" and "wall-time limit of 0.5 s" in late.message(exc.value)
+
+
+def test_large_batches_are_charged_in_chunks(robot):
+    """A batch larger than CHUNK stops after the chunks the budget allows, keeping their results."""
+    union = sorted(set(C_INIT) | set(C_FIN))
+    states = [frozenset(c) for c in itertools.islice(itertools.combinations(union, 8), CHUNK + 500)]
+    evaluator = StateEvaluator(robot, Pose.of(R_INIT), "tension-margin", budget=Budget(60.0, CHUNK + 100))
+    with pytest.raises(BudgetExhausted):
+        evaluator(states)
+    assert evaluator.budget.used == CHUNK and len(evaluator.cache) == CHUNK
 
 
 def test_time_budget_from_the_command_line(capsys):
@@ -62,11 +78,12 @@ def test_bad_budget_options_exit_2(option, value, capsys):
     assert rc == 2 and option in capsys.readouterr().err
 
 
-def test_default_budget_stops_a_large_plan_in_time(robot):
+def test_time_budget_stops_a_large_plan_in_time(robot):
     t0 = time.perf_counter()
-    result = plan(robot, BIG_A, BIG_B, Pose.of(CENTRE), Pose.of(CENTRE), 16)
-    assert time.perf_counter() - t0 < robot.planner.budget_s + 2.0  # one batch of slack at most
+    result = plan(robot, BIG_A, BIG_B, Pose.of(CENTRE), Pose.of(CENTRE), 16, budget=Budget(1.0, 10**9))
+    assert time.perf_counter() - t0 < 1.0 + 1.5  # one chunk of slack at most
     assert not result.success and "planning budget exhausted" in result.message
+    assert "wall-time limit of 1 s" in result.message and "raise planner.budget_s" in result.message
 
 
 def test_ctrl_c_exits_130_with_one_line(tmp_path):

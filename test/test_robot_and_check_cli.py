@@ -1,6 +1,5 @@
 """Robot YAML validation (bad key named) and ``cdpr-reconfig check`` (docs/contract.md)."""
 
-import copy
 import json
 import subprocess
 import sys
@@ -8,7 +7,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from physics_cases import C_INIT, ROBOT_FILE, reference_dict, reference_robot
+from physics_cases import C_INIT, ROBOT_FILE, reference_dict, reference_robot, with_value
 
 from cdpr_reconfig_ros import cli
 from cdpr_reconfig_ros.configuration import parse_cables, validate
@@ -20,16 +19,7 @@ CHECK_KEYS = ("cables", "rank", "rank_extended", "solvable", "tensions", "tensio
 
 
 def _broken(path, value):
-    data = copy.deepcopy(reference_dict())
-    *head, last = path
-    node = data
-    for key in head:
-        node = node[key]
-    if value is KeyError:
-        del node[last]
-    else:
-        node[last] = value
-    return data
+    return with_value(reference_dict(), path, value)
 
 
 @pytest.mark.parametrize(
