@@ -8,9 +8,14 @@ from ..choices import FORCE_METHODS
 from ..numfmt import fixed
 from .common import add_common, fields, parse_orientation, parse_position, robot_and_cables, vector
 
+JSON_KEYS = ("--json keys: cables (as given), position, orientation, rank, rank_extended, solvable, tensions "
+             "[N] (order of cables, null when not solvable), tensions_feasible, eigenvalues (ascending, or null), "
+             "classification (stable | labile | unstable | infeasible), stable, minimal_stable, reason (why not).")
+
 
 def add_parser(sub) -> None:
-    p: argparse.ArgumentParser = sub.add_parser("check", help="stability criterion of one configuration at one pose")
+    p: argparse.ArgumentParser = sub.add_parser(
+        "check", help="stability criterion of one configuration at one pose", epilog=JSON_KEYS)
     add_common(p)
     p.add_argument("--cables", required=True, help="configuration a:b,... (frame anchor:platform anchor)")
     p.add_argument("--position", required=True, help="platform position x,y,z [m], inside frame.bounds")

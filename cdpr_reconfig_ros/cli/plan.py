@@ -10,10 +10,16 @@ from ..errors import InputError
 from ..numfmt import fixed
 from .common import add_common, fields, parse_orientation, parse_position
 
+JSON_KEYS = ("--json keys: success, message, max_cables, initial, final, initial_position, final_position, "
+             "objective, auto_pose, transitions, bottleneck, states_explored, planning_time_s, steps; each step: "
+             "action (start | attach | detach | move), cable, position, orientation, configuration (after the step), "
+             "tensions (order of configuration), classification, min_eigenvalue, tension_margin, path_checked, "
+             "path_samples. A plan that runs out of its budget has success false and says which setting to raise.")
+
 
 def add_parser(sub) -> None:
     p: argparse.ArgumentParser = sub.add_parser(
-        "plan", help="reconfiguration plan from an initial to a final configuration (Sec. 4)")
+        "plan", help="reconfiguration plan from an initial to a final configuration (Sec. 4)", epilog=JSON_KEYS)
     add_common(p)
     p.add_argument("--scenario", help="scenario name (e.g. experiment_1)")
     p.add_argument("--scenarios", help="scenarios YAML (default: scenarios.yaml beside the robot file)")

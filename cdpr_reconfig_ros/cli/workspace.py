@@ -9,10 +9,16 @@ from ..errors import InputError
 from ..numfmt import general
 from .common import add_common, fields, parse_orientation, parse_vector, robot_and_cables, vector
 
+JSON_KEYS = ("--json keys: kind, cables, orientation, volume [m^3], area [m^2], start_point, depth, directions, "
+             "tolerance, rays_on_frame_box, evaluations, time_s, output, hull_check {inside_samples, "
+             "inside_failing, worst_depth [m], face_samples, face_failing, rays_not_star_shaped, measure_zero, "
+             "warning}.")
+
 
 def add_parser(sub) -> None:
     p: argparse.ArgumentParser = sub.add_parser(
-        "workspace", help="stable or minimal-stable workspace hull of one configuration (Eqs. 16-17)")
+        "workspace", help="stable or minimal-stable workspace hull of one configuration (Eqs. 16-17)",
+        epilog=JSON_KEYS)
     add_common(p)
     p.add_argument("--cables", required=True, help="configuration a:b,... (frame anchor:platform anchor)")
     p.add_argument("--orientation", help="constant platform orientation qx,qy,qz,qw (default 0,0,0,1)")
