@@ -11,11 +11,10 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-from .errors import InputError
 from .schema import integer, number
 
 MAX_BUDGET_S = 86400.0
-CHUNK = 1024  # evaluations charged (and evaluated) at a time: about 1 s at the slowest (16-cable sets)
+CHUNK = 1024  # evaluations charged (and evaluated) at a time: about 0.2 s for 16-cable sets here
 
 
 class BudgetExhausted(Exception):
@@ -74,6 +73,7 @@ class Budget:
             what, raise_ = f"the limit of {self.evaluations} evaluations", self.evaluations_setting
         return (f"planning budget exhausted: {what} was reached after {self.used} criterion evaluations in "
                 f"{self.elapsed:.2f} s{detail}; raise {raise_} to search longer")
+
 
 def _hint(setting: str, option: str | None) -> str:
     return f"{setting} in the robot file or {option}" if option else setting

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .budget import MAX_BUDGET_S
 from .choices import FORCE_METHODS, OBJECTIVES
 from .errors import InputError
 from .schema import Section, integer, show, vector
@@ -43,7 +44,7 @@ class PlannerSettings:
     auto_pose_candidates: int = 16  # grid poses tried per reconfiguration pose, best ranked first
     auto_pose_keep: int = 3  # poses with a sequence kept per reconfiguration pose (pairs are combined)
     budget_s: float = 8.0  # s: wall time of one planning call before it gives up (see .budget)
-    budget_evaluations: int = 2_000_000  # criterion evaluations of one planning call before it gives up
+    budget_evaluations: int = 300_000  # criterion evaluations of one planning call (about 1.3 kB each are kept)
 
 
 @dataclass(frozen=True)
@@ -211,7 +212,7 @@ def _planner_settings(section: Section, lo: np.ndarray, hi: np.ndarray) -> Plann
         auto_pose_radius=section.number("auto_pose_radius", d.auto_pose_radius, 0.0, length, open_low=True),
         auto_pose_candidates=section.integer("auto_pose_candidates", d.auto_pose_candidates, 1),
         auto_pose_keep=section.integer("auto_pose_keep", d.auto_pose_keep, 1),
-        budget_s=section.number("budget_s", d.budget_s, 0.0, 86400.0, open_low=True),
+        budget_s=section.number("budget_s", d.budget_s, 0.0, MAX_BUDGET_S, open_low=True),
         budget_evaluations=section.integer("budget_evaluations", d.budget_evaluations, 1),
     )
     samples = length / settings.path_spacing

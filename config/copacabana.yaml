@@ -69,3 +69,5 @@ planner:
   auto_pose_radius: 0.3             # m: reach of that grid around the straight path
   auto_pose_candidates: 16          # grid poses tried per reconfiguration pose (best ranked first)
   auto_pose_keep: 3                 # poses with a sequence kept per reconfiguration pose
+  budget_s: 8.0                     # s: wall time of one planning call before it gives up (--budget-s)
+  budget_evaluations: 300000        # criterion evaluations of one call; bounds memory too (--budget-evaluations)
