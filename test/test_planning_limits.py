@@ -63,11 +63,17 @@ def test_large_batches_are_charged_in_chunks(robot):
     assert evaluator.budget.used == CHUNK and len(evaluator.cache) == CHUNK
 
 
+def _big_plan_args(*extra: str) -> list[str]:
+    return ["plan", "--robot", str(ROBOT_FILE), "--initial", ",".join(f"{a}:{b}" for a, b in BIG_A),
+            "--final", ",".join(f"{a}:{b}" for a, b in BIG_B), "--initial-position", "2.7,2,1.83",
+            "--final-position", "2.7,2,1.83", "--max-cables", "16", *extra]
+
+
 def test_time_budget_from_the_command_line(capsys):
-    rc = cli.main(["plan", "--robot", str(ROBOT_FILE), "--scenario", "experiment_1", "--budget-s", "0.05", "--json"])
+    rc = cli.main(_big_plan_args("--budget-s", "0.2", "--json"))
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and not out["success"]
-    assert "wall-time limit of 0.05 s" in out["message"] and "--budget-s" in out["message"]
+    assert "wall-time limit of 0.2 s" in out["message"] and "--budget-s" in out["message"]
     assert out["planning_time_s"] < 2.0
 
 
@@ -86,10 +92,11 @@ def test_time_budget_stops_a_large_plan_in_time(robot):
     assert "wall-time limit of 1 s" in result.message and "raise planner.budget_s" in result.message
 
 
-def test_ctrl_c_exits_130_with_one_line(tmp_path):
-    args = ["plan", "--robot", str(ROBOT_FILE), "--initial", ",".join(f"{a}:{b}" for a, b in BIG_A),
-            "--final", ",".join(f"{a}:{b}" for a, b in BIG_B), "--initial-position", "2.7,2,1.83",
-            "--final-position", "2.7,2,1.83", "--max-cables", "16", "--budget-s", "120"]
+def test_ctrl_c_exits_130_with_one_line():
+    """Interrupted during a plan between 10-cable sets differing by 20 cables (minutes of work)."""
+    args = ["plan", "--robot", str(ROBOT_FILE), "--initial", "3:8,6:7,7:5,9:2,10:2,11:1,13:3,14:4,18:1,19:6",
+            "--final", "1:2,2:8,4:6,5:5,8:7,12:1,15:4,16:1,17:3,20:2", "--initial-position", "2.7,2,1.83",
+            "--final-position", "2.7,2,1.83", "--max-cables", "20", "--budget-s", "600"]
     proc = subprocess.Popen([sys.executable, "-m", "cdpr_reconfig_ros.cli", *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     time.sleep(2.0)
