@@ -5,7 +5,8 @@ the start to a boundary point lies in the workspace). After a hull is built this
 
 * points inside the hull (uniform, seeded) and points on its faces: how many fail the criterion,
   and how deep [m] below the hull surface the deepest failing inside point lies;
-* points along every ray from the start point to its vertex: a failing one shows the workspace is
+* points along every ray from the start point to its vertex (2 to 9 per ray, at 10 % to 90 % of
+  the way, RAY_SAMPLES in all at most where the depth allows): a failing one shows the workspace is
   not star-shaped from the start point (the ray leaves and re-enters it), so the hull may hold
   poses that are not in the workspace;
 * a flat hull (mean thickness volume/area below the boundary tolerance): the criterion holds only
@@ -25,7 +26,7 @@ from .workspace import Workspace, satisfies
 
 INSIDE_SAMPLES = 2000  # points drawn inside the hull
 FACE_SAMPLES = 1000  # points drawn on its faces
-RAY_FRACTIONS = np.linspace(0.1, 0.9, 9)  # of each vertex's distance from the start point
+RAY_SAMPLES = 24_000  # points along the rays in all: 9 per ray up to depth 4, fewer (>= 2) beyond
 MAX_DRAWS = 20  # rounds of bounding-box draws to find the inside points
 
 
@@ -55,25 +56,48 @@ class HullCheck:
         }
 
 
-def hull_distance(ws: Workspace, directions: np.ndarray, chunk: int = 256) -> np.ndarray:
+def _vertex_faces(faces: np.ndarray, n_vertices: int) -> np.ndarray:
+    """(V, k) the faces around each vertex, padded with -1."""
+    order = np.argsort(faces.ravel(), kind="stable")
+    vertex = faces.ravel()[order]
+    counts = np.bincount(vertex, minlength=n_vertices)
+    table = np.full((n_vertices, counts.max()), -1)
+    slot = np.arange(len(vertex)) - np.repeat(np.cumsum(counts) - counts, counts)
+    table[vertex, slot] = order // 3
+    return table
+
+
+def _containing_faces(ws: Workspace, directions: np.ndarray, inverse: np.ndarray) -> np.ndarray:
+    """(N,) the icosphere face whose spherical triangle contains each unit direction: among the
+    faces around the 3 nearest vertices, else (rarely) among all faces."""
+    from scipy.spatial import cKDTree
+
+    _, near = cKDTree(ws.directions).query(directions, k=3)
+    candidates = _vertex_faces(ws.mesh.faces, len(ws.directions))[near].reshape(len(directions), -1)
+    coeffs = np.einsum("ncij,nj->nci", inverse[candidates], directions).min(axis=2)
+    coeffs[candidates < 0] = -np.inf
+    best = np.argmax(coeffs, axis=1)
+    face = candidates[np.arange(len(directions)), best]
+    missed = np.flatnonzero(coeffs[np.arange(len(directions)), best] < -1e-9)
+    for i in missed:  # no candidate contains it: search every face
+        face[i] = int(np.argmax((inverse @ directions[i]).min(axis=1)))
+    return face
+
+
+def hull_distance(ws: Workspace, directions: np.ndarray) -> np.ndarray:
     """Distance [m] (N,) from the start point to the hull along unit ``directions`` (N, 3).
 
     The hull is radial: face f joins the vertices of the icosphere triangle f, so the ray in
     direction v crosses the face whose sphere triangle contains v, where v = M_f c with c >= 0
     (M_f the triangle's unit corner directions as columns)."""
     faces = ws.mesh.faces
-    corners = ws.directions[faces]  # (F, 3 corners, 3)
-    inverse = np.linalg.inv(corners.transpose(0, 2, 1))  # (F, 3, 3): c = inverse @ v
+    inverse = np.linalg.inv(ws.directions[faces].transpose(0, 2, 1))  # (F, 3, 3): c = inverse @ v
     points = ws.mesh.vertices[faces]  # (F, 3, 3) hull triangle corners [m]
     normals = np.cross(points[:, 1] - points[:, 0], points[:, 2] - points[:, 0])
     offsets = np.einsum("fk,fk->f", normals, points[:, 0] - ws.start)
-    out = np.empty(len(directions))
-    for i in range(0, len(directions), chunk):
-        v = directions[i:i + chunk]
-        coeffs = np.einsum("fij,nj->nfi", inverse, v)
-        face = np.argmax(coeffs.min(axis=2), axis=1)  # the containing triangle (largest min coefficient)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            out[i:i + chunk] = offsets[face] / np.einsum("nk,nk->n", normals[face], v)
+    face = _containing_faces(ws, directions, inverse)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = offsets[face] / np.einsum("nk,nk->n", normals[face], directions)
     return np.nan_to_num(out, nan=0.0, posinf=0.0, neginf=0.0)
 
 
@@ -118,8 +142,9 @@ def check_hull(robot: RobotModel, ws: Workspace, seed: int = 0) -> HullCheck:
         return satisfies(ws.kind, evaluate_poses(robot, ws.cables, points, ws.orientation))
 
     flat = bool(ws.volume <= ws.tolerance * ws.area)
-    rays = ws.start + (RAY_FRACTIONS[:, None, None] * ws.distances[None, :, None]) * ws.directions[None]
-    not_star = int(np.sum(~ok(rays.reshape(-1, 3)).reshape(len(RAY_FRACTIONS), -1).all(axis=0)))
+    fractions = np.linspace(0.1, 0.9, max(2, min(9, RAY_SAMPLES // len(ws.directions))))
+    rays = ws.start + (fractions[:, None, None] * ws.distances[None, :, None]) * ws.directions[None]
+    not_star = int(np.sum(~ok(rays.reshape(-1, 3)).reshape(len(fractions), -1).all(axis=0)))
     if flat:
         return HullCheck(0, 0, 0.0, 0, 0, not_star, True, _warning(ws, 0, 0, 0.0, not_star, True))
     rng = np.random.default_rng(seed)
