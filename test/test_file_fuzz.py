@@ -1,6 +1,7 @@
 """Property-based: random mutations of the reference robot file either load (and then ``check``
 runs without a traceback or a numpy warning) or are refused with exit 2 and a reason naming the
-file, never a traceback. Bounded and derandomized for CI."""
+file, never a traceback; likewise mutations of the scenarios file load or are refused with a
+reason. Bounded and derandomized for CI."""
 
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from physics_cases import ROBOT_FILE, reference_dict
 from cdpr_reconfig_ros import cli
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.robot import RobotModel, load_robot
+from cdpr_reconfig_ros.scenario import load_scenario
 
 CHECK = ["--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8", "--position", "1.35,2,1.83", "--json"]
 FUZZ = settings(max_examples=150, deadline=None, derandomize=True, database=None)
@@ -122,3 +124,28 @@ def test_edited_robot_text_loads_or_exits_2(line, edit, text, column):
         path.write_text("\n".join(lines) + "\n")
         if _load_or_refuse(path) is not None:
             _check_runs_cleanly(path)
+
+
+SCENARIOS_FILE = ROBOT_FILE.with_name("scenarios.yaml")
+SCENARIO_DATA = yaml.safe_load(SCENARIOS_FILE.read_text())
+SCENARIO_MUTATION = st.tuples(st.sampled_from(("set", "delete", "add")),
+                              st.sampled_from(sorted(_paths(SCENARIO_DATA), key=str)), VALUES)
+
+
+@FUZZ
+@given(mutations=st.lists(SCENARIO_MUTATION, min_size=1, max_size=3))
+def test_mutated_scenario_files_load_or_exit_2(mutations):
+    robot = load_robot(ROBOT_FILE)
+    data = copy.deepcopy(SCENARIO_DATA)
+    for op, path, value in mutations:
+        _mutate(data, op, path, value)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "scenarios.yaml"
+        path.write_text(yaml.safe_dump(data))
+        try:
+            scenario = load_scenario(robot, path, "experiment_1")
+        except InputError as exc:
+            assert exc.field and exc.message and (str(path) in str(exc) or exc.field == "--scenario")
+        else:
+            assert all(robot.bounds_min[k] <= scenario.initial_pose.position[k] <= robot.bounds_max[k]
+                       for k in range(3))
