@@ -18,11 +18,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from . import configuration as cfg
 from .forces import distribute
 from .kinematics import cable_geometry, external_wrench, quaternion_to_matrix
+from .numfmt import fixed
 from .robot import RobotModel
 from .solvability import solvability
 from .stiffness import eigenvalues, stiffness_matrix
@@ -144,6 +144,8 @@ def rotation_of(orientation) -> np.ndarray:
     q = np.asarray(orientation, dtype=float)
     if q.ndim == 1:
         return quaternion_to_matrix(q)
+    from scipy.spatial.transform import Rotation  # batches only; imported here to keep start-up fast
+
     return Rotation.from_quat(q).as_matrix()
 
 
@@ -207,7 +209,7 @@ class PoseCheck:
         return None if self.eigenvalues is None else self.eigenvalues[0]
 
     def to_dict(self) -> dict:
-        """The JSON object of ../shared/design.md (``check``)."""
+        """The JSON object of ``cdpr-reconfig check`` (docs/contract.md)."""
         return {
             "cables": [list(c) for c in self.cables],
             "position": list(self.position),
@@ -269,7 +271,7 @@ def _reason(batch, i, cables, tensions, lam, cls, robot) -> str | None:
         return (
             f"no tensions in [{robot.force_min:g}, {robot.force_max:g}] N balance the wrench; "
             f"the equilibrium nearest to f_ref = {robot.reference_tension:g} N needs cable {a}:{b} "
-            f"at {tensions[j]:.3f} N {limit}"
+            f"at {fixed(tensions[j])} N {limit}"
         )
     tol = zero_tolerance(lam[None], robot.criterion.eigenvalue_tolerance)[0]
     if cls == UNSTABLE:

@@ -46,7 +46,7 @@ platform:
 cables:
   force_min: 5.0                    # N
   force_max: 1600.0                 # N
-  youngs_modulus: 9.0e10            # Pa (6 mm Dyneema); k_i = E*A/l_i
+  youngs_modulus: 9.0e+10           # Pa (6 mm Dyneema); k_i = E*A/l_i
   diameter: 0.006                   # m
   max_cables: 12                    # m_max: winches available (paper's experiment 1)
 criterion:
@@ -69,3 +69,5 @@ planner:
   auto_pose_radius: 0.3             # m: reach of that grid around the straight path
   auto_pose_candidates: 16          # grid poses tried per reconfiguration pose (best ranked first)
   auto_pose_keep: 3                 # poses with a sequence kept per reconfiguration pose
+  budget_s: 8.0                     # s: wall time of one planning call before it gives up (--budget-s)
+  budget_evaluations: 300000        # criterion evaluations of one call; bounds memory too (--budget-evaluations)
