@@ -38,6 +38,8 @@ demo: $(STAMP)
 	@echo; echo "== experiment 1 (m_max 12), paper poses"; $(ROS_ENV) $(CLI) plan $(ROBOT) --scenario experiment_1
 	@echo; echo "== experiment 2 (m_max 8), paper poses"; $(ROS_ENV) $(CLI) plan $(ROBOT) --scenario experiment_2
 	@echo; echo "== experiment 2 (m_max 8), --auto-pose"; $(ROS_ENV) $(CLI) plan $(ROBOT) --scenario experiment_2 --auto-pose
+	@echo; echo "== over ROS 2: planner_node + winch_sim_node, experiment 1 requested and executed"
+	@$(ROS_ENV) CLI=$(CLI) bash tools/demo_ros.sh
 
 bench: $(STAMP)
 	$(ROS_ENV) shopt -s nullglob; files=(bench/bench_*.py); \

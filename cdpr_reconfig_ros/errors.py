@@ -1,4 +1,4 @@
-"""The one error type for bad user input."""
+"""The error types users see: bad input, and no answer from the ROS graph."""
 
 
 class InputError(ValueError):
@@ -8,3 +8,7 @@ class InputError(ValueError):
         super().__init__(f"{field}: {message}")
         self.field = field
         self.message = message
+
+
+class NoAnswer(Exception):
+    """A ROS service, action server or topic did not answer within the caller's timeout."""

@@ -11,20 +11,20 @@ error code of ``PlanReconfiguration.srv``:
    position, a non-unit quaternion, a goal position outside ``frame.bounds``, max_cables smaller
    than the current or the goal set or more than the winches there are;
 3. ERROR_GOAL_NOT_STABLE: the goal configuration is not minimal-stable at the goal pose;
-4. ERROR_NO_PLAN with the planner's blocking step; otherwise ERROR_NONE and the plan from the
+4. ERROR_NO_PLAN with the planner's blocking step, or the planning budget's account when it ran
+   out (the message names the setting to raise); otherwise ERROR_NONE and the plan from the
    current configuration at the estimated pose.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-import numpy as np
 from scipy.spatial.transform import Rotation
 
 from . import configuration as cfg
 from .criterion import check
+from .budget import Budget
 from .current_state import StateAssessment
 from .errors import InputError
 from .kinematics import Pose, unit_quaternion
@@ -72,12 +72,7 @@ def validate(robot: RobotModel, request: Request, current: cfg.Configuration, he
     if not request.goal:
         raise InputError("goal_configuration", "is empty: name at least one cable")
     goal = cfg.validate(robot, request.goal, "goal_configuration")
-    if robot.planner.one_cable_per_frame_anchor:
-        anchors = [a for a, _ in goal]
-        twice = sorted({a for a in anchors if anchors.count(a) > 1})
-        if twice:
-            raise InputError("goal_configuration", f"frame anchor {twice[0]} is used twice (one cable per frame "
-                                                   "anchor: planner.one_cable_per_frame_anchor)")
+    cfg.require_one_cable_per_frame_anchor(robot, goal, "goal_configuration")
     pose = here if request.goal_position is None else _goal_pose(robot, request)
     m_max = request.max_cables or robot.max_cables
     for name, cables in (("current", current), ("goal", goal)):
@@ -90,17 +85,12 @@ def validate(robot: RobotModel, request: Request, current: cfg.Configuration, he
 
 def _goal_pose(robot: RobotModel, request: Request) -> Pose:
     position = request.goal_position
-    if not all(math.isfinite(x) for x in position):
-        raise InputError("goal_pose.position", f"must be finite, got {list(position)}")
-    p = np.asarray(position)
-    if np.any(p < robot.bounds_min) or np.any(p > robot.bounds_max):
-        raise InputError("goal_pose.position", f"{list(position)} m is outside frame.bounds "
-                                               f"{robot.bounds_min.tolist()}..{robot.bounds_max.tolist()} m")
+    robot.require_inside(position, "goal_pose.position")
     return Pose(tuple(float(x) for x in position), unit_quaternion(request.goal_orientation, "goal_pose.orientation"))
 
 
 def answer(robot: RobotModel, request: Request, assessment: StateAssessment, n_winches: int,
-           objective: str | None = None) -> Answer:
+           objective: str | None = None, budget: Budget | None = None) -> Answer:
     """Check the current state and the request, then plan (see the module doc for the order)."""
     if not assessment.minimal_stable:
         return Answer(ERROR_STATE_NOT_STABLE, f"the current state {cfg.format_cables(assessment.cables)} is not "
@@ -114,7 +104,10 @@ def answer(robot: RobotModel, request: Request, assessment: StateAssessment, n_w
     if not at_goal.minimal_stable:
         return Answer(ERROR_GOAL_NOT_STABLE, f"the goal configuration {cfg.format_cables(goal)} is not "
                                              f"minimal-stable at the goal pose: {at_goal.reason}")
-    result = plan(robot, assessment.cables, goal, here, goal_pose, m_max, request.auto_pose, objective)
+    try:
+        result = plan(robot, assessment.cables, goal, here, goal_pose, m_max, request.auto_pose, objective, budget)
+    except InputError as exc:  # the current state breaks a planner rule (e.g. a frame anchor used twice)
+        return Answer(ERROR_INVALID_REQUEST, f"cannot plan from the current state: {exc}")
     if not result.success:
         return Answer(ERROR_NO_PLAN, result.message, result)
     return Answer(ERROR_NONE, result.message, result)

@@ -64,12 +64,10 @@ class WinchSimulation:
         library's force distribution there; raises InputError if that state is not minimal-stable
         or does not fit the winches."""
         cables = cfg.validate(robot, cables, "initial_configuration")
+        cfg.require_one_cable_per_frame_anchor(robot, cables, "initial_configuration")
         if len(cables) > n_winches:
             raise InputError("initial_configuration", f"{len(cables)} cables but only {n_winches} winches")
-        position = np.asarray(pose.position, dtype=float)
-        if not np.all(np.isfinite(position)) or np.any(position < robot.bounds_min) or np.any(position > robot.bounds_max):
-            raise InputError("initial_position", f"{list(pose.position)} m is not inside frame.bounds "
-                                                 f"{robot.bounds_min.tolist()}..{robot.bounds_max.tolist()} m")
+        robot.require_inside(pose.position, "initial_position")
         state = check(robot, cables, pose.position, pose.orientation)
         if not state.minimal_stable:
             raise InputError("initial_configuration",

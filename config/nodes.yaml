@@ -8,6 +8,7 @@ planner_node:
     objective: ""              # any | tension-margin | eigenvalue-margin ("" : the robot file's)
     frame_id: world
     state_timeout: 1.0         # s: an older winch state is stale
+    planning_budget: 0.0       # s per request (0: the robot file's planner.budget_s)
     equilibrium_tolerance: 2.0 # N (and N m per m): residual of the measured tensions' wrench
 winch_sim_node:
   ros__parameters:

@@ -11,10 +11,10 @@ import argparse
 import sys
 from collections.abc import Callable
 
-from ..errors import InputError
-from . import check, plan, workspace
+from ..errors import InputError, NoAnswer
+from . import bringup, check, operate, plan, workspace
 
-COMMAND_MODULES = (check, workspace, plan)
+COMMAND_MODULES = (check, workspace, plan, operate, bringup)
 
 DESCRIPTION = "Stability-checked cable reconfiguration planning for cable-driven parallel robots."
 
@@ -27,7 +27,10 @@ conventions:
   output      a readable table, or one JSON object with --json
   exit codes  0 the command ran (also for "not stable" or "no plan"), 2 bad input (the
               message on stderr names the argument, or the file, key and value), 130
-              interrupted (Ctrl-C)
+              interrupted (Ctrl-C); the ROS commands request/status/execute: 0 answered,
+              3 refused (an error code, or an execution refused/stopped/cancelled), 4 no
+              service, action or topic answered within --timeout; bringup: 0 stopped,
+              4 a node not ready in time, 5 a node exited on its own
 The robot and scenario file formats and the JSON keys of every command are documented in
 docs/contract.md of the cdpr_reconfig_ros repository; `cdpr-reconfig COMMAND --help` lists
 the options of one command."""
@@ -42,19 +45,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+NO_ANSWER = 4  # the ROS commands: no service, action or topic answered within --timeout
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run one command; returns the exit code (0 ran, 2 bad input, 130 interrupted)."""
+    """Run one command; returns the exit code (0 ran, 2 bad input, 130 interrupted; the ROS
+    commands add 3 refused and 4 no answer, see :mod:`.operate` and :mod:`.bringup`)."""
     from .common import dumps
 
     try:
         args = build_parser().parse_args(argv)
         handler: Callable = args.handler
-        payload, table = handler(args)
+        payload, table, *code = handler(args)
     except InputError as exc:
         print(f"cdpr-reconfig {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("cdpr-reconfig: interrupted", file=sys.stderr)
         return 130
+    except NoAnswer as exc:
+        print(f"cdpr-reconfig {args.command}: no answer: {exc}", file=sys.stderr)
+        return NO_ANSWER
     print(dumps(payload) if args.json else table)
-    return 0
+    return code[0] if code else 0

@@ -22,13 +22,10 @@ from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, W
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 from geometry_msgs.msg import PoseStamped
 
+from ..errors import NoAnswer
 from ..kinematics import Pose
 from . import conversions as conv
 from .qos import LATCHED, STATE
-
-
-class NoAnswer(Exception):
-    """A service, action server or topic did not answer within the timeout."""
 
 
 @contextmanager

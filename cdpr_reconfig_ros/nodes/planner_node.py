@@ -26,6 +26,7 @@ from geometry_msgs.msg import PoseStamped
 from std_msgs.msg import String
 
 from .. import configuration as cfg
+from ..budget import Budget
 from ..current_state import FORCE_TOLERANCE, MeasuredState, StateAssessment, assess
 from ..errors import InputError
 from ..request import Answer, Request, answer, current_pose
@@ -44,6 +45,8 @@ PARAMETERS = [
               check=lambda v: None if v in ("",) + OBJECTIVES else f"must be '' or one of {', '.join(OBJECTIVES)}"),
     ParamSpec("frame_id", "world", "frame of the published plan and estimated pose (the robot's K0)"),
     ParamSpec("state_timeout", 1.0, "a winch state older than this [s] is stale: requests are refused", 0.01, 3600.0),
+    ParamSpec("planning_budget", 0.0, "wall-time limit of one request's search [s] (0 = the robot file's "
+              "planner.budget_s); an exhausted budget answers ERROR_NO_PLAN saying so", 0.0, 3600.0),
     ParamSpec("equilibrium_tolerance", FORCE_TOLERANCE,
               "allowed residual of the measured tensions' wrench at the estimated pose [N, N m per m]", 1e-9, 1e4),
 ]
@@ -138,7 +141,9 @@ class PlannerNode(Node):
             return Answer("ERROR_INVALID_REQUEST", str(exc))
         max_cables = req.max_cables or self.params["max_cables"]
         req = Request(req.goal, req.goal_position, req.goal_orientation, max_cables, req.auto_pose)
-        return answer(self.robot, req, latest[2], latest[1], self.params["objective"] or None)
+        seconds = self.params["planning_budget"] or None
+        budget = Budget.of(self.robot.planner, seconds, seconds_option="parameter planning_budget")
+        return answer(self.robot, req, latest[2], latest[1], self.params["objective"] or None, budget)
 
 
 def request_of(msg) -> Request:
