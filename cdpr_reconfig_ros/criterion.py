@@ -96,7 +96,7 @@ def evaluate(
     load = robot.gravity_wrench()
     w = external_wrench(load, rot, robot.center_of_mass)
     at = geo.structure_matrix
-    solv = solvability(at, w, settings.rank_tolerance)
+    solv = solvability(at, w, settings.rank_tolerance, settings.exact)
     present = geo.mask.astype(float)
     forces = distribute(
         at,

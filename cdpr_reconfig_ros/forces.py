@@ -39,20 +39,21 @@ class ForceDistribution:
     lp_fallbacks: int = 0
 
 
+def wrench_of(structure: np.ndarray, tensions: np.ndarray) -> np.ndarray:
+    """A^T f (N, 6) [N, N m] of tensions f (N, m) [N]."""
+    return (structure @ tensions[..., None])[..., 0]
+
+
 def closed_form(structure: np.ndarray, reduced_wrench: np.ndarray, solv: Solvability, f_ref: np.ndarray) -> np.ndarray:
     """Eq. (11) closed form on the reduced system: f = f_ref - A^T+ (w_r + A^T f_ref), (N, m);
-    ``reduced_wrench`` is w_r = ``solv.project(w)``."""
-    rhs = reduced_wrench + np.einsum("nim,nm->ni", structure, f_ref)
-    return f_ref - np.einsum("nmi,ni->nm", solv.pseudo_inverse(structure), rhs)
+    ``reduced_wrench`` is w_r = ``solv.project(w)``, A^T+ = (A^T)^T G^+ (:meth:`Solvability.gram_solve`)."""
+    y = solv.gram_solve(reduced_wrench + wrench_of(structure, f_ref))
+    return f_ref - (y[:, None, :] @ structure)[:, 0, :]
 
 
 def _within(f: np.ndarray, lo: np.ndarray, hi: np.ndarray, scale: float) -> np.ndarray:
     tol = 1e-9 * scale
     return np.all((f >= lo - tol) & (f <= hi + tol), axis=1)
-
-
-def _residual(structure, f, w):
-    return np.linalg.norm(np.einsum("nim,nm->ni", structure, f) + w, axis=1)
 
 
 def distribute(
@@ -95,81 +96,93 @@ def distribute(
     return ForceDistribution(tensions, feasible, fallbacks)
 
 
-def _dual_point(at, w, lo, hi, f_ref, mu):
-    """Dual minimiser f(mu) = clip(f_ref - A mu), its unclipped z, gradient g = A^T f + w, value q."""
-    z = f_ref - np.einsum("nim,ni->nm", at, mu)
-    f = np.clip(z, lo, hi)
-    g = np.einsum("nim,nm->ni", at, f) + w
-    q = 0.5 * np.sum((f - f_ref) ** 2, axis=1) + np.einsum("ni,ni->n", mu, g)
+def _dual_point(system, mu):
+    """At k trial points mu (n, k, 6) per system: the dual minimiser f(mu) = clip(f_ref - A mu),
+    its unclipped z (n, k, m), the gradient g = A^T f + w (n, k, 6) and the dual value q (n, k)."""
+    at, w, lo, hi, f_ref = system
+    z = f_ref[:, None] - mu @ at
+    f = np.clip(z, lo[:, None], hi[:, None])
+    g = f @ at.transpose(0, 2, 1) + w[:, None]
+    q = 0.5 * np.sum((f - f_ref[:, None]) ** 2, axis=2) + np.sum(mu * g, axis=2)
     return z, f, g, q
 
 
 def _certifies(system, mu, scale):
     """Farkas test: min over the box of mu^T (A^T f + w) > 0 proves that no f in the box balances w."""
     at, w, lo, hi, _ = system
-    s = np.einsum("nim,ni->nm", at, mu)
-    inf = np.einsum("ni,ni->n", mu, w) + np.sum(np.minimum(lo * s, hi * s), axis=1)
+    s = (mu[:, None, :] @ at)[:, 0, :]
+    inf = np.sum(mu * w, axis=1) + np.sum(np.minimum(lo * s, hi * s), axis=1)
     return inf > 1e-11 * scale * np.linalg.norm(mu, axis=1)
 
 
 STEP_SIZES = 0.5 ** np.arange(1, 17)  # backtracking after t = 1 fails, all tried in one batched call
 
 
-def _armijo_step(system, mu, step, q, slope, todo):
-    """Largest t in (1, STEP_SIZES) with q(mu + t step) >= q(mu) + 1e-4 t slope; 0 if none or not todo."""
+def _line_search(system, mu, step, q, g):
+    """Step length t: 1 when the full step passes the Armijo test q(mu + step) >= q(mu) + 1e-4 slope
+    or, where q no longer resolves the ascent (near the optimum q changes below its round-off),
+    halves the residual |g|; else the largest t in STEP_SIZES passing Armijo; 0 if none (the LP decides)."""
+    slope = np.sum(g * step, axis=1)
     t = np.zeros(len(mu))
-    idx = np.flatnonzero(todo)
-    full = _dual_point(*(x[idx] for x in system), mu[idx] + step[idx])[3] >= q[idx] + 1e-4 * slope[idx]
-    t[idx[full]] = 1.0
-    idx = idx[~full]
+    _, _, g_full, q_full = (x[:, 0] for x in _dual_point(system, (mu + step)[:, None, :]))
+    full = (q_full >= q + 1e-4 * slope) | (np.linalg.norm(g_full, axis=1) <= 0.5 * np.linalg.norm(g, axis=1))
+    t[full] = 1.0
+    idx = np.flatnonzero(~full)
     if not idx.size:
         return t
-    k = len(STEP_SIZES)
-    trial = (mu[idx, None, :] + STEP_SIZES[None, :, None] * step[idx, None, :]).reshape(-1, 6)
-    sub = tuple(np.repeat(x[idx], k, axis=0) for x in system)
-    q_t = _dual_point(*sub, trial)[3].reshape(-1, k)
-    ok = q_t >= q[idx, None] + 1e-4 * STEP_SIZES[None, :] * slope[idx, None]
-    t[idx] = np.where(ok.any(axis=1), STEP_SIZES[np.argmax(ok, axis=1)], 0.0)  # 0: no ascent, the LP decides
+    sub = tuple(x[idx] for x in system)
+    trial = mu[idx, None, :] + STEP_SIZES[None, :, None] * step[idx, None, :]
+    ok = _dual_point(sub, trial)[3] >= q[idx, None] + 1e-4 * STEP_SIZES[None, :] * slope[idx, None]
+    t[idx] = np.where(ok.any(axis=1), STEP_SIZES[np.argmax(ok, axis=1)], 0.0)
     return t
+
+
+def _newton_step(system, z, g, scale):
+    """Levenberg-Marquardt-damped semismooth Newton step (n, 6) on the dual from z and g."""
+    at, _, lo, hi, _ = system
+    free = (z > lo) & (z < hi)
+    h = (at * free[:, None, :]) @ at.transpose(0, 2, 1)
+    # Levenberg-Marquardt term ~|g|: bounded steps far away, Newton's rate as g -> 0.
+    reg = 1e-4 * np.linalg.norm(g, axis=1) / scale * (np.trace(h, axis1=1, axis2=2) + 1.0) + 1e-12
+    return np.linalg.solve(h + reg[:, None, None] * np.eye(6), g[..., None])[..., 0]
 
 
 def _dual_newton(at, w, lo, hi, f_ref, scale):
     """Semismooth Newton ascent on the dual; status per system: 1 solved, -1 certified infeasible,
-    0 undecided after MAX_NEWTON_ITERATIONS."""
+    0 undecided (no ascent, or MAX_NEWTON_ITERATIONS reached)."""
     n = at.shape[0]
     mu = np.zeros((n, 6))
     f = np.clip(f_ref, lo, hi)
     status = np.zeros(n, dtype=int)
     tol = RESIDUAL_TOLERANCE * scale
     active = np.arange(n)
+    system = (at, w, lo, hi, f_ref)
     for _ in range(MAX_NEWTON_ITERATIONS):
-        sys_a = (at[active], w[active], lo[active], hi[active], f_ref[active])
         mu_a = mu[active]
-        z, f_a, g, q = _dual_point(*sys_a, mu_a)
+        z, f_a, g, q = (x[:, 0] for x in _dual_point(system, mu_a[:, None, :]))
         f[active] = f_a
         done = np.linalg.norm(g, axis=1) <= tol
-        certified = ~done & _certifies(sys_a, mu_a, scale)
+        certified = ~done & _certifies(system, mu_a, scale)
         status[active[done]] = 1
         status[active[certified]] = -1
         keep = ~(done | certified)
         if not keep.any():
             break
-        active = active[keep]
-        sys_a = tuple(x[keep] for x in sys_a)
+        active, system = active[keep], tuple(x[keep] for x in system)
         z, g, q, mu_a = z[keep], g[keep], q[keep], mu_a[keep]
-        free = ((z > sys_a[2]) & (z < sys_a[3])).astype(float)
-        h = np.einsum("nim,nm,njm->nij", sys_a[0], free, sys_a[0])
-        # Levenberg-Marquardt term ~|g|: bounded steps far away, Newton's rate as g -> 0.
-        reg = 1e-4 * np.linalg.norm(g, axis=1) / scale * (np.trace(h, axis1=1, axis2=2) + 1.0) + 1e-12
-        step = np.linalg.solve(h + reg[:, None, None] * np.eye(6), g[..., None])[..., 0]
+        step = _newton_step(system, z, g, scale)
         # A (nearly) singular h (too few free cables) makes the step follow its null space d;
         # when q grows without bound along d, d itself is a Farkas certificate.
-        ray = _certifies(sys_a, step, scale)
+        ray = _certifies(system, step, scale)
         status[active[ray]] = -1
-        slope = np.einsum("ni,ni->n", g, step)
-        t = _armijo_step(sys_a, mu_a, step, q, slope, ~ray)
+        active, system = active[~ray], tuple(x[~ray] for x in system)
+        mu_a, step, g, q = mu_a[~ray], step[~ray], g[~ray], q[~ray]
+        t = _line_search(system, mu_a, step, q, g)
         mu[active] = mu_a + t[:, None] * step
-        active = active[~ray]
+        # no ascent (t = 0) leaves mu, hence every later iteration, unchanged: undecided now
+        active, system = active[t > 0], tuple(x[t > 0] for x in system)
+        if not active.size:
+            break
     return f, status
 
 

@@ -69,19 +69,19 @@ class CableGeometry:
     lengths: np.ndarray  # l_i [m]; 0 for padded cables
     unit_vectors: np.ndarray  # u_i in K0; 0 for padded cables
     moment_arms: np.ndarray  # p_i = R b_i [m] in K0
+    moments: np.ndarray  # p_i x u_i [m], the moment rows of A^T
     mask: np.ndarray  # (N, m) bool: cable present
     degenerate: np.ndarray  # (N,) bool: a present cable is shorter than MIN_CABLE_LENGTH
 
     def take(self, idx: np.ndarray) -> "CableGeometry":
         """The poses ``idx`` of the batch."""
-        return CableGeometry(self.lengths[idx], self.unit_vectors[idx], self.moment_arms[idx], self.mask[idx],
-                             self.degenerate[idx])
+        return CableGeometry(self.lengths[idx], self.unit_vectors[idx], self.moment_arms[idx], self.moments[idx],
+                             self.mask[idx], self.degenerate[idx])
 
     @property
     def structure_matrix(self) -> np.ndarray:
         """A^T (N, 6, m) of Eq. (3)."""
-        moments = np.cross(self.moment_arms, self.unit_vectors)
-        return np.concatenate([self.unit_vectors, moments], axis=2).transpose(0, 2, 1)
+        return np.concatenate([self.unit_vectors, self.moments], axis=2).transpose(0, 2, 1)
 
 
 def cable_geometry(
@@ -108,7 +108,8 @@ def cable_geometry(
     short = mask & (lengths < MIN_CABLE_LENGTH)
     safe = np.where(mask & ~short, lengths, 1.0)
     u = vec / safe[..., None] * (mask & ~short)[..., None]
-    return CableGeometry(lengths, u, p * mask[..., None], mask, short.any(axis=1))
+    p = p * mask[..., None]
+    return CableGeometry(lengths, u, p, np.cross(p, u), mask, short.any(axis=1))
 
 
 def external_wrench(force: np.ndarray, rotations: np.ndarray, center_of_mass: np.ndarray) -> np.ndarray:

@@ -27,6 +27,7 @@ class CriterionSettings:
     reference_tension: float = float("nan")  # N; NaN means (f_min + f_max) / 2
     rank_tolerance: float = 1e-9  # relative to the largest singular value
     eigenvalue_tolerance: float = 1e-9  # relative to the largest |eigenvalue|
+    exact: bool = False  # the reference path: SVD ranks for every system (tests, benchmarks; not in YAML)
 
 
 @dataclass(frozen=True)
