@@ -19,6 +19,7 @@ A failed plan carries no steps, only the reason of the first blocking step.
 
 from __future__ import annotations
 
+import heapq
 import time
 from dataclasses import dataclass, field, replace
 
@@ -180,16 +181,11 @@ class _Planner:
         tra = self.transitions(ca, cb)
         options = [("final configuration", cfg.canonical(cb)), ("initial configuration", cfg.canonical(ca))]
         options += [(f"transition configuration {i + 1}/{len(tra)} (Eq. 26)", t) for i, t in enumerate(tra)]
-        seen, ranked = set(), []
-        for label, moving in options:
-            if frozenset(moving) not in seen:
-                seen.add(frozenset(moving))
-                bound = np.inf if self.objective == "any" else self._bound(ca, ya, moving, cb, yb)
-                ranked.append((bound, label, moving))
-        ranked.sort(key=lambda item: -item[0])  # best upper bound first (stable: heuristic order)
-        for bound, label, moving in ranked:
-            if best is not None and bound <= best.score:
-                break  # branch and bound: no remaining option can beat the best route
+        seen: set = set()
+        options = [o for o in options if not (frozenset(o[1]) in seen or seen.add(frozenset(o[1])))]
+        movings = [moving for _, moving in options]
+        for i in self._best_first(ca, ya, movings, cb, yb, lambda: best):
+            label, moving = options[i]
             route, why = self._via(ca, ya, moving, cb, yb)
             if route is None:
                 failures.append(f"moving in the {label} {cfg.format_cables(moving)}: {why}")
@@ -204,12 +200,36 @@ class _Planner:
             return best, failures
         return self._split(ca, ya, cb, yb, depth, tra, failures)
 
-    def _bound(self, ca, ya, moving, cb, yb) -> float:
-        """Upper bound of a route's score through ``moving``: its end states and path."""
-        if len(moving) > self.max_cables:
-            return -np.inf
-        ends = [self.state(ca, ya), self.state(moving, ya), self.state(moving, yb), self.state(cb, yb)]
-        return min(min(e.margin for e in ends), self.path(moving, ya, yb).bottleneck)
+    def _best_first(self, ca, ya, movings, cb, yb, best):
+        """Indices of the configurations ``movings`` to try, best upper bound of a route's score
+        first (ties in the given order), while a bound can beat ``best()``'s score (branch and bound).
+
+        The bound of M is min(margin of C_a at y_a, M at y_a, M at y_b, C_b at y_b) and, once M
+        comes to the front, its path check along y_a -> y_b: a path is checked only when it can
+        matter. Objective "any" tries every configuration in order.
+        """
+        if self.objective == "any":
+            yield from range(len(movings))
+            return
+        heap = [(-b, i, False) for i, b in enumerate(self._end_bounds(ca, ya, movings, cb, yb))]
+        heapq.heapify(heap)
+        while heap:
+            bound, i, checked = heapq.heappop(heap)
+            if best() is not None and -bound <= best().score:
+                return
+            if checked or bound == np.inf:  # -inf bound: _via reports why
+                yield i
+                continue
+            heapq.heappush(heap, (-min(-bound, self.path(movings[i], ya, yb).bottleneck), i, True))
+
+    def _end_bounds(self, ca, ya, movings, cb, yb) -> list[float]:
+        """min(margin C_a at y_a, M at y_a, M at y_b, C_b at y_b) per configuration M (-inf above
+        max_cables), the sets at each pose evaluated in one call."""
+        fits = [frozenset(m) for m in movings if len(m) <= self.max_cables]
+        at_a = dict(zip(fits, self.evaluator(ya)(fits)))
+        at_b = dict(zip(fits, self.evaluator(yb)(fits)))
+        ends = min(self.state(ca, ya).margin, self.state(cb, yb).margin)
+        return [min(ends, at_a[m].margin, at_b[m].margin) if m in at_a else -np.inf for m in map(frozenset, movings)]
 
     def _via(self, ca, ya, moving, cb, yb) -> tuple[_Route | None, str | None]:
         if len(moving) > self.max_cables:

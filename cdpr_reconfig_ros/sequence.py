@@ -8,9 +8,9 @@ and children are evaluated in one batched criterion call.
 
 * objective "any": depth-first search (the paper's Fig. 3) with the most stable child first and
   memorised dead ends, so no state is expanded twice;
-* a margin objective: every path has |C^0 delta C^k| steps, so the state graph is layered; a
-  dynamic programme over the layers finds the sequence whose weakest state has the largest
-  margin (tension margin [N] or smallest eigenvalue of K).
+* a margin objective: a best-first max-bottleneck search (Dijkstra-like, several states per
+  batched call) finds the sequence whose weakest state has the largest margin (tension margin
+  [N] or smallest eigenvalue of K).
 
 The paper's shortcut cases (only attaching, only detaching, Gagliardini's attach-all-first) are
 not assumed to be safe: they are orders this search considers, and each of their states is checked.
@@ -18,6 +18,7 @@ not assumed to be safe: they are orders this search considers, and each of their
 
 from __future__ import annotations
 
+import heapq
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from functools import partial
@@ -164,33 +165,70 @@ def _order(item):
     return item[0], cfg.canonical(item[1])
 
 
+SEARCH_BATCH = 2  # states expanded per criterion call while the search dives; doubled while it widens
+
+
 def _widest_path(evaluator, start, goal, expand):
-    """Layered max-bottleneck DP: value[S] = min(margin S, max over parents of value[parent])."""
+    """Best-first max-bottleneck search (Dijkstra for the bottleneck): value[S] = the largest
+    weakest margin over paths start -> S, value[kid] = min(margin kid, value[S]).
+
+    Every path ends in ``goal``, so no path beats margin(goal): open states are ranked by
+    min(value, margin goal), then deepest first, and the search ends when no open state ranks
+    above the goal's value, which is then the optimum. The best open states are expanded
+    together, their children evaluated in one call: SEARCH_BATCH states while each call reaches
+    deeper than before, twice as many as in the previous call otherwise (a dive to the goal
+    stays small; a search that must widen, or fails and so expands everything, takes few calls). A state whose value a later batch improves is expanded again (its
+    children are cached, so this costs no evaluation). On failure every reachable set has been
+    expanded; the deepest one (largest value among the farthest from ``start``) names the
+    blocking step.
+    """
     value = {start: evaluator([start])[0].margin}
+    cap = evaluator([goal])[0].margin
     parent: dict = {}
-    layer = [start]
-    deepest = start
-    for _ in range(len(start ^ goal)):
-        best: dict = {}
-        for s in layer:
-            for _, _, kid in expand(s):
-                if kid not in best or value[s] > value[best[kid]]:
-                    best[kid] = s
-        kids = sorted(best, key=cfg.canonical)
-        infos = evaluator(kids)
-        layer = []
-        for kid, info in zip(kids, infos):
-            if info.minimal_stable:
-                value[kid] = min(info.margin, value[best[kid]])
-                parent[kid] = best[kid]
-                layer.append(kid)
-        if not layer:
-            return None, deepest
-        deepest = max(layer, key=lambda s: (value[s], cfg.canonical(s)))
+    heap: list = []
+
+    def push(state):
+        rank = min(value[state], cap)
+        heapq.heappush(heap, (-rank, -len(state ^ start), cfg.canonical(state), state, value[state]))
+
+    push(start)
+    size, reached = SEARCH_BATCH, 0
+    while heap:
+        group = _pop_open(heap, value, value.get(goal, -np.inf), size)
+        if not group:
+            break
+        depth = max(len(s ^ start) for s in group)
+        size = SEARCH_BATCH if depth > reached else 2 * size  # diving: stay small; else widen
+        reached = max(reached, depth)
+        steps = [(s, kid) for s in group for _, _, kid in expand(s)]
+        kids = sorted({kid for _, kid in steps}, key=cfg.canonical)
+        infos = dict(zip(kids, evaluator(kids)))
+        for s, kid in steps:
+            reach = min(infos[kid].margin, value[s])
+            if infos[kid].minimal_stable and reach > value.get(kid, -np.inf):
+                value[kid], parent[kid] = reach, s
+                push(kid)
+    if goal not in value:
+        depth = max(len(s ^ start) for s in value)
+        return None, max((s for s in value if len(s ^ start) == depth), key=lambda s: (value[s], cfg.canonical(s)))
     path = [goal]
     while path[-1] != start:
         path.append(parent[path[-1]])
-    return path[::-1], deepest
+    return path[::-1], goal
+
+
+def _pop_open(heap, value, beat: float, size: int) -> list:
+    """Up to ``size`` states off the heap that rank above ``beat``; entries whose state has since
+    been reached with a larger value are dropped."""
+    group = []
+    while heap and len(group) < size:
+        rank, _, _, state, pushed = heap[0]
+        if -rank <= beat:
+            break
+        heapq.heappop(heap)
+        if pushed == value[state]:
+            group.append(state)
+    return group
 
 
 def _blocked(evaluator, state, start, goal, expand) -> str:
