@@ -178,6 +178,17 @@ def evaluate_configurations(
     return evaluate(robot, a, b, mask, r, rotation_of(orientation), method)
 
 
+def evaluate_pairs(
+    robot: RobotModel, configurations: Sequence[cfg.Configuration], which, positions, orientation=None, method=None
+) -> BatchEvaluation:
+    """Criterion of N pairs (configurations[which[i]], positions[i]): which (N,) int, positions
+    (N, 3) [m], one orientation (x, y, z, w)."""
+    a, b, mask = pad_configurations(robot, configurations)
+    which = np.asarray(which, dtype=int)
+    r = np.asarray(positions, dtype=float).reshape(-1, 3)
+    return evaluate(robot, a[which], b[which], mask[which], r, rotation_of(orientation), method)
+
+
 @dataclass(frozen=True)
 class PoseCheck:
     """The criterion of one configuration at one pose, as ``cdpr-reconfig check`` reports it."""

@@ -28,7 +28,7 @@ import numpy as np
 from . import configuration as cfg
 from .errors import InputError
 from .kinematics import Pose
-from .criterion import CLASSES, evaluate_poses
+from .criterion import CLASSES, evaluate_pairs
 from .motion import PathCheck, check_path, midpoint
 from .robot import OBJECTIVES, RobotModel
 from .sequence import StateEvaluator, StateInfo, StepSequence, next_states, search
@@ -140,6 +140,9 @@ class _Planner:
         self.settings = robot.planner
         self._evaluators: dict[Pose, StateEvaluator] = {}
         self._paths: dict = {}
+        self._searches: dict = {}
+        self._grid_cache: dict = {}  # (set, orientation) -> margins (n,) on the auto-pose grid, NaN: not yet
+        self.grid = np.zeros((0, 3))  # auto-pose candidate positions [m]
         self.pose_evaluations = 0  # path samples and auto-pose grid poses
 
     def evaluator(self, pose: Pose) -> StateEvaluator:
@@ -163,8 +166,12 @@ class _Planner:
         return self._paths[key]
 
     def search(self, start, goal, pose: Pose, best: bool | None = None) -> StepSequence:
-        return search(self.evaluator(pose), start, goal, self.max_cables, self.settings.one_cable_per_frame_anchor,
-                      best)
+        best = self.objective != "any" if best is None else best
+        key = (frozenset(start), frozenset(goal), pose, best)
+        if key not in self._searches:
+            self._searches[key] = search(self.evaluator(pose), start, goal, self.max_cables,
+                                         self.settings.one_cable_per_frame_anchor, best)
+        return self._searches[key]
 
     def transitions(self, a, b) -> list[cfg.Configuration]:
         return transition_candidates(self.robot, a, b, self.max_cables, self.settings.seed,
@@ -263,53 +270,73 @@ class _Planner:
     # -- automatic reconfiguration poses ------------------------------------------------------
     def auto(self, ca, ya: Pose, cb, yb: Pose) -> tuple[_Route | None, list[str]]:
         """Reconfiguration poses chosen on a grid around the straight path (auto-pose)."""
-        grid = self._grid(ya, yb)
+        self.grid = self._grid(ya, yb)
         failures = []
         options = [("final configuration (one reconfiguration pose)", None)]
         options += [(f"transition configuration {cfg.format_cables(t)}", t) for t in self.transitions(ca, cb)]
         for label, moving in options:
-            route = self._auto_via(ca, ya, moving, cb, yb, grid)
+            route = self._auto_via(ca, ya, moving, cb, yb)
             if route is not None:
                 return route, []
             failures.append(f"no reconfiguration poses found for the {label}")
         return None, failures
 
-    def _auto_via(self, ca, ya, moving, cb, yb, grid) -> _Route | None:
-        """Best route with reconfiguration poses from the grid; ``moving`` None: one pose for all."""
+    def _auto_via(self, ca, ya, moving, cb, yb) -> _Route | None:
+        """Best route with reconfiguration poses from the grid; ``moving`` None: one pose for all.
+
+        Pose pairs are tried by their bound from the sequences and the moves in C_a and C_b (all
+        known from choosing the poses), so the move in ``moving`` between them is checked only
+        while a pair can beat the best route (objective "any": in order, the first route wins).
+        """
         keep, tries = self.settings.auto_pose_keep, self.settings.auto_pose_candidates
         if moving is None:
-            ends = self._reconfiguration_poses(grid, ya.orientation, ca, cb, ya, None, keep, tries)
-            pairs = [(y, y, None) for y in ends]
+            pairs = [(y, y) for y in self._reconfiguration_poses(ya.orientation, ca, cb, ya, None, keep, tries)]
         else:
-            firsts = self._reconfiguration_poses(grid, ya.orientation, ca, moving, ya, None, keep, tries)
-            seconds = self._reconfiguration_poses(grid, yb.orientation, moving, cb, None, yb, keep, tries)
-            pairs = [(y1, y2, self.path(moving, y1, y2)) for y1 in firsts for y2 in seconds]
+            firsts = self._reconfiguration_poses(ya.orientation, ca, moving, ya, None, keep, tries)
+            seconds = self._reconfiguration_poses(yb.orientation, moving, cb, None, yb, keep, tries)
+            pairs = [(y1, y2) for y1 in firsts for y2 in seconds]
+        routes = [self._auto_route(ca, ya, moving, cb, yb, y1, y2) for y1, y2 in pairs]
+        order = list(range(len(routes)))
+        if self.objective != "any":
+            order.sort(key=lambda i: -routes[i].score)
         best = None
-        for y1, y2, middle in pairs:
-            if middle is not None and not middle.ok:
-                continue
-            lead, tail = self.path(ca, ya, y1), self.path(cb, y2, yb)
-            first = self.search(ca, cb if moving is None else moving, y1)
-            legs = [_Move(cfg.canonical(ca), ya, y1, lead), _Reconfigure(y1, first)]
-            scores = [lead.bottleneck, first.bottleneck, tail.bottleneck]
-            if middle is not None:
-                second = self.search(moving, cb, y2)
-                legs += [_Move(cfg.canonical(moving), y1, y2, middle), _Reconfigure(y2, second)]
-                scores += [middle.bottleneck, second.bottleneck]
-            legs.append(_Move(cfg.canonical(cb), y2, yb, tail))
-            route = _Route(legs, min(scores), [] if moving is None else [cfg.canonical(moving)])
+        for i in order:
+            route = routes[i]
+            if best is not None and route.score <= best.score:
+                break
+            if moving is not None:
+                y1, y2 = pairs[i]
+                middle = self.path(moving, y1, y2)
+                if not middle.ok:
+                    continue
+                route.legs[2:2] = [_Move(cfg.canonical(moving), y1, y2, middle)]
+                route.score = min(route.score, middle.bottleneck)
             if self.objective == "any":
                 return route
             if best is None or route.score > best.score:
                 best = route
         return best
 
-    def _reconfiguration_poses(self, grid, orientation, start, goal, come_from, go_to, keep, tries) -> list[Pose]:
+    def _auto_route(self, ca, ya, moving, cb, yb, y1, y2) -> _Route:
+        """The route C_a: y_a -> y1, reconfigure to ``moving`` (or C_b), [at y2 to C_b], C_b: y2 -> y_b,
+        without the move y1 -> y2 (added by the caller); its score so far."""
+        lead, tail = self.path(ca, ya, y1), self.path(cb, y2, yb)
+        first = self.search(ca, cb if moving is None else moving, y1)
+        legs = [_Move(cfg.canonical(ca), ya, y1, lead), _Reconfigure(y1, first)]
+        scores = [lead.bottleneck, first.bottleneck, tail.bottleneck]
+        if moving is not None:
+            second = self.search(moving, cb, y2)
+            legs.append(_Reconfigure(y2, second))
+            scores.append(second.bottleneck)
+        legs.append(_Move(cfg.canonical(cb), y2, yb, tail))
+        return _Route(legs, min(scores), [] if moving is None else [cfg.canonical(moving)])
+
+    def _reconfiguration_poses(self, orientation, start, goal, come_from, go_to, keep, tries) -> list[Pose]:
         """Up to ``keep`` grid poses (best margins of start and goal first, ``tries`` at most) where
         start -> goal has a sequence and the platform can come from / go to the given pose in
         start / goal."""
         found = []
-        for y in self._ranked(grid, orientation, start, goal, tries):
+        for y in self._ranked(orientation, start, goal, tries):
             if come_from is not None and not self.path(start, come_from, y).ok:
                 continue
             if go_to is not None and not self.path(goal, y, go_to).ok:
@@ -334,21 +361,36 @@ class _Planner:
         inside = np.all((pts > self.robot.bounds_min) & (pts < self.robot.bounds_max), axis=1)
         return np.vstack([p0, p1, pts[near & inside]])
 
-    def _ranked(self, grid: np.ndarray, orientation, start, goal, keep: int) -> list[Pose]:
+    def _ranked(self, orientation, start, goal, keep: int) -> list[Pose]:
         """Up to ``keep`` grid poses by the weakest of: the margins of start and goal, and the best
         first step start -> goal (symmetric poses where every first step fails rank last)."""
-        def margins(cables):
-            self.pose_evaluations += len(grid)
-            return evaluate_poses(self.robot, cfg.canonical(cables), grid, orientation).margin(self.objective)
-
         steps = next_states(frozenset(start), frozenset(goal), self.max_cables,
                             self.settings.one_cable_per_frame_anchor)
-        score = np.minimum(margins(start), margins(goal))
-        grid, score = grid[score > -np.inf], score[score > -np.inf]  # the workspace intersection
-        if steps and len(grid):
-            score = np.minimum(score, np.max([margins(k) for _, _, k in steps], axis=0))
+        idx = np.arange(len(self.grid))
+        score = self._grid_margins([start, goal], orientation, idx).min(axis=0)
+        idx, score = idx[score > -np.inf], score[score > -np.inf]  # the workspace intersection
+        if steps and len(idx):
+            score = np.minimum(score, self._grid_margins([k for _, _, k in steps], orientation, idx).max(axis=0))
         order = [i for i in np.argsort(-score, kind="stable") if score[i] > -np.inf][:keep]
-        return [Pose.of(grid[i], orientation) for i in order]
+        return [Pose.of(self.grid[idx[i]], orientation) for i in order]
+
+    def _grid_margins(self, sets, orientation, idx: np.ndarray) -> np.ndarray:
+        """Margins (len(sets), len(idx)) of cable sets at the grid positions ``idx``; every
+        (set, position) is evaluated once per plan, all missing pairs in one criterion call."""
+        keys = [(frozenset(c), tuple(orientation)) for c in sets]
+        missing = []
+        for key in dict.fromkeys(keys):
+            known = self._grid_cache.setdefault(key, np.full(len(self.grid), np.nan))
+            missing += [(key, j) for j in idx[np.isnan(known[idx])]]
+        if missing:
+            unique = list(dict.fromkeys(key for key, _ in missing))
+            which = [unique.index(key) for key, _ in missing]
+            batch = evaluate_pairs(self.robot, [cfg.canonical(k[0]) for k in unique], which,
+                                   self.grid[[j for _, j in missing]], orientation)
+            self.pose_evaluations += len(missing)
+            for (key, j), margin in zip(missing, batch.margin(self.objective)):
+                self._grid_cache[key][j] = margin
+        return np.array([self._grid_cache[key][idx] for key in keys])
 
 
 def _info_step(action, cable, pose: Pose, info: StateInfo, samples: int = 0) -> PlanStep:

@@ -198,7 +198,7 @@ def _widest_path(evaluator, start, goal, expand):
         if not group:
             break
         depth = max(len(s ^ start) for s in group)
-        size = SEARCH_BATCH if depth > reached else 2 * size  # diving: stay small; else widen
+        size = SEARCH_BATCH if depth > reached else len(heap) + size  # diving: stay small; else all open
         reached = max(reached, depth)
         steps = [(s, kid) for s in group for _, _, kid in expand(s)]
         kids = sorted({kid for _, kid in steps}, key=cfg.canonical)
