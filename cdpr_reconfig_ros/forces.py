@@ -163,26 +163,18 @@ def _dual_newton(at, w, lo, hi, f_ref, scale):
         f[active] = f_a
         done = np.linalg.norm(g, axis=1) <= tol
         certified = ~done & _certifies(system, mu_a, scale)
-        status[active[done]] = 1
-        status[active[certified]] = -1
-        keep = ~(done | certified)
-        if not keep.any():
-            break
-        active, system = active[keep], tuple(x[keep] for x in system)
-        z, g, q, mu_a = z[keep], g[keep], q[keep], mu_a[keep]
         step = _newton_step(system, z, g, scale)
         # A (nearly) singular h (too few free cables) makes the step follow its null space d;
         # when q grows without bound along d, d itself is a Farkas certificate.
-        ray = _certifies(system, step, scale)
-        status[active[ray]] = -1
-        active, system = active[~ray], tuple(x[~ray] for x in system)
-        mu_a, step, g, q = mu_a[~ray], step[~ray], g[~ray], q[~ray]
+        certified |= ~done & _certifies(system, step, scale)
         t = _line_search(system, mu_a, step, q, g)
         mu[active] = mu_a + t[:, None] * step
+        status[active[done]], status[active[certified]] = 1, -1
         # no ascent (t = 0) leaves mu, hence every later iteration, unchanged: undecided now
-        active, system = active[t > 0], tuple(x[t > 0] for x in system)
-        if not active.size:
+        keep = ~(done | certified) & (t > 0)
+        if not keep.any():
             break
+        active, system = active[keep], tuple(x[keep] for x in system)
     return f, status
 
 

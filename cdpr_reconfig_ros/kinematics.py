@@ -62,6 +62,15 @@ def skew(v: np.ndarray) -> np.ndarray:
     return out
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (..., 3), broadcast; np.cross without its per-call overhead."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 @dataclass(frozen=True)
 class CableGeometry:
     """Batched cable geometry at N poses: lengths (N, m) [m], unit vectors and moment arms (N, m, 3)."""
@@ -109,7 +118,7 @@ def cable_geometry(
     safe = np.where(mask & ~short, lengths, 1.0)
     u = vec / safe[..., None] * (mask & ~short)[..., None]
     p = p * mask[..., None]
-    return CableGeometry(lengths, u, p, np.cross(p, u), mask, short.any(axis=1))
+    return CableGeometry(lengths, u, p, cross(p, u), mask, short.any(axis=1))
 
 
 def external_wrench(force: np.ndarray, rotations: np.ndarray, center_of_mass: np.ndarray) -> np.ndarray:
@@ -117,4 +126,4 @@ def external_wrench(force: np.ndarray, rotations: np.ndarray, center_of_mass: np
     rot = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
     arm = rot @ center_of_mass
     f = np.broadcast_to(force, arm.shape)
-    return np.concatenate([f, np.cross(arm, f)], axis=1)
+    return np.concatenate([f, cross(arm, f)], axis=1)
