@@ -1,16 +1,17 @@
 """Benchmark: poses per second of the full criterion (ranks, tensions, eigenvalues; Eqs. 10-17)
-for the paper's C_init with the default force method, batched and one by one.
+for the paper's C_init with the default force method, batched and one by one, the exact
+reference path (SVD ranks) and the fast path side by side.
 
-Target: >= 20,000 poses/s batched on one core. Run: make bench
+Target: >= 100,000 poses/s batched on one core (20,000 poses). Run: make bench
 """
 
 import numpy as np
-from common import C_INIT, ROBOT_FILE, best_of, pin_one_core
+from common import C_INIT, ROBOT_FILE, exact, median_time, pin_one_core, side_by_side
 
 from cdpr_reconfig_ros.criterion import evaluate_poses
 from cdpr_reconfig_ros.robot import load_robot
 
-N_BATCH, N_SINGLE, RUNS = 20_000, 500, 3
+N_BATCH, N_SINGLE = 20_000, 500
 
 
 def main() -> None:
@@ -23,13 +24,18 @@ def main() -> None:
         "whole frame": rng.uniform(robot.bounds_min + 0.2, robot.bounds_max - 0.2, (N_BATCH, 3)),
     }
     for label, poses in sets.items():
-        t_batch, ev = best_of(lambda: evaluate_poses(robot, C_INIT, poses), RUNS)
-        t_single, _ = best_of(lambda: [evaluate_poses(robot, C_INIT, p[None]) for p in poses[:N_SINGLE]], RUNS)
-        print(
-            f"C_init, {label} ({ev.minimal_stable.mean():.0%} minimal-stable, {ev.lp_fallbacks} LP fallbacks): "
-            f"batch {N_BATCH / t_batch:,.0f} poses/s, one by one {N_SINGLE / t_single:,.0f} poses/s "
-            f"(target >= 20,000 batched)"
-        )
+        rates = {}
+        for path, model in (("reference", exact(robot)), ("fast", robot)):
+            t_batch, ev = median_time(lambda: evaluate_poses(model, C_INIT, poses))
+            t_single, _ = median_time(lambda: [evaluate_poses(model, C_INIT, p[None]) for p in poses[:N_SINGLE]])
+            rates[path] = (N_BATCH / t_batch, N_SINGLE / t_single, ev)
+        ref, fast = rates["reference"], rates["fast"]
+        same = np.array_equal(ref[2].code, fast[2].code)
+        print(f"C_init, {label} ({fast[2].minimal_stable.mean():.0%} minimal-stable, {fast[2].lp_fallbacks} LP "
+              f"fallbacks, same classes as the reference: {same}, max tension difference "
+              f"{np.abs(ref[2].tensions - fast[2].tensions).max():.1e} N)")
+        print("  " + side_by_side("batch", ref[0], fast[0], "poses/s", ">= 100,000", rate=True))
+        print("  " + side_by_side("one by one", ref[1], fast[1], "poses/s", "none", rate=True))
 
 
 if __name__ == "__main__":

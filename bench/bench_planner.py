@@ -1,17 +1,19 @@
 """Benchmark: planning time of the paper's experiments (Sec. 5) with the given poses and with
---auto-pose, as ratios to the paper's 99.39 s (experiment 1) and 102.52 s (experiment 2).
+--auto-pose, the exact reference path of the criterion (SVD ranks) and the fast path side by
+side, and as ratios to the paper's 99.39 s (experiment 1) and 102.52 s (experiment 2).
 
-Target: each under 1 s on one core. Run: make bench
+Targets on one core: experiment 1 at the paper's poses < 0.05 s, experiment 2 with --auto-pose
+< 0.15 s, every case < 1 s. Run: make bench
 """
 
-from common import ROBOT_FILE, SCENARIOS_FILE, best_of, pin_one_core
+from common import ROBOT_FILE, SCENARIOS_FILE, exact, median_time, pin_one_core, side_by_side
 
 from cdpr_reconfig_ros.planner import plan
 from cdpr_reconfig_ros.robot import load_robot
 from cdpr_reconfig_ros.scenario import load_scenario
 
 PAPER_SECONDS = {"experiment_1": 99.39, "experiment_2": 102.52}
-RUNS = 3
+TARGETS = {("experiment_1", False): "< 0.05 s", ("experiment_2", True): "< 0.15 s"}
 
 
 def main() -> None:
@@ -20,14 +22,15 @@ def main() -> None:
     for name, paper in PAPER_SECONDS.items():
         sc = load_scenario(robot, SCENARIOS_FILE, name)
         for auto in (False, True):
-            t, result = best_of(
-                lambda: plan(robot, sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables, auto), RUNS
-            )
-            print(
-                f"{name} {'auto-pose' if auto else 'paper poses'}: best of {RUNS} {t:.3f} s "
-                f"({t / paper:.4f} of the paper's {paper} s, {paper / t:,.0f}x faster); success {result.success}, "
-                f"{result.states_explored} states, objective {result.objective} (target < 1 s)"
-            )
+            times, plans = {}, {}
+            for path, model in (("reference", exact(robot)), ("fast", robot)):
+                times[path], plans[path] = median_time(
+                    lambda: plan(model, sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables, auto))
+            result, t = plans["fast"], times["fast"]
+            print(f"{name} {'auto-pose' if auto else 'paper poses'}: success {result.success}, bottleneck "
+                  f"{result.bottleneck} (reference {plans['reference'].bottleneck}), {result.states_explored} "
+                  f"evaluations, objective {result.objective}, {paper / t:,.0f}x faster than the paper's {paper} s")
+            print("  " + side_by_side("median of 5", times["reference"], t, "s", TARGETS.get((name, auto), "< 1 s")))
 
 
 if __name__ == "__main__":

@@ -1,6 +1,8 @@
-"""Shared benchmark helpers: one core, best-of timing, the paper's scenario."""
+"""Shared benchmark helpers: one core, median timing, the exact reference path, the paper's scenario."""
 
+import dataclasses
 import os
+import statistics
 import time
 from pathlib import Path
 
@@ -9,6 +11,7 @@ ROBOT_FILE = ROOT / "config" / "copacabana.yaml"
 SCENARIOS_FILE = ROOT / "config" / "scenarios.yaml"
 C_INIT = ((1, 1), (3, 2), (4, 3), (8, 4), (9, 5), (11, 6), (12, 7), (16, 8))
 R_INIT = (1.35, 2.0, 1.83)
+RUNS = 5
 
 
 def pin_one_core() -> None:
@@ -16,11 +19,26 @@ def pin_one_core() -> None:
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 
 
-def best_of(fn, runs: int):
-    """(best wall time [s], last result) of ``runs`` calls."""
-    best, result = float("inf"), None
+def median_time(fn, runs: int = RUNS):
+    """(median CPU time [s] of the process over ``runs`` calls, last result). CPU time, not wall
+    time: on a machine shared with other work it counts only this process's time on its core."""
+    times, result = [], None
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         result = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, result
+        times.append(time.process_time() - t0)
+    return statistics.median(times), result
+
+
+def exact(robot):
+    """The robot with the criterion's exact reference path (SVD ranks for every system)."""
+    return dataclasses.replace(robot, criterion=dataclasses.replace(robot.criterion, exact=True))
+
+
+def side_by_side(label: str, reference: float, fast: float, unit: str, target: str, rate: bool = False) -> str:
+    """One line: the reference and the fast figure and the speed-up (a rate: fast / reference,
+    else a time: reference / fast)."""
+    speedup = fast / reference if rate else reference / fast
+    fmt = ",.0f" if rate else ".3f"
+    return (f"{label}: reference {reference:{fmt}} {unit}, fast {fast:{fmt}} {unit}, {speedup:.1f}x faster "
+            f"(target {target})")
