@@ -182,7 +182,7 @@ def evaluate_pairs(
     robot: RobotModel, configurations: Sequence[cfg.Configuration], which, positions, orientation=None, method=None
 ) -> BatchEvaluation:
     """Criterion of N pairs (configurations[which[i]], positions[i]): which (N,) int, positions
-    (N, 3) [m], one orientation (x, y, z, w)."""
+    (N, 3) [m], orientation (x, y, z, w) for all (4,) or per pair (N, 4)."""
     a, b, mask = pad_configurations(robot, configurations)
     which = np.asarray(which, dtype=int)
     r = np.asarray(positions, dtype=float).reshape(-1, 3)

@@ -20,6 +20,7 @@ A failed plan carries no steps, only the reason of the first blocking step.
 from __future__ import annotations
 
 import heapq
+import itertools
 import time
 from dataclasses import dataclass, field, replace
 
@@ -31,7 +32,7 @@ from .kinematics import Pose
 from .criterion import CLASSES, evaluate_pairs
 from .motion import PathCheck, check_path, midpoint
 from .robot import OBJECTIVES, RobotModel
-from .sequence import StateEvaluator, StateInfo, StepSequence, next_states, search
+from .sequence import StateEvaluator, StateInfo, StepSequence, next_states, search_many
 from .transition import transition_candidates
 
 START, ATTACH, DETACH, MOVE = "start", "attach", "detach", "move"
@@ -166,12 +167,17 @@ class _Planner:
         return self._paths[key]
 
     def search(self, start, goal, pose: Pose, best: bool | None = None) -> StepSequence:
+        return self.searches(start, goal, [pose], best)[0]
+
+    def searches(self, start, goal, poses: list[Pose], best: bool | None = None) -> list[StepSequence]:
+        """start -> goal at each pose (cached); the new ones run in lockstep (:func:`search_many`)."""
         best = self.objective != "any" if best is None else best
-        key = (frozenset(start), frozenset(goal), pose, best)
-        if key not in self._searches:
-            self._searches[key] = search(self.evaluator(pose), start, goal, self.max_cables,
-                                         self.settings.one_cable_per_frame_anchor, best)
-        return self._searches[key]
+        keys = [(frozenset(start), frozenset(goal), pose, best) for pose in poses]
+        new = list(dict.fromkeys(k for k in keys if k not in self._searches))
+        found = search_many([self.evaluator(k[2]) for k in new], start, goal, self.max_cables,
+                            self.settings.one_cable_per_frame_anchor, best)
+        self._searches.update(zip(new, found))
+        return [self._searches[k] for k in keys]
 
     def transitions(self, a, b) -> list[cfg.Configuration]:
         return transition_candidates(self.robot, a, b, self.max_cables, self.settings.seed,
@@ -334,17 +340,14 @@ class _Planner:
     def _reconfiguration_poses(self, orientation, start, goal, come_from, go_to, keep, tries) -> list[Pose]:
         """Up to ``keep`` grid poses (best margins of start and goal first, ``tries`` at most) where
         start -> goal has a sequence and the platform can come from / go to the given pose in
-        start / goal."""
-        found = []
-        for y in self._ranked(orientation, start, goal, tries):
-            if come_from is not None and not self.path(start, come_from, y).ok:
-                continue
-            if go_to is not None and not self.path(goal, y, go_to).ok:
-                continue
-            if self.search(start, goal, y, best=True).found:
-                found.append(y)
-                if len(found) == keep:
-                    break
+        start / goal. The searches run in waves of as many poses as are still missing, each wave
+        in lockstep, so the poses found are the first ones in rank order."""
+        reachable = (y for y in self._ranked(orientation, start, goal, tries)
+                     if (come_from is None or self.path(start, come_from, y).ok)
+                     and (go_to is None or self.path(goal, y, go_to).ok))
+        found: list[Pose] = []
+        while len(found) < keep and (wave := list(itertools.islice(reachable, keep - len(found)))):
+            found += [y for y, seq in zip(wave, self.searches(start, goal, wave, best=True)) if seq.found]
         return found
 
     def _grid(self, ya: Pose, yb: Pose) -> np.ndarray:

@@ -26,7 +26,7 @@ from functools import partial
 import numpy as np
 
 from . import configuration as cfg
-from .criterion import CLASSES, check, evaluate_configurations
+from .criterion import CLASSES, check, evaluate_pairs
 from .kinematics import Pose
 from .robot import RobotModel
 
@@ -59,26 +59,35 @@ class StateEvaluator:
     cache: dict = field(default_factory=dict)
 
     def __call__(self, states: Iterable[State]) -> list[StateInfo]:
-        states = list(states)
-        new = list(dict.fromkeys(s for s in states if s not in self.cache))
-        if new:
-            configs = [cfg.canonical(s) for s in new]
-            batch = evaluate_configurations(self.robot, configs, self.pose.position, self.pose.orientation)
-            margin = batch.margin(self.objective)
-            for i, (s, c) in enumerate(zip(new, configs)):
-                self.cache[s] = StateInfo(
-                    cables=c,
-                    classification=CLASSES[batch.code[i]],
-                    tensions=tuple(float(x) for x in batch.tensions[i, : len(c)]),
-                    min_eigenvalue=float(batch.min_eigenvalue[i]),
-                    tension_margin=float(batch.tension_margin[i]) if batch.solvable[i] else -np.inf,
-                    margin=float(margin[i]),
-                )
-        return [self.cache[s] for s in states]
+        return evaluate_many([(self, list(states))])[0]
 
     def reason(self, state: State) -> str:
         """Why a set is not stable at the pose (criterion wording)."""
         return check(self.robot, cfg.canonical(state), self.pose.position, self.pose.orientation).reason
+
+
+def evaluate_many(requests: list[tuple[StateEvaluator, list[State]]]) -> list[list[StateInfo]]:
+    """StateInfos of the requested sets, one list per (evaluator, sets); the sets new to each
+    evaluator's cache, at all the evaluators' poses, in one criterion call. Every evaluation of a
+    cable set at a pose by the planner goes through here."""
+    new = list(dict.fromkeys((id(ev), s) for ev, states in requests for s in states if s not in ev.cache))
+    if new:
+        by_id = {id(ev): ev for ev, _ in requests}
+        evs, configs = [by_id[i] for i, _ in new], [cfg.canonical(s) for _, s in new]
+        quats = np.array([ev.pose.orientation for ev in evs])
+        batch = evaluate_pairs(evs[0].robot, configs, np.arange(len(configs)), [ev.pose.position for ev in evs],
+                               quats[0] if (quats == quats[0]).all() else quats)
+        margin = batch.margin(evs[0].objective)
+        for i, (ev, (_, s), c) in enumerate(zip(evs, new, configs)):
+            ev.cache[s] = StateInfo(
+                cables=c,
+                classification=CLASSES[batch.code[i]],
+                tensions=tuple(float(x) for x in batch.tensions[i, : len(c)]),
+                min_eigenvalue=float(batch.min_eigenvalue[i]),
+                tension_margin=float(batch.tension_margin[i]) if batch.solvable[i] else -np.inf,
+                margin=float(margin[i]),
+            )
+    return [[ev.cache[s] for s in states] for ev, states in requests]
 
 
 @dataclass(frozen=True)
@@ -115,30 +124,52 @@ def search(
 ) -> StepSequence:
     """Sequence of one-cable steps from ``start`` to ``goal`` at the evaluator's pose; ``best``
     (default: the objective is not "any") maximises the weakest margin, else the first is taken."""
-    start, goal = State(start), State(goal)
+    return search_many([evaluator], start, goal, max_cables, one_per_anchor, best)[0]
+
+
+def search_many(evaluators, start, goal, max_cables: int, one_per_anchor: bool = True, best=None) -> list[StepSequence]:
+    """:func:`search` from ``start`` to ``goal`` at the poses of several evaluators, in lockstep:
+    the sets that all the searches ask for next are evaluated in one call (:func:`evaluate_many`)."""
+    runs = [_search(ev, State(start), State(goal), max_cables, one_per_anchor, best) for ev in evaluators]
+    results: list = [None] * len(runs)
+    replies: dict = {i: None for i in range(len(runs))}
+    while replies:
+        asks = {}
+        for i, reply in replies.items():
+            try:
+                asks[i] = runs[i].send(reply)
+            except StopIteration as done:
+                results[i] = done.value
+        replies = dict(zip(asks, evaluate_many([(evaluators[i], ask) for i, ask in asks.items()])))
+    return results
+
+
+def _search(evaluator, start, goal, max_cables, one_per_anchor, best):
+    """:func:`search` as a generator: yields the sets it needs evaluated, receives their StateInfos,
+    returns the StepSequence."""
     before = len(evaluator.cache)
-    first = evaluator([start, goal])
+    first = yield [start, goal]
     if not first[0].minimal_stable or not first[1].minimal_stable:
         which, info = ("initial", first[0]) if not first[0].minimal_stable else ("target", first[1])
         state = start if which == "initial" else goal
         return StepSequence(False, (), len(evaluator.cache) - before, -np.inf,
-                        f"the {which} set {cfg.format_cables(info.cables)} is not minimal-stable here: "
-                        f"{evaluator.reason(state)}")
+                            f"the {which} set {cfg.format_cables(info.cables)} is not minimal-stable here: "
+                            f"{evaluator.reason(state)}")
     expand = partial(next_states, goal=goal, max_cables=max_cables, one_per_anchor=one_per_anchor)
     if best is None:
         best = evaluator.objective != "any"
-    if not best:
-        path, deepest = _depth_first(evaluator, start, goal, expand)
-    else:
-        path, deepest = _widest_path(evaluator, start, goal, expand)
+    walk = _widest_path if best else _depth_first
+    path, deepest = yield from walk(start, goal, expand)
     explored = len(evaluator.cache) - before
     if path is None:
-        return StepSequence(False, (), explored, -np.inf, _blocked(evaluator, deepest, start, goal, expand))
-    infos = evaluator(path)
+        blocked = yield from _blocked(evaluator, deepest, start, goal, expand)
+        return StepSequence(False, (), explored, -np.inf, blocked)
+    infos = yield path
     return StepSequence(True, tuple(infos), explored, min(i.margin for i in infos))
 
 
-def _depth_first(evaluator, start, goal, expand):
+def _depth_first(start, goal, expand):
+    """Depth-first search, most stable child first, dead ends memorised (a generator, as _search)."""
     dead: set = set()
     deepest = [start]
 
@@ -150,40 +181,40 @@ def _depth_first(evaluator, start, goal, expand):
         if depth > len(deepest[0] ^ start):
             deepest[0] = state
         kids = [k for _, _, k in expand(state)]
-        infos = evaluator(kids)
+        infos = yield kids
         for _, kid in sorted(((-i.margin, k) for i, k in zip(infos, kids) if i.minimal_stable), key=_order):
-            rest = visit(kid, depth + 1)
+            rest = yield from visit(kid, depth + 1)
             if rest is not None:
                 return [state] + rest
         dead.add(state)
         return None
 
-    return visit(start, 0), deepest[0]
+    return (yield from visit(start, 0)), deepest[0]
 
 
 def _order(item):
     return item[0], cfg.canonical(item[1])
 
 
-SEARCH_BATCH = 2  # states expanded per criterion call while the search dives; doubled while it widens
+SEARCH_BATCH = 2  # states expanded per criterion call while the search dives deeper
 
 
-def _widest_path(evaluator, start, goal, expand):
+def _widest_path(start, goal, expand):
     """Best-first max-bottleneck search (Dijkstra for the bottleneck): value[S] = the largest
     weakest margin over paths start -> S, value[kid] = min(margin kid, value[S]).
 
-    Every path ends in ``goal``, so no path beats margin(goal): open states are ranked by
+    Every path ends in ``goal``, so no path beats margin(goal): open states rank by
     min(value, margin goal), then deepest first, and the search ends when no open state ranks
-    above the goal's value, which is then the optimum. The best open states are expanded
-    together, their children evaluated in one call: SEARCH_BATCH states while each call reaches
-    deeper than before, twice as many as in the previous call otherwise (a dive to the goal
-    stays small; a search that must widen, or fails and so expands everything, takes few calls). A state whose value a later batch improves is expanded again (its
-    children are cached, so this costs no evaluation). On failure every reachable set has been
-    expanded; the deepest one (largest value among the farthest from ``start``) names the
-    blocking step.
+    above the goal's value, which is then the optimum. Open states are expanded in groups, their
+    children evaluated in one call: SEARCH_BATCH states while each group reaches deeper than the
+    last (a dive to the goal stays small), else every open state (a search that must widen, or
+    fails and so expands everything reachable, takes few calls). A state that a later group
+    reaches with a larger value is expanded again (its children are cached: no evaluation).
+    On failure the deepest reached set (largest value among the farthest from ``start``) names
+    the blocking step.
     """
-    value = {start: evaluator([start])[0].margin}
-    cap = evaluator([goal])[0].margin
+    value_start, cap = (info.margin for info in (yield [start, goal]))
+    value = {start: value_start}
     parent: dict = {}
     heap: list = []
 
@@ -193,21 +224,12 @@ def _widest_path(evaluator, start, goal, expand):
 
     push(start)
     size, reached = SEARCH_BATCH, 0
-    while heap:
-        group = _pop_open(heap, value, value.get(goal, -np.inf), size)
-        if not group:
-            break
+    while group := _pop_open(heap, value, value.get(goal, -np.inf), size):
         depth = max(len(s ^ start) for s in group)
-        size = SEARCH_BATCH if depth > reached else len(heap) + size  # diving: stay small; else all open
+        size = SEARCH_BATCH if depth > reached else len(heap) + size
         reached = max(reached, depth)
-        steps = [(s, kid) for s in group for _, _, kid in expand(s)]
-        kids = sorted({kid for _, kid in steps}, key=cfg.canonical)
-        infos = dict(zip(kids, evaluator(kids)))
-        for s, kid in steps:
-            reach = min(infos[kid].margin, value[s])
-            if infos[kid].minimal_stable and reach > value.get(kid, -np.inf):
-                value[kid], parent[kid] = reach, s
-                push(kid)
+        for kid in (yield from _relax(group, expand, value, parent)):
+            push(kid)
     if goal not in value:
         depth = max(len(s ^ start) for s in value)
         return None, max((s for s in value if len(s ^ start) == depth), key=lambda s: (value[s], cfg.canonical(s)))
@@ -215,6 +237,22 @@ def _widest_path(evaluator, start, goal, expand):
     while path[-1] != start:
         path.append(parent[path[-1]])
     return path[::-1], goal
+
+
+def _relax(group, expand, value: dict, parent: dict):
+    """Evaluate the children of ``group`` in one call; the minimal-stable ones whose value
+    min(margin, value[parent]) improves get it (and the parent); returns those children (a
+    generator, as _search)."""
+    steps = [(s, kid) for s in group for _, _, kid in expand(s)]
+    kids = sorted({kid for _, kid in steps}, key=cfg.canonical)
+    infos = dict(zip(kids, (yield kids)))
+    improved = []
+    for s, kid in steps:
+        reach = min(infos[kid].margin, value[s])
+        if infos[kid].minimal_stable and reach > value.get(kid, -np.inf):
+            value[kid], parent[kid] = reach, s
+            improved.append(kid)
+    return improved
 
 
 def _pop_open(heap, value, beat: float, size: int) -> list:
@@ -231,8 +269,9 @@ def _pop_open(heap, value, beat: float, size: int) -> list:
     return group
 
 
-def _blocked(evaluator, state, start, goal, expand) -> str:
-    """The first blocking step: from the deepest reached set, the least violated next step."""
+def _blocked(evaluator, state, start, goal, expand):
+    """The first blocking step: from the deepest reached set, the least violated next step (a
+    generator, as _search, returning the message)."""
     steps = expand(state)
     done = len(state ^ start)
     total = len(start ^ goal)
@@ -243,7 +282,7 @@ def _blocked(evaluator, state, start, goal, expand) -> str:
     )
     if not steps:
         return f"{head}: no step allowed within max_cables={len(state)} and one cable per frame anchor"
-    infos = evaluator([k for _, _, k in steps])
+    infos = yield [k for _, _, k in steps]
     j = int(np.argmax([i.tension_margin for i in infos]))
     action, cable, kid = steps[j]
     return f"{head}; blocking step {action} {cable[0]}:{cable[1]}: {evaluator.reason(kid)}"
