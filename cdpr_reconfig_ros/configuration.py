@@ -67,9 +67,18 @@ def canonical(cables: Iterable[Cable]) -> Configuration:
 
 def anchor_arrays(robot: RobotModel, cables: Configuration) -> tuple[np.ndarray, np.ndarray]:
     """Frame anchors a_i (m, 3) in K0 and platform anchors b_i (m, 3) in KP of the cables."""
-    ia = [robot.frame_index(a) for a, _ in cables]
-    ib = [robot.platform_index(b) for _, b in cables]
-    return robot.frame_anchors[ia], robot.platform_anchors[ib]
+    pairs = np.asarray(cables, dtype=int).reshape(-1, 2)
+    return (robot.frame_anchors[_positions(robot.frame_ids, pairs[:, 0])],
+            robot.platform_anchors[_positions(robot.platform_ids, pairs[:, 1])])
+
+
+def _positions(ids: tuple[int, ...], wanted: np.ndarray) -> np.ndarray:
+    """Indices of the anchor ids ``wanted`` in the ascending ``ids``; ValueError for an unknown id."""
+    known = np.asarray(ids)
+    i = np.minimum(np.searchsorted(known, wanted), len(known) - 1)
+    if not np.array_equal(known[i], wanted):
+        raise ValueError(f"unknown anchor ids {sorted(set(wanted.tolist()) - set(ids))}")
+    return i
 
 
 def _id_range(ids: tuple[int, ...]) -> str:

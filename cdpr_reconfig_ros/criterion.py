@@ -160,12 +160,10 @@ def pad_configurations(
     robot: RobotModel, configurations: Sequence[cfg.Configuration]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Anchors (N, m_pad, 3) and mask (N, m_pad) of N configurations of different sizes."""
-    m = max(len(c) for c in configurations)
-    n = len(configurations)
-    a, b, mask = np.zeros((n, m, 3)), np.zeros((n, m, 3)), np.zeros((n, m), bool)
-    for i, cables in enumerate(configurations):
-        a[i, : len(cables)], b[i, : len(cables)] = cfg.anchor_arrays(robot, cables)
-        mask[i, : len(cables)] = True
+    sizes = np.array([len(c) for c in configurations])
+    mask = np.arange(sizes.max()) < sizes[:, None]
+    a, b = np.zeros(mask.shape + (3,)), np.zeros(mask.shape + (3,))
+    a[mask], b[mask] = cfg.anchor_arrays(robot, [c for cables in configurations for c in cables])
     return a, b, mask
 
 

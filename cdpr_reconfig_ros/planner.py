@@ -340,15 +340,18 @@ class _Planner:
     def _reconfiguration_poses(self, orientation, start, goal, come_from, go_to, keep, tries) -> list[Pose]:
         """Up to ``keep`` grid poses (best margins of start and goal first, ``tries`` at most) where
         start -> goal has a sequence and the platform can come from / go to the given pose in
-        start / goal. The searches run in waves of as many poses as are still missing, each wave
-        in lockstep, so the poses found are the first ones in rank order."""
+        start / goal. The searches run in waves in lockstep, the first of ``keep`` poses, each
+        further one twice as large (failing searches are common near symmetric poses); the poses
+        found are the first ones in rank order."""
         reachable = (y for y in self._ranked(orientation, start, goal, tries)
                      if (come_from is None or self.path(start, come_from, y).ok)
                      and (go_to is None or self.path(goal, y, go_to).ok))
         found: list[Pose] = []
-        while len(found) < keep and (wave := list(itertools.islice(reachable, keep - len(found)))):
+        size = keep
+        while len(found) < keep and (wave := list(itertools.islice(reachable, size))):
             found += [y for y, seq in zip(wave, self.searches(start, goal, wave, best=True)) if seq.found]
-        return found
+            size *= 2
+        return found[:keep]
 
     def _grid(self, ya: Pose, yb: Pose) -> np.ndarray:
         """Candidate positions (n, 3) [m]: a lattice within auto_pose_radius of the straight path,

@@ -77,15 +77,16 @@ def evaluate_many(requests: list[tuple[StateEvaluator, list[State]]]) -> list[li
         quats = np.array([ev.pose.orientation for ev in evs])
         batch = evaluate_pairs(evs[0].robot, configs, np.arange(len(configs)), [ev.pose.position for ev in evs],
                                quats[0] if (quats == quats[0]).all() else quats)
-        margin = batch.margin(evs[0].objective)
+        margin, lam = batch.margin(evs[0].objective).tolist(), batch.min_eigenvalue.tolist()
+        tension_margin = np.where(batch.solvable, batch.tension_margin, -np.inf).tolist()
         for i, (ev, (_, s), c) in enumerate(zip(evs, new, configs)):
             ev.cache[s] = StateInfo(
                 cables=c,
                 classification=CLASSES[batch.code[i]],
-                tensions=tuple(float(x) for x in batch.tensions[i, : len(c)]),
-                min_eigenvalue=float(batch.min_eigenvalue[i]),
-                tension_margin=float(batch.tension_margin[i]) if batch.solvable[i] else -np.inf,
-                margin=float(margin[i]),
+                tensions=tuple(batch.tensions[i, : len(c)].tolist()),
+                min_eigenvalue=lam[i],
+                tension_margin=tension_margin[i],
+                margin=margin[i],
             )
     return [[ev.cache[s] for s in states] for ev, states in requests]
 
