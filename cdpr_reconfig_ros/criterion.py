@@ -9,7 +9,10 @@ The wrench w_P is gravity acting at the centre of mass.
 
 One call evaluates N (pose, cable set) pairs: N poses of one configuration
 (:func:`evaluate_poses`, for workspaces) or N configurations at one pose
-(:func:`evaluate_configurations`, for the planner); sets of different sizes are padded.
+(:func:`evaluate_configurations`) or N (set, position) pairs (:func:`evaluate_pairs`, for the
+planner); sets of different sizes are padded. Ranks come from the fast path of
+:mod:`.solvability` (Gram matrix, exact SVD for unclear rows) unless ``criterion.exact`` selects
+the exact reference path (SVD ranks for every system); both classify alike (``test/``).
 """
 
 from __future__ import annotations
@@ -171,9 +174,9 @@ def evaluate_configurations(
     robot: RobotModel, configurations: Sequence[cfg.Configuration], position, orientation=None, method=None
 ) -> BatchEvaluation:
     """Criterion of N configurations at one pose: position (3,) [m], orientation (x, y, z, w)."""
-    a, b, mask = pad_configurations(robot, configurations)
-    r = np.broadcast_to(np.asarray(position, dtype=float), (len(configurations), 3))
-    return evaluate(robot, a, b, mask, r, rotation_of(orientation), method)
+    n = len(configurations)
+    return evaluate_pairs(robot, configurations, np.arange(n), np.broadcast_to(np.asarray(position, float), (n, 3)),
+                          orientation, method)
 
 
 def evaluate_pairs(

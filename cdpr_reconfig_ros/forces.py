@@ -13,7 +13,10 @@ rank-deficient A^T never breaks them):
 
 The nearest-feasible solver maximises the concave dual q(mu) = min_{f in box} 1/2|f - f_ref|^2 +
 mu^T (A^T f + w), whose minimiser is f(mu) = clip(f_ref - A mu), by a semismooth Newton method
-with a Levenberg-Marquardt term and backtracking, all N systems at once.
+with a Levenberg-Marquardt term and backtracking, all N systems at once. Near the optimum q
+changes below its round-off, so a full step that halves the residual |A^T f + w| is accepted
+too; a system without ascent would repeat itself, so it leaves the iteration at once (the LP
+decides it).
 """
 
 from __future__ import annotations

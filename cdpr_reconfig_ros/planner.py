@@ -10,11 +10,16 @@ y_init to y_fin (Eqs. 20-21):
 3. M = C_tra from the Eq. (26) heuristic and its tie-break variants (Sec. 4.2.1).
 
 Objective "any" takes the first plan; a margin objective keeps the plan whose weakest state
-(along sequences and sampled paths) has the largest margin. When none works the path is split at
+(along sequences and sampled paths) has the largest margin, by branch and bound: candidates in
+order of an upper bound from their end states, a path checked only once its candidate leads, the
+search stopped once no bound beats the best route. When none works the path is split at
 its midpoint with a further transition configuration there (recursion of Sec. 4.1), up to
 ``max_transition_depth``. ``auto_pose`` instead chooses the reconfiguration poses on a grid around
-the straight path (the paper's future work), adding moves in C_init and C_fin to reach them.
-A failed plan carries no steps, only the reason of the first blocking step.
+the straight path (the paper's future work), adding moves in C_init and C_fin to reach them;
+grid margins are cached per cable set, candidate poses searched in lockstep waves.
+The planner evaluates the criterion in three places only: :func:`.sequence.evaluate_many`
+(cable sets at poses), :meth:`_Planner.path` (moves) and :meth:`_Planner._grid_margins` (the
+auto-pose grid). A failed plan carries no steps, only the reason of the first blocking step.
 """
 
 from __future__ import annotations

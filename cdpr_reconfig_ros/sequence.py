@@ -4,13 +4,17 @@ From C^0 to C^k one cable changes per step (Eq. 24): attach a cable of C^k not y
 detach a cable of C^0 that C^k does not keep (the paper's step 3), never more than m_max cables,
 and every set minimal-stable at the pose (Eq. 25). The states are the sets between C^0 n C^k and
 C^0 u C^k; each set is evaluated once per pose (:class:`StateEvaluator` caches across searches)
-and children are evaluated in one batched criterion call.
+and children are evaluated in one batched criterion call (:func:`evaluate_many`, the one place
+where cable sets are evaluated). Searches are generators that yield the sets they need, so
+:func:`search_many` runs searches at several poses in lockstep, one criterion call per round.
 
 * objective "any": depth-first search (the paper's Fig. 3) with the most stable child first and
   memorised dead ends, so no state is expanded twice;
 * a margin objective: a best-first max-bottleneck search (Dijkstra-like, several states per
   batched call) finds the sequence whose weakest state has the largest margin (tension margin
-  [N] or smallest eigenvalue of K).
+  [N] or smallest eigenvalue of K); it proves optimality by expanding every set whose value
+  exceeds the optimum, so a low optimum in a large state graph (|C^0 delta C^k| = 16: up to
+  2^16 sets) is its expensive case, as a failing search, which expands every reachable set.
 
 The paper's shortcut cases (only attaching, only detaching, Gagliardini's attach-all-first) are
 not assumed to be safe: they are orders this search considers, and each of their states is checked.

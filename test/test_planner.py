@@ -1,6 +1,7 @@
 """Reconfiguration planner (Sec. 4): plans re-verified step by step by independent bookkeeping
 and physics, honest failures, and the search against brute force on small cases."""
 
+import dataclasses
 import itertools
 import json
 
@@ -15,7 +16,7 @@ from cdpr_reconfig_ros.criterion import evaluate_configurations, evaluate_poses
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import plan
 from cdpr_reconfig_ros.scenario import load_scenario
-from cdpr_reconfig_ros.sequence import StateEvaluator, search
+from cdpr_reconfig_ros.sequence import StateEvaluator, search, search_many
 from cdpr_reconfig_ros.transition import transition_candidates
 
 SCENARIOS = ROOT / "config" / "scenarios.yaml"
@@ -245,3 +246,26 @@ def test_cli_plan_json_and_bad_input(robot, capsys):
     rc = cli.main(["plan", "--robot", str(ROOT / "config/copacabana.yaml"), "--scenario", "experiment_2", "--json"])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out["success"] is False and out["steps"] == []
+
+
+def test_plans_with_the_exact_criterion_path_have_the_same_bottleneck(robot):
+    """The fast criterion path changes no plan's weakest margin (exact path: SVD ranks throughout)."""
+    exact = dataclasses.replace(robot, criterion=dataclasses.replace(robot.criterion, exact=True))
+    for name, auto in (("experiment_1", False), ("experiment_2", True)):
+        sc = load_scenario(robot, SCENARIOS, name)
+        fast, ref = (plan(r, sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables, auto)
+                     for r in (robot, exact))
+        assert fast.success and ref.success
+        assert fast.bottleneck == pytest.approx(ref.bottleneck, rel=1e-9, abs=1e-9)
+
+
+def test_searches_in_lockstep_equal_separate_searches(robot):
+    """search_many at several poses answers as search at each pose alone, found or not."""
+    poses = [Pose.of(p) for p in ((1.35, 2.0, 1.83), (1.35, 2.2, 2.03), (1.6, 1.8, 1.9), (2.0, 2.0, 1.5))]
+    tra = transition_candidates(robot, C_INIT, C_FIN, 8, 0, 1)[0]
+    together = search_many([StateEvaluator(robot, p, "tension-margin") for p in poses], C_INIT, tra, 8)
+    alone = [search(StateEvaluator(robot, p, "tension-margin"), C_INIT, tra, 8) for p in poses]
+    assert {s.found for s in alone} == {True, False}
+    for a, b in zip(together, alone):
+        assert (a.found, a.bottleneck, a.blocked, a.explored) == (b.found, b.bottleneck, b.blocked, b.explored)
+        assert [s.cables for s in a.states] == [s.cables for s in b.states]
