@@ -106,6 +106,12 @@ def capped_plan(robot, case, m_max, auto):
     return queue.get()
 
 
+def _case(t, count, success) -> str:
+    if t is None:
+        return f"> {CAP_S:g} s"
+    return f"{t:.2f} s, {count:,} evaluations, {'plan' if success else 'no plan'}"
+
+
 def _cell(times, counts, wins) -> str:
     done = [t for t in times if t is not None]
     if not done:
@@ -131,9 +137,8 @@ def main() -> None:
             for auto in (False, True):
                 for column, value in zip(rows[auto], capped_plan(robot, case, m_max, auto)):
                     column.append(value)
-            print(f"  k = {k:2d}: " + "; ".join(
-                f"{'auto-pose' if auto else 'given poses'} {_cell(*([c[-1]] for c in rows[auto]))}"
-                for auto in (False, True)))
+            print(f"  k = {k:2d}: " + "; ".join(f"{'auto-pose' if auto else 'given poses'} {_case(*(c[-1] for c in rows[auto]))}"
+                                             for auto in (False, True)))
         print(f"k = {k:2d}, m_max {m_max}, median: given poses {_cell(*rows[False])}; auto-pose {_cell(*rows[True])}")
     for depth in DEPTHS:
         t0 = time.process_time()
