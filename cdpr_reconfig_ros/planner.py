@@ -199,8 +199,10 @@ class _Planner:
         tra = self.transitions(ca, cb)
         options = [("final configuration", cfg.canonical(cb)), ("initial configuration", cfg.canonical(ca))]
         options += [(f"transition configuration {i + 1}/{len(tra)} (Eq. 26)", t) for i, t in enumerate(tra)]
-        seen: set = set()
-        options = [o for o in options if not (frozenset(o[1]) in seen or seen.add(frozenset(o[1])))]
+        unique: dict = {}
+        for label, moving in options:
+            unique.setdefault(frozenset(moving), (label, moving))
+        options = list(unique.values())
         movings = [moving for _, moving in options]
         for i in self._best_first(ca, ya, movings, cb, yb, lambda: best):
             label, moving = options[i]
@@ -232,13 +234,14 @@ class _Planner:
         heap = [(-b, i, False) for i, b in enumerate(self._end_bounds(ca, ya, movings, cb, yb))]
         heapq.heapify(heap)
         while heap:
-            bound, i, checked = heapq.heappop(heap)
-            if best() is not None and -bound <= best().score:
+            negative, i, checked = heapq.heappop(heap)
+            bound = -negative
+            if best() is not None and bound <= best().score:
                 return
-            if checked or bound == np.inf:  # -inf bound: _via reports why
+            if checked or bound == -np.inf:  # -inf: _via reports why M fails
                 yield i
                 continue
-            heapq.heappush(heap, (-min(-bound, self.path(movings[i], ya, yb).bottleneck), i, True))
+            heapq.heappush(heap, (-min(bound, self.path(movings[i], ya, yb).bottleneck), i, True))
 
     def _end_bounds(self, ca, ya, movings, cb, yb) -> list[float]:
         """min(margin C_a at y_a, M at y_a, M at y_b, C_b at y_b) per configuration M (-inf above
