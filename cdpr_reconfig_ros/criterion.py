@@ -9,7 +9,10 @@ The wrench w_P is gravity acting at the centre of mass.
 
 One call evaluates N (pose, cable set) pairs: N poses of one configuration
 (:func:`evaluate_poses`, for workspaces) or N configurations at one pose
-(:func:`evaluate_configurations`, for the planner); sets of different sizes are padded.
+(:func:`evaluate_configurations`) or N (set, position) pairs (:func:`evaluate_pairs`, for the
+planner); sets of different sizes are padded. Ranks come from the fast path of
+:mod:`.solvability` (Gram matrix, exact SVD for unclear rows) unless ``criterion.exact`` selects
+the exact reference path (SVD ranks for every system); both classify alike (``test/``).
 """
 
 from __future__ import annotations
@@ -96,7 +99,7 @@ def evaluate(
     load = robot.gravity_wrench()
     w = external_wrench(load, rot, robot.center_of_mass)
     at = geo.structure_matrix
-    solv = solvability(at, w, settings.rank_tolerance)
+    solv = solvability(at, w, settings.rank_tolerance, settings.exact)
     present = geo.mask.astype(float)
     forces = distribute(
         at,
@@ -162,12 +165,10 @@ def pad_configurations(
     robot: RobotModel, configurations: Sequence[cfg.Configuration]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Anchors (N, m_pad, 3) and mask (N, m_pad) of N configurations of different sizes."""
-    m = max(len(c) for c in configurations)
-    n = len(configurations)
-    a, b, mask = np.zeros((n, m, 3)), np.zeros((n, m, 3)), np.zeros((n, m), bool)
-    for i, cables in enumerate(configurations):
-        a[i, : len(cables)], b[i, : len(cables)] = cfg.anchor_arrays(robot, cables)
-        mask[i, : len(cables)] = True
+    sizes = np.array([len(c) for c in configurations])
+    mask = np.arange(sizes.max()) < sizes[:, None]
+    a, b = np.zeros(mask.shape + (3,)), np.zeros(mask.shape + (3,))
+    a[mask], b[mask] = cfg.anchor_arrays(robot, [c for cables in configurations for c in cables])
     return a, b, mask
 
 
@@ -175,9 +176,20 @@ def evaluate_configurations(
     robot: RobotModel, configurations: Sequence[cfg.Configuration], position, orientation=None, method=None
 ) -> BatchEvaluation:
     """Criterion of N configurations at one pose: position (3,) [m], orientation (x, y, z, w)."""
+    n = len(configurations)
+    return evaluate_pairs(robot, configurations, np.arange(n), np.broadcast_to(np.asarray(position, float), (n, 3)),
+                          orientation, method)
+
+
+def evaluate_pairs(
+    robot: RobotModel, configurations: Sequence[cfg.Configuration], which, positions, orientation=None, method=None
+) -> BatchEvaluation:
+    """Criterion of N pairs (configurations[which[i]], positions[i]): which (N,) int, positions
+    (N, 3) [m], orientation (x, y, z, w) for all (4,) or per pair (N, 4)."""
     a, b, mask = pad_configurations(robot, configurations)
-    r = np.broadcast_to(np.asarray(position, dtype=float), (len(configurations), 3))
-    return evaluate(robot, a, b, mask, r, rotation_of(orientation), method)
+    which = np.asarray(which, dtype=int)
+    r = np.asarray(positions, dtype=float).reshape(-1, 3)
+    return evaluate(robot, a[which], b[which], mask[which], r, rotation_of(orientation), method)
 
 
 @dataclass(frozen=True)

@@ -71,6 +71,15 @@ def rotation_vector_matrix(theta: np.ndarray) -> np.ndarray:
     return np.eye(3) + np.sin(angle) / angle * k + (1.0 - np.cos(angle)) / angle**2 * (k @ k)
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (..., 3), broadcast; np.cross without its per-call overhead."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 @dataclass(frozen=True)
 class CableGeometry:
     """Batched cable geometry at N poses: lengths (N, m) [m], unit vectors and moment arms (N, m, 3)."""
@@ -78,19 +87,19 @@ class CableGeometry:
     lengths: np.ndarray  # l_i [m]; 0 for padded cables
     unit_vectors: np.ndarray  # u_i in K0; 0 for padded cables
     moment_arms: np.ndarray  # p_i = R b_i [m] in K0
+    moments: np.ndarray  # p_i x u_i [m], the moment rows of A^T
     mask: np.ndarray  # (N, m) bool: cable present
     degenerate: np.ndarray  # (N,) bool: a present cable is shorter than MIN_CABLE_LENGTH
 
     def take(self, idx: np.ndarray) -> "CableGeometry":
         """The poses ``idx`` of the batch."""
-        return CableGeometry(self.lengths[idx], self.unit_vectors[idx], self.moment_arms[idx], self.mask[idx],
-                             self.degenerate[idx])
+        return CableGeometry(self.lengths[idx], self.unit_vectors[idx], self.moment_arms[idx], self.moments[idx],
+                             self.mask[idx], self.degenerate[idx])
 
     @property
     def structure_matrix(self) -> np.ndarray:
         """A^T (N, 6, m) of Eq. (3)."""
-        moments = np.cross(self.moment_arms, self.unit_vectors)
-        return np.concatenate([self.unit_vectors, moments], axis=2).transpose(0, 2, 1)
+        return np.concatenate([self.unit_vectors, self.moments], axis=2).transpose(0, 2, 1)
 
 
 def cable_geometry(
@@ -117,7 +126,8 @@ def cable_geometry(
     short = mask & (lengths < MIN_CABLE_LENGTH)
     safe = np.where(mask & ~short, lengths, 1.0)
     u = vec / safe[..., None] * (mask & ~short)[..., None]
-    return CableGeometry(lengths, u, p * mask[..., None], mask, short.any(axis=1))
+    p = p * mask[..., None]
+    return CableGeometry(lengths, u, p, cross(p, u), mask, short.any(axis=1))
 
 
 def external_wrench(force: np.ndarray, rotations: np.ndarray, center_of_mass: np.ndarray) -> np.ndarray:
@@ -125,4 +135,4 @@ def external_wrench(force: np.ndarray, rotations: np.ndarray, center_of_mass: np
     rot = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
     arm = rot @ center_of_mass
     f = np.broadcast_to(force, arm.shape)
-    return np.concatenate([f, np.cross(arm, f)], axis=1)
+    return np.concatenate([f, cross(arm, f)], axis=1)

@@ -10,15 +10,22 @@ y_init to y_fin (Eqs. 20-21):
 3. M = C_tra from the Eq. (26) heuristic and its tie-break variants (Sec. 4.2.1).
 
 Objective "any" takes the first plan; a margin objective keeps the plan whose weakest state
-(along sequences and sampled paths) has the largest margin. When none works the path is split at
+(along sequences and sampled paths) has the largest margin, by branch and bound: candidates in
+order of an upper bound from their end states, a path checked only once its candidate leads, the
+search stopped once no bound beats the best route. When none works the path is split at
 its midpoint with a further transition configuration there (recursion of Sec. 4.1), up to
 ``max_transition_depth``. ``auto_pose`` instead chooses the reconfiguration poses on a grid around
-the straight path (the paper's future work), adding moves in C_init and C_fin to reach them.
-A failed plan carries no steps, only the reason of the first blocking step.
+the straight path (the paper's future work), adding moves in C_init and C_fin to reach them;
+grid margins are cached per cable set, candidate poses searched in lockstep waves.
+The planner evaluates the criterion in three places only: :func:`.sequence.evaluate_many`
+(cable sets at poses), :meth:`_Planner.path` (moves) and :meth:`_Planner._grid_margins` (the
+auto-pose grid). A failed plan carries no steps, only the reason of the first blocking step.
 """
 
 from __future__ import annotations
 
+import heapq
+import itertools
 import time
 from dataclasses import dataclass, field, replace
 
@@ -28,10 +35,10 @@ from . import configuration as cfg
 from .budget import CHUNK, Budget, BudgetExhausted
 from .errors import InputError
 from .kinematics import Pose
-from .criterion import CLASSES, evaluate_poses
+from .criterion import CLASSES, evaluate_pairs
 from .motion import PathCheck, check_path, midpoint, path_samples
 from .robot import OBJECTIVES, RobotModel
-from .sequence import StateEvaluator, StateInfo, StepSequence, next_states, search
+from .sequence import StateEvaluator, StateInfo, StepSequence, next_states, search_many
 from .transition import transition_candidates
 
 START, ATTACH, DETACH, MOVE = "start", "attach", "detach", "move"
@@ -140,6 +147,9 @@ class _Planner:
         self.settings = robot.planner
         self._evaluators: dict[Pose, StateEvaluator] = {}
         self._paths: dict = {}
+        self._searches: dict = {}
+        self._grid_cache: dict = {}  # (set, orientation) -> margins (n,) on the auto-pose grid, NaN: not yet
+        self.grid = np.zeros((0, 3))  # auto-pose candidate positions [m]
         self.pose_evaluations = 0  # path samples and auto-pose grid poses
 
     def evaluator(self, pose: Pose) -> StateEvaluator:
@@ -164,8 +174,17 @@ class _Planner:
         return self._paths[key]
 
     def search(self, start, goal, pose: Pose, best: bool | None = None) -> StepSequence:
-        return search(self.evaluator(pose), start, goal, self.max_cables, self.settings.one_cable_per_frame_anchor,
-                      best)
+        return self.searches(start, goal, [pose], best)[0]
+
+    def searches(self, start, goal, poses: list[Pose], best: bool | None = None) -> list[StepSequence]:
+        """start -> goal at each pose (cached); the new ones run in lockstep (:func:`search_many`)."""
+        best = self.objective != "any" if best is None else best
+        keys = [(frozenset(start), frozenset(goal), pose, best) for pose in poses]
+        new = list(dict.fromkeys(k for k in keys if k not in self._searches))
+        found = search_many([self.evaluator(k[2]) for k in new], start, goal, self.max_cables,
+                            self.settings.one_cable_per_frame_anchor, best)
+        self._searches.update(zip(new, found))
+        return [self._searches[k] for k in keys]
 
     def transitions(self, a, b) -> list[cfg.Configuration]:
         return transition_candidates(self.robot, a, b, self.max_cables, self.settings.seed,
@@ -182,16 +201,13 @@ class _Planner:
         tra = self.transitions(ca, cb)
         options = [("final configuration", cfg.canonical(cb)), ("initial configuration", cfg.canonical(ca))]
         options += [(f"transition configuration {i + 1}/{len(tra)} (Eq. 26)", t) for i, t in enumerate(tra)]
-        seen, ranked = set(), []
+        unique: dict = {}
         for label, moving in options:
-            if frozenset(moving) not in seen:
-                seen.add(frozenset(moving))
-                bound = np.inf if self.objective == "any" else self._bound(ca, ya, moving, cb, yb)
-                ranked.append((bound, label, moving))
-        ranked.sort(key=lambda item: -item[0])  # best upper bound first (stable: heuristic order)
-        for bound, label, moving in ranked:
-            if best is not None and bound <= best.score:
-                break  # branch and bound: no remaining option can beat the best route
+            unique.setdefault(frozenset(moving), (label, moving))
+        options = list(unique.values())
+        movings = [moving for _, moving in options]
+        for i in self._best_first(ca, ya, movings, cb, yb, lambda: best):
+            label, moving = options[i]
             route, why = self._via(ca, ya, moving, cb, yb)
             if route is None:
                 failures.append(f"moving in the {label} {cfg.format_cables(moving)}: {why}")
@@ -206,12 +222,37 @@ class _Planner:
             return best, failures
         return self._split(ca, ya, cb, yb, depth, tra, failures)
 
-    def _bound(self, ca, ya, moving, cb, yb) -> float:
-        """Upper bound of a route's score through ``moving``: its end states and path."""
-        if len(moving) > self.max_cables:
-            return -np.inf
-        ends = [self.state(ca, ya), self.state(moving, ya), self.state(moving, yb), self.state(cb, yb)]
-        return min(min(e.margin for e in ends), self.path(moving, ya, yb).bottleneck)
+    def _best_first(self, ca, ya, movings, cb, yb, best):
+        """Indices of the configurations ``movings`` to try, best upper bound of a route's score
+        first (ties in the given order), while a bound can beat ``best()``'s score (branch and bound).
+
+        The bound of M is min(margin of C_a at y_a, M at y_a, M at y_b, C_b at y_b) and, once M
+        comes to the front, its path check along y_a -> y_b: a path is checked only when it can
+        matter. Objective "any" tries every configuration in order.
+        """
+        if self.objective == "any":
+            yield from range(len(movings))
+            return
+        heap = [(-b, i, False) for i, b in enumerate(self._end_bounds(ca, ya, movings, cb, yb))]
+        heapq.heapify(heap)
+        while heap:
+            negative, i, checked = heapq.heappop(heap)
+            bound = -negative
+            if best() is not None and bound <= best().score:
+                return
+            if checked or bound == -np.inf:  # -inf: _via reports why M fails
+                yield i
+                continue
+            heapq.heappush(heap, (-min(bound, self.path(movings[i], ya, yb).bottleneck), i, True))
+
+    def _end_bounds(self, ca, ya, movings, cb, yb) -> list[float]:
+        """min(margin C_a at y_a, M at y_a, M at y_b, C_b at y_b) per configuration M (-inf above
+        max_cables), the sets at each pose evaluated in one call."""
+        fits = [frozenset(m) for m in movings if len(m) <= self.max_cables]
+        at_a = dict(zip(fits, self.evaluator(ya)(fits)))
+        at_b = dict(zip(fits, self.evaluator(yb)(fits)))
+        ends = min(self.state(ca, ya).margin, self.state(cb, yb).margin)
+        return [min(ends, at_a[m].margin, at_b[m].margin) if m in at_a else -np.inf for m in map(frozenset, movings)]
 
     def _via(self, ca, ya, moving, cb, yb) -> tuple[_Route | None, str | None]:
         if len(moving) > self.max_cables:
@@ -250,62 +291,82 @@ class _Planner:
             route, _ = self.segment(ca, ya, cb, yb, 0)
             if route is not None:
                 return route, []
-        grid = self._grid(ya, yb)
+        self.grid = self._grid(ya, yb)
         failures = []
         options = [("final configuration (one reconfiguration pose)", None)]
         options += [(f"transition configuration {cfg.format_cables(t)}", t) for t in self.transitions(ca, cb)]
         for label, moving in options:
-            route = self._auto_via(ca, ya, moving, cb, yb, grid)
+            route = self._auto_via(ca, ya, moving, cb, yb)
             if route is not None:
                 return route, []
             failures.append(f"no reconfiguration poses found for the {label}")
         return None, failures
 
-    def _auto_via(self, ca, ya, moving, cb, yb, grid) -> _Route | None:
-        """Best route with reconfiguration poses from the grid; ``moving`` None: one pose for all."""
+    def _auto_via(self, ca, ya, moving, cb, yb) -> _Route | None:
+        """Best route with reconfiguration poses from the grid; ``moving`` None: one pose for all.
+
+        Pose pairs are tried by their bound from the sequences and the moves in C_a and C_b (all
+        known from choosing the poses), so the move in ``moving`` between them is checked only
+        while a pair can beat the best route (objective "any": in order, the first route wins).
+        """
         keep, tries = self.settings.auto_pose_keep, self.settings.auto_pose_candidates
         if moving is None:
-            ends = self._reconfiguration_poses(grid, ya.orientation, ca, cb, ya, None, keep, tries)
-            pairs = [(y, y, None) for y in ends]
+            pairs = [(y, y) for y in self._reconfiguration_poses(ya.orientation, ca, cb, ya, None, keep, tries)]
         else:
-            firsts = self._reconfiguration_poses(grid, ya.orientation, ca, moving, ya, None, keep, tries)
-            seconds = self._reconfiguration_poses(grid, yb.orientation, moving, cb, None, yb, keep, tries)
-            pairs = [(y1, y2, self.path(moving, y1, y2)) for y1 in firsts for y2 in seconds]
+            firsts = self._reconfiguration_poses(ya.orientation, ca, moving, ya, None, keep, tries)
+            seconds = self._reconfiguration_poses(yb.orientation, moving, cb, None, yb, keep, tries)
+            pairs = [(y1, y2) for y1 in firsts for y2 in seconds]
+        routes = [self._auto_route(ca, ya, moving, cb, yb, y1, y2) for y1, y2 in pairs]
+        order = list(range(len(routes)))
+        if self.objective != "any":
+            order.sort(key=lambda i: -routes[i].score)
         best = None
-        for y1, y2, middle in pairs:
-            if middle is not None and not middle.ok:
-                continue
-            lead, tail = self.path(ca, ya, y1), self.path(cb, y2, yb)
-            first = self.search(ca, cb if moving is None else moving, y1)
-            legs = [_Move(cfg.canonical(ca), ya, y1, lead), _Reconfigure(y1, first)]
-            scores = [lead.bottleneck, first.bottleneck, tail.bottleneck]
-            if middle is not None:
-                second = self.search(moving, cb, y2)
-                legs += [_Move(cfg.canonical(moving), y1, y2, middle), _Reconfigure(y2, second)]
-                scores += [middle.bottleneck, second.bottleneck]
-            legs.append(_Move(cfg.canonical(cb), y2, yb, tail))
-            route = _Route(legs, min(scores), [] if moving is None else [cfg.canonical(moving)])
+        for i in order:
+            route = routes[i]
+            if best is not None and route.score <= best.score:
+                break
+            if moving is not None:
+                y1, y2 = pairs[i]
+                middle = self.path(moving, y1, y2)
+                if not middle.ok:
+                    continue
+                route.legs[2:2] = [_Move(cfg.canonical(moving), y1, y2, middle)]
+                route.score = min(route.score, middle.bottleneck)
             if self.objective == "any":
                 return route
             if best is None or route.score > best.score:
                 best = route
         return best
 
-    def _reconfiguration_poses(self, grid, orientation, start, goal, come_from, go_to, keep, tries) -> list[Pose]:
+    def _auto_route(self, ca, ya, moving, cb, yb, y1, y2) -> _Route:
+        """The route C_a: y_a -> y1, reconfigure to ``moving`` (or C_b), [at y2 to C_b], C_b: y2 -> y_b,
+        without the move y1 -> y2 (added by the caller); its score so far."""
+        lead, tail = self.path(ca, ya, y1), self.path(cb, y2, yb)
+        first = self.search(ca, cb if moving is None else moving, y1)
+        legs = [_Move(cfg.canonical(ca), ya, y1, lead), _Reconfigure(y1, first)]
+        scores = [lead.bottleneck, first.bottleneck, tail.bottleneck]
+        if moving is not None:
+            second = self.search(moving, cb, y2)
+            legs.append(_Reconfigure(y2, second))
+            scores.append(second.bottleneck)
+        legs.append(_Move(cfg.canonical(cb), y2, yb, tail))
+        return _Route(legs, min(scores), [] if moving is None else [cfg.canonical(moving)])
+
+    def _reconfiguration_poses(self, orientation, start, goal, come_from, go_to, keep, tries) -> list[Pose]:
         """Up to ``keep`` grid poses (best margins of start and goal first, ``tries`` at most) where
         start -> goal has a sequence and the platform can come from / go to the given pose in
-        start / goal."""
-        found = []
-        for y in self._ranked(grid, orientation, start, goal, tries):
-            if come_from is not None and not self.path(start, come_from, y).ok:
-                continue
-            if go_to is not None and not self.path(goal, y, go_to).ok:
-                continue
-            if self.search(start, goal, y, best=True).found:
-                found.append(y)
-                if len(found) == keep:
-                    break
-        return found
+        start / goal. The searches run in waves in lockstep, the first of ``keep`` poses, each
+        further one twice as large (failing searches are common near symmetric poses); the poses
+        found are the first ones in rank order."""
+        reachable = (y for y in self._ranked(orientation, start, goal, tries)
+                     if (come_from is None or self.path(start, come_from, y).ok)
+                     and (go_to is None or self.path(goal, y, go_to).ok))
+        found: list[Pose] = []
+        size = keep
+        while len(found) < keep and (wave := list(itertools.islice(reachable, size))):
+            found += [y for y, seq in zip(wave, self.searches(start, goal, wave, best=True)) if seq.found]
+            size *= 2
+        return found[:keep]
 
     def _grid(self, ya: Pose, yb: Pose) -> np.ndarray:
         """Candidate positions (n, 3) [m]: a lattice within auto_pose_radius of the straight path,
@@ -321,26 +382,39 @@ class _Planner:
         inside = np.all((pts > self.robot.bounds_min) & (pts < self.robot.bounds_max), axis=1)
         return np.vstack([p0, p1, pts[near & inside]])
 
-    def _ranked(self, grid: np.ndarray, orientation, start, goal, keep: int) -> list[Pose]:
+    def _ranked(self, orientation, start, goal, keep: int) -> list[Pose]:
         """Up to ``keep`` grid poses by the weakest of: the margins of start and goal, and the best
         first step start -> goal (symmetric poses where every first step fails rank last)."""
-        def margins(cables):
-            parts = []
-            for i in range(0, len(grid), CHUNK):  # chunks: the budget is charged between them
-                part = grid[i:i + CHUNK]
-                self.budget.charge(len(part))
-                self.pose_evaluations += len(part)
-                parts.append(evaluate_poses(self.robot, cfg.canonical(cables), part, orientation).margin(self.objective))
-            return np.concatenate(parts)
-
         steps = next_states(frozenset(start), frozenset(goal), self.max_cables,
                             self.settings.one_cable_per_frame_anchor)
-        score = np.minimum(margins(start), margins(goal))
-        grid, score = grid[score > -np.inf], score[score > -np.inf]  # the workspace intersection
-        if steps and len(grid):
-            score = np.minimum(score, np.max([margins(k) for _, _, k in steps], axis=0))
+        idx = np.arange(len(self.grid))
+        score = self._grid_margins([start, goal], orientation, idx).min(axis=0)
+        idx, score = idx[score > -np.inf], score[score > -np.inf]  # the workspace intersection
+        if steps and len(idx):
+            score = np.minimum(score, self._grid_margins([k for _, _, k in steps], orientation, idx).max(axis=0))
         order = [i for i in np.argsort(-score, kind="stable") if score[i] > -np.inf][:keep]
-        return [Pose.of(grid[i], orientation) for i in order]
+        return [Pose.of(self.grid[idx[i]], orientation) for i in order]
+
+    def _grid_margins(self, sets, orientation, idx: np.ndarray) -> np.ndarray:
+        """Margins (len(sets), len(idx)) of cable sets at the grid positions ``idx``; every
+        (set, position) is evaluated once per plan, the missing pairs in one criterion call per
+        CHUNK, the budget charged before each."""
+        keys = [(frozenset(c), tuple(orientation)) for c in sets]
+        missing = []
+        for key in dict.fromkeys(keys):
+            known = self._grid_cache.setdefault(key, np.full(len(self.grid), np.nan))
+            missing += [(key, j) for j in idx[np.isnan(known[idx])]]
+        for start in range(0, len(missing), CHUNK):  # chunks: the budget is charged between them
+            part = missing[start:start + CHUNK]
+            self.budget.charge(len(part))
+            unique = list(dict.fromkeys(key for key, _ in part))
+            which = [unique.index(key) for key, _ in part]
+            batch = evaluate_pairs(self.robot, [cfg.canonical(k[0]) for k in unique], which,
+                                   self.grid[[j for _, j in part]], orientation)
+            self.pose_evaluations += len(part)
+            for (key, j), margin in zip(part, batch.margin(self.objective)):
+                self._grid_cache[key][j] = margin
+        return np.array([self._grid_cache[key][idx] for key in keys])
 
 
 def _info_step(action, cable, pose: Pose, info: StateInfo, samples: int = 0) -> PlanStep:

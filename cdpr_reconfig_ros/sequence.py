@@ -4,13 +4,17 @@ From C^0 to C^k one cable changes per step (Eq. 24): attach a cable of C^k not y
 detach a cable of C^0 that C^k does not keep (the paper's step 3), never more than m_max cables,
 and every set minimal-stable at the pose (Eq. 25). The states are the sets between C^0 n C^k and
 C^0 u C^k; each set is evaluated once per pose (:class:`StateEvaluator` caches across searches)
-and children are evaluated in one batched criterion call.
+and children are evaluated in one batched criterion call (:func:`evaluate_many`, the one place
+where cable sets are evaluated). Searches are generators that yield the sets they need, so
+:func:`search_many` runs searches at several poses in lockstep, one criterion call per round.
 
 * objective "any": depth-first search (the paper's Fig. 3) with the most stable child first and
   memorised dead ends, so no state is expanded twice;
-* a margin objective: every path has |C^0 delta C^k| steps, so the state graph is layered; a
-  dynamic programme over the layers finds the sequence whose weakest state has the largest
-  margin (tension margin [N] or smallest eigenvalue of K).
+* a margin objective: a best-first max-bottleneck search (Dijkstra-like, several states per
+  batched call) finds the sequence whose weakest state has the largest margin (tension margin
+  [N] or smallest eigenvalue of K); it proves optimality by expanding every set whose value
+  exceeds the optimum, so a low optimum in a large state graph (|C^0 delta C^k| = 16: up to
+  2^16 sets) is its expensive case, as a failing search, which expands every reachable set.
 
 The paper's shortcut cases (only attaching, only detaching, Gagliardini's attach-all-first) are
 not assumed to be safe: they are orders this search considers, and each of their states is checked.
@@ -18,6 +22,7 @@ not assumed to be safe: they are orders this search considers, and each of their
 
 from __future__ import annotations
 
+import heapq
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from functools import partial
@@ -26,7 +31,7 @@ import numpy as np
 
 from . import configuration as cfg
 from .budget import CHUNK, Budget
-from .criterion import CLASSES, check, evaluate_configurations
+from .criterion import CLASSES, check, evaluate_pairs
 from .kinematics import Pose
 from .robot import RobotModel
 
@@ -60,29 +65,46 @@ class StateEvaluator:
     budget: Budget | None = None
 
     def __call__(self, states: Iterable[State]) -> list[StateInfo]:
-        states = list(states)
-        new = list(dict.fromkeys(s for s in states if s not in self.cache))
-        for start in range(0, len(new), CHUNK):  # chunks: the budget is charged between them
-            part = new[start:start + CHUNK]
-            if self.budget is not None:
-                self.budget.charge(len(part))
-            configs = [cfg.canonical(s) for s in part]
-            batch = evaluate_configurations(self.robot, configs, self.pose.position, self.pose.orientation)
-            margin = batch.margin(self.objective)
-            for i, (s, c) in enumerate(zip(part, configs)):
-                self.cache[s] = StateInfo(
-                    cables=c,
-                    classification=CLASSES[batch.code[i]],
-                    tensions=tuple(float(x) for x in batch.tensions[i, : len(c)]),
-                    min_eigenvalue=float(batch.min_eigenvalue[i]),
-                    tension_margin=float(batch.tension_margin[i]) if batch.solvable[i] else -np.inf,
-                    margin=float(margin[i]),
-                )
-        return [self.cache[s] for s in states]
+        return evaluate_many([(self, list(states))])[0]
 
     def reason(self, state: State) -> str:
         """Why a set is not stable at the pose (criterion wording)."""
         return check(self.robot, cfg.canonical(state), self.pose.position, self.pose.orientation).reason
+
+
+def evaluate_many(requests: list[tuple[StateEvaluator, list[State]]]) -> list[list[StateInfo]]:
+    """StateInfos of the requested sets, one list per (evaluator, sets); the sets new to each
+    evaluator's cache, at all the evaluators' poses, in one criterion call per CHUNK sets, the
+    evaluators' budget charged before each. Every evaluation of a cable set at a pose by the
+    planner goes through here."""
+    new = list(dict.fromkeys((id(ev), s) for ev, states in requests for s in states if s not in ev.cache))
+    by_id = {id(ev): ev for ev, _ in requests}
+    budget = next((ev.budget for ev, _ in requests if ev.budget is not None), None)
+    for start in range(0, len(new), CHUNK):
+        part = new[start:start + CHUNK]
+        if budget is not None:
+            budget.charge(len(part))
+        _evaluate_part([by_id[i] for i, _ in part], [s for _, s in part])
+    return [[ev.cache[s] for s in states] for ev, states in requests]
+
+
+def _evaluate_part(evs: list[StateEvaluator], sets: list[State]) -> None:
+    """Evaluate sets[i] at evs[i]'s pose, all in one criterion call, into the evaluators' caches."""
+    configs = [cfg.canonical(s) for s in sets]
+    quats = np.array([ev.pose.orientation for ev in evs])
+    batch = evaluate_pairs(evs[0].robot, configs, np.arange(len(configs)), [ev.pose.position for ev in evs],
+                           quats[0] if (quats == quats[0]).all() else quats)
+    margin, lam = batch.margin(evs[0].objective).tolist(), batch.min_eigenvalue.tolist()
+    tension_margin = np.where(batch.solvable, batch.tension_margin, -np.inf).tolist()
+    for i, (ev, s, c) in enumerate(zip(evs, sets, configs)):
+        ev.cache[s] = StateInfo(
+            cables=c,
+            classification=CLASSES[batch.code[i]],
+            tensions=tuple(batch.tensions[i, : len(c)].tolist()),
+            min_eigenvalue=lam[i],
+            tension_margin=tension_margin[i],
+            margin=margin[i],
+        )
 
 
 @dataclass(frozen=True)
@@ -119,30 +141,52 @@ def search(
 ) -> StepSequence:
     """Sequence of one-cable steps from ``start`` to ``goal`` at the evaluator's pose; ``best``
     (default: the objective is not "any") maximises the weakest margin, else the first is taken."""
-    start, goal = State(start), State(goal)
+    return search_many([evaluator], start, goal, max_cables, one_per_anchor, best)[0]
+
+
+def search_many(evaluators, start, goal, max_cables: int, one_per_anchor: bool = True, best=None) -> list[StepSequence]:
+    """:func:`search` from ``start`` to ``goal`` at the poses of several evaluators, in lockstep:
+    the sets that all the searches ask for next are evaluated in one call (:func:`evaluate_many`)."""
+    runs = [_search(ev, State(start), State(goal), max_cables, one_per_anchor, best) for ev in evaluators]
+    results: list = [None] * len(runs)
+    replies: dict = {i: None for i in range(len(runs))}
+    while replies:
+        asks = {}
+        for i, reply in replies.items():
+            try:
+                asks[i] = runs[i].send(reply)
+            except StopIteration as done:
+                results[i] = done.value
+        replies = dict(zip(asks, evaluate_many([(evaluators[i], ask) for i, ask in asks.items()])))
+    return results
+
+
+def _search(evaluator, start, goal, max_cables, one_per_anchor, best):
+    """:func:`search` as a generator: yields the sets it needs evaluated, receives their StateInfos,
+    returns the StepSequence."""
     before = len(evaluator.cache)
-    first = evaluator([start, goal])
+    first = yield [start, goal]
     if not first[0].minimal_stable or not first[1].minimal_stable:
         which, info = ("initial", first[0]) if not first[0].minimal_stable else ("target", first[1])
         state = start if which == "initial" else goal
         return StepSequence(False, (), len(evaluator.cache) - before, -np.inf,
-                        f"the {which} set {cfg.format_cables(info.cables)} is not minimal-stable here: "
-                        f"{evaluator.reason(state)}")
+                            f"the {which} set {cfg.format_cables(info.cables)} is not minimal-stable here: "
+                            f"{evaluator.reason(state)}")
     expand = partial(next_states, goal=goal, max_cables=max_cables, one_per_anchor=one_per_anchor)
     if best is None:
         best = evaluator.objective != "any"
-    if not best:
-        path, deepest = _depth_first(evaluator, start, goal, expand)
-    else:
-        path, deepest = _widest_path(evaluator, start, goal, expand)
+    walk = _widest_path if best else _depth_first
+    path, deepest = yield from walk(start, goal, expand)
     explored = len(evaluator.cache) - before
     if path is None:
-        return StepSequence(False, (), explored, -np.inf, _blocked(evaluator, deepest, start, goal, expand))
-    infos = evaluator(path)
+        blocked = yield from _blocked(evaluator, deepest, start, goal, expand)
+        return StepSequence(False, (), explored, -np.inf, blocked)
+    infos = yield path
     return StepSequence(True, tuple(infos), explored, min(i.margin for i in infos))
 
 
-def _depth_first(evaluator, start, goal, expand):
+def _depth_first(start, goal, expand):
+    """Depth-first search, most stable child first, dead ends memorised (a generator, as _search)."""
     dead: set = set()
     deepest = [start]
 
@@ -154,52 +198,97 @@ def _depth_first(evaluator, start, goal, expand):
         if depth > len(deepest[0] ^ start):
             deepest[0] = state
         kids = [k for _, _, k in expand(state)]
-        infos = evaluator(kids)
+        infos = yield kids
         for _, kid in sorted(((-i.margin, k) for i, k in zip(infos, kids) if i.minimal_stable), key=_order):
-            rest = visit(kid, depth + 1)
+            rest = yield from visit(kid, depth + 1)
             if rest is not None:
                 return [state] + rest
         dead.add(state)
         return None
 
-    return visit(start, 0), deepest[0]
+    return (yield from visit(start, 0)), deepest[0]
 
 
 def _order(item):
     return item[0], cfg.canonical(item[1])
 
 
-def _widest_path(evaluator, start, goal, expand):
-    """Layered max-bottleneck DP: value[S] = min(margin S, max over parents of value[parent])."""
-    value = {start: evaluator([start])[0].margin}
+SEARCH_BATCH = 2  # states expanded per criterion call while the search dives deeper
+
+
+def _widest_path(start, goal, expand):
+    """Best-first max-bottleneck search (Dijkstra for the bottleneck): value[S] = the largest
+    weakest margin over paths start -> S, value[kid] = min(margin kid, value[S]).
+
+    Every path ends in ``goal``, so no path beats margin(goal): open states rank by
+    min(value, margin goal), then deepest first, and the search ends when no open state ranks
+    above the goal's value, which is then the optimum. Open states are expanded in groups, their
+    children evaluated in one call: SEARCH_BATCH states while each group reaches deeper than the
+    last (a dive to the goal stays small), else every open state (a search that must widen, or
+    fails and so expands everything reachable, takes few calls). A state that a later group
+    reaches with a larger value is expanded again (its children are cached: no evaluation).
+    On failure the deepest reached set (largest value among the farthest from ``start``) names
+    the blocking step.
+    """
+    value_start, cap = (info.margin for info in (yield [start, goal]))
+    value = {start: value_start}
     parent: dict = {}
-    layer = [start]
-    deepest = start
-    for _ in range(len(start ^ goal)):
-        best: dict = {}
-        for s in layer:
-            for _, _, kid in expand(s):
-                if kid not in best or value[s] > value[best[kid]]:
-                    best[kid] = s
-        kids = sorted(best, key=cfg.canonical)
-        infos = evaluator(kids)
-        layer = []
-        for kid, info in zip(kids, infos):
-            if info.minimal_stable:
-                value[kid] = min(info.margin, value[best[kid]])
-                parent[kid] = best[kid]
-                layer.append(kid)
-        if not layer:
-            return None, deepest
-        deepest = max(layer, key=lambda s: (value[s], cfg.canonical(s)))
+    heap: list = []
+
+    def push(state):
+        rank = min(value[state], cap)
+        heapq.heappush(heap, (-rank, -len(state ^ start), cfg.canonical(state), state, value[state]))
+
+    push(start)
+    size, reached = SEARCH_BATCH, 0
+    while group := _pop_open(heap, value, value.get(goal, -np.inf), size):
+        depth = max(len(s ^ start) for s in group)
+        size = SEARCH_BATCH if depth > reached else len(heap) + size
+        reached = max(reached, depth)
+        for kid in (yield from _relax(group, expand, value, parent)):
+            push(kid)
+    if goal not in value:
+        depth = max(len(s ^ start) for s in value)
+        return None, max((s for s in value if len(s ^ start) == depth), key=lambda s: (value[s], cfg.canonical(s)))
     path = [goal]
     while path[-1] != start:
         path.append(parent[path[-1]])
-    return path[::-1], deepest
+    return path[::-1], goal
 
 
-def _blocked(evaluator, state, start, goal, expand) -> str:
-    """The first blocking step: from the deepest reached set, the least violated next step."""
+def _relax(group, expand, value: dict, parent: dict):
+    """Evaluate the children of ``group`` in one call; the minimal-stable ones whose value
+    min(margin, value[parent]) improves get it (and the parent); returns those children (a
+    generator, as _search)."""
+    steps = [(s, kid) for s in group for _, _, kid in expand(s)]
+    kids = sorted({kid for _, kid in steps}, key=cfg.canonical)
+    infos = dict(zip(kids, (yield kids)))
+    improved = []
+    for s, kid in steps:
+        reach = min(infos[kid].margin, value[s])
+        if infos[kid].minimal_stable and reach > value.get(kid, -np.inf):
+            value[kid], parent[kid] = reach, s
+            improved.append(kid)
+    return improved
+
+
+def _pop_open(heap, value, beat: float, size: int) -> list:
+    """Up to ``size`` states off the heap that rank above ``beat``; entries whose state has since
+    been reached with a larger value are dropped."""
+    group = []
+    while heap and len(group) < size:
+        rank, _, _, state, pushed = heap[0]
+        if -rank <= beat:
+            break
+        heapq.heappop(heap)
+        if pushed == value[state]:
+            group.append(state)
+    return group
+
+
+def _blocked(evaluator, state, start, goal, expand):
+    """The first blocking step: from the deepest reached set, the least violated next step (a
+    generator, as _search, returning the message)."""
     steps = expand(state)
     done = len(state ^ start)
     total = len(start ^ goal)
@@ -210,7 +299,7 @@ def _blocked(evaluator, state, start, goal, expand) -> str:
     )
     if not steps:
         return f"{head}: no step allowed within max_cables={len(state)} and one cable per frame anchor"
-    infos = evaluator([k for _, _, k in steps])
+    infos = yield [k for _, _, k in steps]
     j = int(np.argmax([i.tension_margin for i in infos]))
     action, cable, kid = steps[j]
     return f"{head}; blocking step {action} {cable[0]}:{cable[1]}: {evaluator.reason(kid)}"

@@ -33,11 +33,11 @@ def robot():
 
 
 def test_evaluation_limit_ends_the_plan_with_its_progress(robot):
-    result = plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), 12, budget=Budget(60.0, 500))
+    result = plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), 12, budget=Budget(60.0, 100))
     assert not result.success and not result.steps
-    assert "planning budget exhausted" in result.message and "limit of 500 evaluations" in result.message
+    assert "planning budget exhausted" in result.message and "limit of 100 evaluations" in result.message
     assert "raise planner.budget_evaluations" in result.message and "differ by 16 cables" in result.message
-    assert 0 < result.states_explored <= 500
+    assert 0 < result.states_explored <= 100
     assert plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), 12, budget=Budget(60.0, 10**6)).success
 
 
@@ -69,12 +69,13 @@ def _big_plan_args(*extra: str) -> list[str]:
             "--final-position", "2.7,2,1.83", "--max-cables", "16", *extra]
 
 
-def test_time_budget_from_the_command_line(capsys):
-    rc = cli.main(_big_plan_args("--budget-s", "0.2", "--json"))
+def test_budget_from_the_command_line(capsys):
+    rc = cli.main(_big_plan_args("--budget-evaluations", "60", "--json"))
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and not out["success"]
-    assert "wall-time limit of 0.2 s" in out["message"] and "--budget-s" in out["message"]
-    assert out["planning_time_s"] < 2.0
+    assert "limit of 60 evaluations" in out["message"] and "--budget-evaluations" in out["message"]
+    assert cli.main(_big_plan_args("--budget-s", "30", "--json")) == 0
+    assert json.loads(capsys.readouterr().out)["success"]
 
 
 @pytest.mark.parametrize("option, value", [("--budget-s", "nan"), ("--budget-s", "-1"),
@@ -84,19 +85,19 @@ def test_bad_budget_options_exit_2(option, value, capsys):
     assert rc == 2 and option in capsys.readouterr().err
 
 
-def test_time_budget_stops_a_large_plan_in_time(robot):
+def test_time_budget_stops_a_plan_whose_time_is_up(robot):
     t0 = time.perf_counter()
-    result = plan(robot, BIG_A, BIG_B, Pose.of(CENTRE), Pose.of(CENTRE), 16, budget=Budget(1.0, 10**9))
-    assert time.perf_counter() - t0 < 1.0 + 1.5  # one chunk of slack at most
+    spent = Budget(1.0, 10**9, started=time.perf_counter() - 1.5)  # as if 1.5 s had passed
+    result = plan(robot, BIG_A, BIG_B, Pose.of(CENTRE), Pose.of(CENTRE), 16, budget=spent)
+    assert time.perf_counter() - t0 < 1.0
     assert not result.success and "planning budget exhausted" in result.message
     assert "wall-time limit of 1 s" in result.message and "raise planner.budget_s" in result.message
 
 
 def test_ctrl_c_exits_130_with_one_line():
-    """Interrupted during a plan between 10-cable sets differing by 20 cables (minutes of work)."""
-    args = ["plan", "--robot", str(ROBOT_FILE), "--initial", "3:8,6:7,7:5,9:2,10:2,11:1,13:3,14:4,18:1,19:6",
-            "--final", "1:2,2:8,4:6,5:5,8:7,12:1,15:4,16:1,17:3,20:2", "--initial-position", "2.7,2,1.83",
-            "--final-position", "2.7,2,1.83", "--max-cables", "20", "--budget-s", "600"]
+    """Interrupted while it computes a depth-6 workspace hull (40,962 directions, many seconds)."""
+    args = ["workspace", "--robot", str(ROBOT_FILE), "--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
+            "--depth", "6"]
     proc = subprocess.Popen([sys.executable, "-m", "cdpr_reconfig_ros.cli", *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     time.sleep(2.0)

@@ -5,8 +5,9 @@ estimated from the measured cable lengths (forward kinematics, warm-started) and
 /cdpr/estimated_pose. Serves /cdpr/plan_reconfiguration (the whole answer is
 :func:`..request.answer`); after each successful request publishes the plan on
 /cdpr/reconfiguration_plan (reliable, transient local, depth 1). Publishes the robot model YAML on
-/cdpr/robot_description (transient local). Requests are queued and answered one at a time on
-their own thread, so state updates keep flowing while a request is planned.
+/cdpr/robot_description (transient local). Requests are queued and planned one at a time on a
+planning thread while a single-threaded executor keeps taking state updates (the service
+callback awaits the planning thread's future).
 """
 
 from __future__ import annotations
@@ -14,11 +15,13 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
+from rclpy.task import Future
 
 from cdpr_reconfig_interfaces.msg import ReconfigurationPlan, WinchStates
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration
@@ -66,12 +69,17 @@ class PlannerNode(Node):
         self.create_publisher(String, "/cdpr/robot_description", LATCHED).publish(String(data=self.robot_yaml))
         self.create_subscription(WinchStates, "/cdpr/winch_states", self._on_states, STATE,
                                  callback_group=MutuallyExclusiveCallbackGroup())
+        self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="planning")
         self.create_service(PlanReconfiguration, "/cdpr/plan_reconfiguration", self._on_request,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self.requests = 0
         self.states_received = 0  # winch-state messages taken, also while a request is planned
         self.get_logger().info(f"planner_node ready: robot {self.robot.name} ({path}), objective "
                                f"{self.params['objective'] or self.robot.planner.objective}")
+
+    def destroy_node(self):
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        super().destroy_node()
 
     def _on_params(self, changed: dict):
         with self.lock:
@@ -99,7 +107,27 @@ class PlannerNode(Node):
         self.pose_pub.publish(pose)
 
     # -- requests -----------------------------------------------------------------------------
-    def _on_request(self, request, response):
+    async def _on_request(self, request, response):
+        """Hand the request to the planning thread and answer when it is done; meanwhile the
+        executor keeps taking winch states. One planning thread: concurrent calls are queued."""
+        done = Future(executor=self.executor)
+        done.add_done_callback(lambda _: None)  # set_result then schedules it, which wakes the executor
+        self.pool.submit(self._plan_for, request, done)
+        result = await done
+        response.success = result.success
+        response.error_code = getattr(Response, result.code)
+        response.message = result.message
+        if result.plan is not None:
+            response.plan = conv.plan_msg(result.plan, self.robot.name, self.params["frame_id"],
+                                          self.get_clock().now().to_msg())
+        else:
+            response.plan.success, response.plan.message = False, result.message
+        if result.success:
+            self.plan_pub.publish(response.plan)
+        return response
+
+    def _plan_for(self, request, done: Future) -> None:
+        """The planning thread: answer one request, with a log line for it and for its result."""
         self.requests += 1
         n = self.requests
         goal = conv.cables_of(request.goal_configuration)
@@ -112,20 +140,10 @@ class PlannerNode(Node):
         except Exception as exc:  # noqa: BLE001 - the node keeps serving whatever happens
             self.get_logger().error(f"request {n}: internal error: {exc!r}")
             result = Answer("ERROR_INTERNAL", f"internal planner error: {exc!r}")
-        response.success = result.success
-        response.error_code = getattr(Response, result.code)
-        response.message = result.message
-        if result.plan is not None:
-            response.plan = conv.plan_msg(result.plan, self.robot.name, self.params["frame_id"],
-                                          self.get_clock().now().to_msg())
-        else:
-            response.plan.success, response.plan.message = False, result.message
-        if result.success:
-            self.plan_pub.publish(response.plan)
         elapsed, states = time.perf_counter() - t0, self.states_received - states0
         self.get_logger().info(f"request {n}: {result.code} in {elapsed:.3f} s ({states} winch states taken meanwhile, "
                                f"{states / elapsed:.0f} Hz): {result.message}")
-        return response
+        done.set_result(result)
 
     def _answer(self, request) -> Answer:
         latest = self.latest
@@ -157,7 +175,7 @@ def request_of(msg) -> Request:
 
 def main(args=None) -> int:
     """Console script ``planner_node``: exit 0 on SIGINT/SIGTERM, 2 on bad parameters or files."""
-    return run(PlannerNode, "planner_node", args, threads=3)
+    return run(PlannerNode, "planner_node", args, threads=1)
 
 
 if __name__ == "__main__":

@@ -5,18 +5,20 @@ from __future__ import annotations
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 
 from ..errors import InputError
 
 
 def run(make_node, name: str, args=None, threads: int = 4) -> int:
-    """Spin ``make_node()`` until SIGINT/SIGTERM (exit 0); bad parameters or files exit 2 with one line."""
+    """Spin ``make_node()`` until SIGINT/SIGTERM (exit 0); bad parameters or files exit 2 with one line.
+    ``threads`` 1 is a single-threaded executor (rclpy's multi-threaded one busy-waits while a
+    mutually exclusive group is busy and starves the other threads of the GIL)."""
     rclpy.init(args=args)
     node = executor = None
     try:
         node = make_node()
-        executor = MultiThreadedExecutor(num_threads=threads)
+        executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(num_threads=threads)
         executor.add_node(node)
         executor.spin()
     except InputError as exc:
