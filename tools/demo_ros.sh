@@ -12,7 +12,8 @@ export FASTDDS_BUILTIN_TRANSPORTS=${FASTDDS_BUILTIN_TRANSPORTS:-UDPv4}
 LOG=$(mktemp -t cdpr-bringup.XXXXXX)
 "$CLI" bringup --params config/demo_nodes.yaml > "$LOG" 2>&1 &
 BRINGUP=$!
-stop() { kill -INT "$BRINGUP" 2>/dev/null || true; wait "$BRINGUP" 2>/dev/null || true; rm -f "$LOG"; }
+# SIGTERM: a background job of a script ignores SIGINT; bringup stops both nodes on either.
+stop() { kill -TERM "$BRINGUP" 2>/dev/null || true; wait "$BRINGUP" 2>/dev/null || true; rm -f "$LOG"; }
 trap stop EXIT
 for _ in $(seq 300); do
   grep -q "bringup: .* ready" "$LOG" && break

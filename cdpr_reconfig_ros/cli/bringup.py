@@ -24,7 +24,7 @@ def add_parser(sub) -> None:
 
 
 def _interrupt(signum, frame):
-    raise KeyboardInterrupt
+    raise KeyboardInterrupt  # SIGTERM and SIGINT stop the same way
 
 
 def run(args):
@@ -32,7 +32,7 @@ def run(args):
 
     params = args.params or default_params_file()
     cell = Bringup(params, echo=lambda line: print(line, flush=True))
-    previous = signal.signal(signal.SIGTERM, _interrupt)
+    previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGTERM, signal.SIGINT)}
     code, why = 0, "stopped on request"
     try:
         try:
@@ -48,6 +48,7 @@ def run(args):
         pass
     finally:
         codes = cell.stop()
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     table = f"bringup: {why}; exit codes " + ", ".join(f"{n} {c}" for n, c in codes.items())
     return {"stopped": why, "exit_codes": codes}, table, code

@@ -28,7 +28,7 @@ def add_parser(sub) -> None:
     p.set_defaults(handler=run_request)
 
     p = sub.add_parser("status", help="winch states, estimated pose and execution status of the running cell")
-    _common(p, 3.0)
+    _common(p, 10.0)
     p.set_defaults(handler=run_status)
 
     p = sub.add_parser("execute", help="execute the last published plan on the cell (ROS action), with progress")
@@ -74,7 +74,7 @@ def run_request(args):
                "planning_time_s": reply.plan.planning_time, "steps": steps}
     lines = fields([("answer", f"{code} ({reply.error_code})"), ("message", reply.message)])
     if steps:
-        lines.append("  #  action  cable   position [m]           m  min tension [N]")
+        lines.append(f"  #  action  cable   {'position [m]':<23}  m  min tension [N]")
         for i, s in enumerate(steps):
             cable = "-" if s["cable"] is None else f"{s['cable'][0]}:{s['cable'][1]}"
             pos = ", ".join(f"{x:.3f}" for x in s["position"])

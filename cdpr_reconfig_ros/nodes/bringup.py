@@ -72,10 +72,11 @@ class Bringup:
         return next((n for n, p in self.procs.items() if p.poll() is not None), None)
 
     def stop(self, timeout: float = 10.0) -> dict[str, int]:
-        """SIGINT to both (a clean rclpy shutdown), SIGKILL after ``timeout``; their exit codes."""
+        """SIGTERM to both (a clean rclpy shutdown, also where SIGINT is ignored, as in background
+        jobs of scripts), SIGKILL after ``timeout``; their exit codes."""
         for p in self.procs.values():
             if p.poll() is None:
-                os.kill(p.pid, signal.SIGINT)
+                os.kill(p.pid, signal.SIGTERM)
         codes = {}
         for name, p in self.procs.items():
             try:

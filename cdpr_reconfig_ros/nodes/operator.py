@@ -88,21 +88,26 @@ class Snapshot:
 
 
 def snapshot(timeout: float) -> Snapshot:
-    """Wait up to ``timeout`` for one message of each topic; raises NoAnswer when none came."""
+    """Wait up to ``timeout`` for one message of each topic (the plan only briefly once the others
+    are in: there is none before the first request); raises NoAnswer when nothing came."""
     snap = Snapshot()
+    topics = [(WinchStates, "/cdpr/winch_states", "winch_states", STATE),
+              (PoseStamped, "/cdpr/estimated_pose", "estimated_pose", STATE),
+              (PoseStamped, "/cdpr/platform_pose", "platform_pose", STATE),
+              (ExecutionStatus, "/cdpr/execution_status", "status", LATCHED),
+              (ReconfigurationPlan, "/cdpr/reconfiguration_plan", "plan", LATCHED)]
     with client_node("cdpr_reconfig_status") as (node, executor):
-        topics = [(WinchStates, "/cdpr/winch_states", "winch_states", STATE),
-                  (PoseStamped, "/cdpr/estimated_pose", "estimated_pose", STATE),
-                  (PoseStamped, "/cdpr/platform_pose", "platform_pose", STATE),
-                  (ExecutionStatus, "/cdpr/execution_status", "status", LATCHED),
-                  (ReconfigurationPlan, "/cdpr/reconfiguration_plan", "plan", LATCHED)]
         for msg_type, topic, attr, qos in topics:
             node.create_subscription(msg_type, topic, lambda m, a=attr: setattr(snap, a, m), qos)
-        deadline = time.monotonic() + timeout
+
+        def got(attrs):
+            return all(getattr(snap, a) is not None for a in attrs)
+        essential = [t[2] for t in topics[:4]]
         try:
-            spin_until(executor, lambda: all(getattr(snap, t[2]) is not None for t in topics), deadline, "")
+            spin_until(executor, lambda: got(essential), time.monotonic() + timeout, "")
+            spin_until(executor, lambda: got(["plan"]), time.monotonic() + 0.5, "")
         except NoAnswer:
-            if all(getattr(snap, t[2]) is None for t in topics):
+            if not any(getattr(snap, t[2]) is not None for t in topics):
                 raise NoAnswer(f"nothing received on /cdpr/* within {timeout:g} s (are the nodes up?)") from None
     return snap
 
