@@ -1,0 +1,50 @@
+"""The bring-up files agree with the nodes: every parameter in config/nodes.yaml and
+config/demo_nodes.yaml is one the node declares (with a value of the declared type), and the launch
+file starts both console scripts with that parameter file (``launch`` has no wheel here, so the
+file is checked as Python source)."""
+
+import ast
+from pathlib import Path
+
+import pytest
+import yaml
+from physics_cases import ROOT, reference_robot
+
+from cdpr_reconfig_ros.nodes.planner_node import PARAMETERS as PLANNER
+from cdpr_reconfig_ros.nodes.winch_sim_node import PARAMETERS as SIM
+from cdpr_reconfig_ros.nodes.winch_sim_node import start_specs
+from cdpr_reconfig_ros.scenario import load_scenario
+
+SPECS = {"planner_node": PLANNER,
+         "winch_sim_node": SIM + start_specs(load_scenario(reference_robot(), ROOT / "config" / "scenarios.yaml",
+                                                            "experiment_1"))}
+
+
+@pytest.mark.parametrize("name", ["nodes.yaml", "demo_nodes.yaml"])
+def test_parameter_files_name_declared_parameters(name):
+    data = yaml.safe_load((ROOT / "config" / name).read_text())
+    assert set(data) == set(SPECS)
+    for node, section in data.items():
+        declared = {s.name: s for s in SPECS[node]}
+        for key, value in section["ros__parameters"].items():
+            assert key in declared, f"{name}: {node}.{key} is not a parameter of {node}"
+            spec = declared[key]
+            assert type(value) is type(spec.default), f"{name}: {node}.{key} = {value!r} is not a {type(spec.default)}"
+            assert spec.problem(value) is None, f"{name}: {node}.{key}: {spec.problem(value)}"
+
+
+def test_nodes_yaml_lists_every_settable_parameter_with_its_default():
+    data = yaml.safe_load((ROOT / "config" / "nodes.yaml").read_text())
+    for node, specs in (("planner_node", PLANNER), ("winch_sim_node", SIM)):
+        assert data[node]["ros__parameters"] == {s.name: s.default for s in specs}
+
+
+def test_launch_file_starts_both_nodes_with_the_parameter_file():
+    source = (ROOT / "launch" / "reconfiguration.launch.py").read_text()
+    tree = ast.parse(source)
+    nodes = [c for c in ast.walk(tree) if isinstance(c, ast.Call) and getattr(c.func, "id", "") == "Node"]
+    executables = {kw.value.value for c in nodes for kw in c.keywords if kw.arg == "executable"}
+    assert executables == {"planner_node", "winch_sim_node"}
+    assert all(any(kw.arg == "parameters" for kw in c.keywords) for c in nodes)
+    assert '"nodes.yaml"' in source and "generate_launch_description" in source
+    assert Path(ROOT / "config" / "nodes.yaml").is_file()
