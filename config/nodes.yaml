@@ -18,6 +18,7 @@ winch_sim_node:
     max_cables: 0              # number of winches (0: the robot file's max_cables)
     frame_id: world
     rate: 50.0                 # Hz
+    marker_rate: 10.0          # Hz of /cdpr/markers (0: off)
     ramp_time: 1.0             # s per attach/detach ramp
     move_speed: 0.5            # m/s
     move_angular_speed: 0.5    # rad/s

@@ -222,3 +222,23 @@ def test_cable_break_shows_in_states_and_status_and_bad_parameters_are_refused(r
     getter = obs.node.create_client(GetParameters, "/winch_sim_node/get_parameters")
     got = service_caller(obs.executor, getter, GetParameters.Request(names=["ramp_time"]))
     assert got.values[0].double_value == 0.05
+
+
+def test_markers_show_frame_anchors_platform_and_tension_coloured_cables(ros_node, ros_process):
+    from visualization_msgs.msg import Marker, MarkerArray
+
+    start_sim(ros_process)
+    obs = Observer(ros_node, "marker_client")
+    got = []
+    obs.node.create_subscription(MarkerArray, "/cdpr/markers", got.append, 10)
+    obs.spin_until(lambda: got, 20, "markers")
+    markers = {m.ns: m for m in got[-1].markers}
+    assert set(markers) == {"frame", "frame_anchors", "platform", "cables", "step"}
+    assert markers["frame"].type == Marker.LINE_LIST and len(markers["frame"].points) == 24
+    assert len(markers["frame_anchors"].points) == 20
+    cables = markers["cables"]
+    assert len(cables.points) == 2 * len(C_INIT) and len(cables.colors) == len(cables.points)
+    assert all(c.b < 1.0 and c.a == 1.0 for c in cables.colors)  # tensioned: not the f_min blue, not grey
+    p = markers["platform"].pose.position
+    assert np.allclose([p.x, p.y, p.z], R_INIT, atol=1e-6)
+    assert "idle" in markers["step"].text and got[-1].markers[0].header.frame_id == "world"

@@ -80,10 +80,13 @@ def main(argv=None) -> int:
         node = CellController(args.exit_after_plan)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while not node.finished:
+        while not node.finished and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:  # noqa: BLE001 - a signal may invalidate the context mid-spin: a clean stop
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

@@ -20,7 +20,7 @@ def run(make_node, name: str, args=None, threads: int = 4) -> int:
         node = make_node()
         executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(num_threads=threads)
         executor.add_node(node)
-        executor.spin()
+        _spin(executor)
     except InputError as exc:
         print(f"{name}: {exc}", file=sys.stderr)
         return 2
@@ -33,3 +33,16 @@ def run(make_node, name: str, args=None, threads: int = 4) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _spin(executor) -> None:
+    """Spin until shutdown. A SIGINT/SIGTERM shuts the context down from the signal handler, and
+    the executor may then fail building its next wait set ("context is not valid") instead of
+    raising ExternalShutdownException: that is a clean stop too."""
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception:  # noqa: BLE001 - re-raised unless the context was shut down under it
+        if rclpy.ok():
+            raise

@@ -21,6 +21,8 @@ from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
 from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
 from cdpr_reconfig_interfaces.srv import InjectFault
 from geometry_msgs.msg import PoseStamped
+from std_msgs.msg import Header
+from visualization_msgs.msg import MarkerArray
 
 from .. import configuration as cfg
 from ..errors import InputError
@@ -30,6 +32,7 @@ from ..robot import load_robot
 from ..scenario import load_scenario
 from ..winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
 from . import conversions as conv
+from .markers import cell_markers
 from .parameters import ParamSpec, declare, default_robot_file
 from .qos import LATCHED, STATE, STATUS
 from .spin import run
@@ -46,6 +49,8 @@ PARAMETERS = [
     ParamSpec("max_cables", 0, "number of winches m_max (0 = the robot file's max_cables)", 0, 64, read_only=True),
     ParamSpec("frame_id", "world", "frame of the published poses and states (the robot's K0)", read_only=True),
     ParamSpec("rate", 50.0, "control and publication rate [Hz]", 1.0, 500.0, read_only=True),
+    ParamSpec("marker_rate", 10.0, "publication rate of /cdpr/markers [Hz] (at most the control rate; 0: off)",
+              0.0, 500.0, read_only=True),
     ParamSpec("ramp_time", 1.0, "duration of each attach/detach tension ramp [s]", 0.01, 600.0),
     ParamSpec("move_speed", 0.5, "platform speed along a move [m/s]", 0.001, 10.0),
     ParamSpec("move_angular_speed", 0.5, "platform angular speed along a move [rad/s]", 0.001, 10.0),
@@ -98,6 +103,10 @@ class WinchSimNode(Node):
         self.states_pub = self.create_publisher(WinchStates, "/cdpr/winch_states", STATE)
         self.pose_pub = self.create_publisher(PoseStamped, "/cdpr/platform_pose", STATE)
         self.status_pub = self.create_publisher(ExecutionStatus, "/cdpr/execution_status", STATUS)
+        self.marker_pub = self.create_publisher(MarkerArray, "/cdpr/markers", STATE)
+        rate, markers = self.params["rate"], self.params["marker_rate"]
+        self.marker_every = 0 if markers <= 0 else max(1, round(rate / markers))  # ticks between markers
+        self.ticks = 0
         self._last_status, self._last_status_time = None, 0.0
         self.create_timer(self.dt, self._tick, callback_group=MutuallyExclusiveCallbackGroup())
         services = ReentrantCallbackGroup()
@@ -125,13 +134,17 @@ class WinchSimNode(Node):
 
     # -- the control tick -----------------------------------------------------------------------
     def _tick(self):
+        stamp = self.get_clock().now().to_msg()
+        frame = self.params["frame_id"]
+        self.ticks += 1
         with self.lock:
             self.cell.tick()
             readings = self.cell.sim.readings(self.dt)
             pose = self.cell.sim.pose
             status = self.cell.status()
-        stamp = self.get_clock().now().to_msg()
-        frame = self.params["frame_id"]
+            if self.marker_every and self.ticks % self.marker_every == 0:
+                header = Header(stamp=stamp, frame_id=frame)
+                self.marker_pub.publish(cell_markers(self.cell.sim.robot, self.cell.sim, status, header))
         msg = WinchStates(winches=[conv.winch_msg(r) for r in readings])
         msg.header.stamp, msg.header.frame_id = stamp, frame
         self.states_pub.publish(msg)
