@@ -123,7 +123,7 @@ def cell():
 def test_experiment_1_round_trip_then_back_from_where_it_left(cell, ros_node, service_caller):
     robot = reference_robot()
     op = Operator(ros_node, "round_trip")
-    op.spin_until(lambda: op.descriptions, 20, "robot description")
+    op.spin_until(lambda: op.descriptions and op.estimated, 20, "robot description and a state estimate")
     assert "frame:" in op.descriptions[-1].data and "copacabana" in op.descriptions[-1].data
     since = len(op.statuses)
     reply = op.call(service_caller, goal_request(C_FIN, R_FIN))
