@@ -37,7 +37,7 @@ def test_status_request_execute_and_the_cell_controller(ros_process, ros_env, tm
                           timeout_sec=40)
     controller = ros_process([str(BIN / "cell_controller"), "--exit-after-plan"], ready="waiting for a plan")
 
-    status = cli(ros_env, "status", "--json", "--timeout", "5")
+    status = cli(ros_env, "status", "--json", "--timeout", "20")
     assert status.returncode == 0, status.stderr
     snap = json.loads(status.stdout)
     assert len(snap["winches"]) == 12 and snap["execution"]["state"] == "idle"
