@@ -53,9 +53,15 @@ def load_yaml(path: str | Path, option: str):
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise InputError(option, f"{path} is not UTF-8 text: byte 0x{raw[exc.start]:02x} at offset {exc.start}") from None
+    return parse_yaml(text, option, str(path))
+
+
+def parse_yaml(text: str, option: str, source: str):
+    """The data of YAML ``text``; InputError naming ``option`` and ``source`` (a file, a topic)
+    when it is not valid YAML."""
     try:
         return yaml.load(text, Loader=StrictLoader)
     except yaml.YAMLError as exc:
-        raise InputError(option, f"{path} is not valid YAML: {exc}") from None
+        raise InputError(option, f"{source} is not valid YAML: {exc}") from None
     except RecursionError:
-        raise InputError(option, f"{path} is nested too deeply") from None
+        raise InputError(option, f"{source} is nested too deeply") from None

@@ -1,0 +1,158 @@
+"""The report's figures (matplotlib, Agg): a 3D view per plan step, the cable tensions over time
+and the platform's pose error over time. Each function writes one PNG."""
+
+from __future__ import annotations
+
+from itertools import product
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib import colormaps  # noqa: E402
+from matplotlib.colors import Normalize  # noqa: E402
+
+from ..kinematics import quaternion_to_matrix  # noqa: E402
+from ..robot import RobotModel  # noqa: E402
+from .run import WINCH_TOPIC, PoseSeries, RecordedPlan, RecordedRun, WinchSeries  # noqa: E402
+from .steps import StepEnd  # noqa: E402
+
+DPI = 100
+CMAP = colormaps["viridis"]
+
+
+def _box_edges(lo: np.ndarray, hi: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The 12 edges of the axis-aligned box [lo, hi] as pairs of corners."""
+    corners = [np.array(c) for c in product(*zip(lo, hi))]
+    return [(a, b) for i, a in enumerate(corners) for b in corners[i + 1:] if np.sum(a != b) == 1]
+
+
+def _save(fig, path: Path) -> None:
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def tension_norm(plan: RecordedPlan) -> Normalize:
+    """One colour scale [N] for the planned tensions of every step, so the views compare."""
+    values = [f for s in plan.steps for f in s.tensions] or [0.0, 1.0]
+    lo, hi = min(values), max(values)
+    return Normalize(lo, hi if hi > lo else lo + 1.0)
+
+
+def step_view(robot: RobotModel, plan: RecordedPlan, index: int, norm: Normalize, path: Path) -> None:
+    """3D view of plan step ``index``: frame box, anchors, platform box at the step's pose, the
+    cables coloured by planned tension (a detached cable dotted grey, an attached one thick)."""
+    step = plan.steps[index]
+    rot = quaternion_to_matrix(step.orientation)
+    fig = plt.figure(figsize=(7.5, 6.0))
+    ax = fig.add_subplot(projection="3d")
+    lo, hi = robot.frame_anchors.min(axis=0), robot.frame_anchors.max(axis=0)
+    for a, b in _box_edges(lo, hi):
+        ax.plot(*np.transpose([a, b]), color="0.55", linewidth=1.0)
+    fa = robot.frame_anchors
+    ax.scatter(fa[:, 0], fa[:, 1], fa[:, 2], color="black", s=12, depthshade=False)
+    for anchor_id, p in zip(robot.frame_ids, fa):
+        ax.text(p[0], p[1], p[2] + 0.08, str(anchor_id), fontsize=7, color="0.25")
+    pa_lo, pa_hi = robot.platform_anchors.min(axis=0), robot.platform_anchors.max(axis=0)
+    for a, b in _box_edges(pa_lo, pa_hi):
+        ax.plot(*np.transpose([step.position + rot @ a, step.position + rot @ b]), color="tab:red", linewidth=1.5)
+
+    def ends(cable):
+        return robot.frame_anchor(cable[0]), step.position + rot @ robot.platform_anchors[robot.platform_index(cable[1])]
+
+    for cable, f in zip(step.configuration, step.tensions):
+        width = 3.2 if step.action == "attach" and cable == step.cable else 1.6
+        ax.plot(*np.transpose(ends(cable)), color=CMAP(norm(f)), linewidth=width)
+    if step.action == "detach":
+        ax.plot(*np.transpose(ends(step.cable)), color="0.5", linewidth=1.4, linestyle=":")
+    ax.set_box_aspect(tuple(np.maximum(hi - lo, 1e-3)))
+    ax.set(xlabel="x [m]", ylabel="y [m]", zlabel="z [m]", xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]),
+           zlim=(lo[2], hi[2]))
+    ax.view_init(elev=22, azim=-62)
+    what = "" if step.cable is None else f" {step.cable[0]}:{step.cable[1]}"
+    p = step.position
+    ax.set_title(f"step {index}: {step.action}{what} — {len(step.configuration)} cables, {step.classification}\n"
+                 f"platform at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m", fontsize=10)
+    bar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=CMAP), ax=ax, shrink=0.6, pad=0.08)
+    bar.set_label("planned cable tension [N]")
+    _save(fig, path)
+
+
+def _mark_steps(ax, ends: dict[int, StepEnd]) -> None:
+    for end in ends.values():
+        ax.axvline(end.time, color="0.75", linewidth=0.7, zorder=0)
+
+
+def tension_figure(winches: WinchSeries, robot: RobotModel | None, ends: dict[int, StepEnd], path: Path) -> None:
+    """One panel per cable (connection a:b): its measured tension over time, f_min and f_max
+    dashed (when the robot model is known), the step ends as grey vertical lines."""
+    cables = winches.cables()
+    cols = 4 if len(cables) > 4 else max(len(cables), 1)
+    rows = max(-(-len(cables) // cols), 1)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.1 * rows + 0.6), sharex=True, sharey=True,
+                             squeeze=False)
+    for ax, cable in zip(axes.flat, cables):
+        _mark_steps(ax, ends)
+        ax.plot(winches.times, winches.cable_tension(cable), color="tab:blue", linewidth=1.2)
+        if robot is not None:
+            for f in (robot.force_min, robot.force_max):
+                ax.axhline(f, color="tab:red", linestyle="--", linewidth=0.9)
+        ax.set_title(f"cable {cable[0]}:{cable[1]}", fontsize=9)
+        ax.tick_params(labelsize=7)
+    for ax in axes.flat[len(cables):]:
+        ax.set_axis_off()
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]", fontsize=8)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("tension [N]", fontsize=8)
+    limits = "" if robot is None else f"; f_min {robot.force_min:g} N, f_max {robot.force_max:g} N dashed red"
+    fig.suptitle(f"measured cable tensions ({WINCH_TOPIC}){limits}; step ends grey", fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+
+def _rotation_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) angle [rad] between unit quaternions a and b, (N, 4) each."""
+    dot = np.clip(np.abs(np.sum(a * b, axis=1)), 0.0, 1.0)
+    return 2.0 * np.arccos(dot)
+
+
+def _estimate_errors(estimated: PoseSeries, truth: PoseSeries) -> tuple[np.ndarray, np.ndarray]:
+    """Position [m] and orientation [rad] error of the estimate against the simulated pose,
+    the latter interpolated to the estimate's times (orientation: nearest sample)."""
+    truth_p = np.column_stack([np.interp(estimated.times, truth.times, truth.positions[:, k]) for k in range(3)])
+    nearest = np.clip(np.searchsorted(truth.times, estimated.times), 0, len(truth.times) - 1)
+    return (np.linalg.norm(estimated.positions - truth_p, axis=1),
+            _rotation_angle(estimated.orientations, truth.orientations[nearest]))
+
+
+def has_pose_errors(run: RecordedRun) -> bool:
+    return bool(run.statuses) or (run.estimated is not None and run.platform is not None)
+
+
+def pose_error_figure(run: RecordedRun, ends: dict[int, StepEnd], path: Path) -> None:
+    """Position [mm] and orientation [mrad] error over time: simulated vs planned (from the
+    execution status) and, when recorded, estimated vs simulated."""
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9.0, 5.5), sharex=True)
+    for ax in (top, bottom):
+        _mark_steps(ax, ends)
+    if run.statuses:
+        t = [s.time for s in run.statuses]
+        top.step(t, [s.position_error * 1e3 for s in run.statuses], where="post", color="tab:blue",
+                 label="simulated vs planned (execution status)")
+        bottom.step(t, [s.orientation_error * 1e3 for s in run.statuses], where="post", color="tab:blue",
+                    label="simulated vs planned (execution status)")
+    if run.estimated is not None and run.platform is not None:
+        dp, dq = _estimate_errors(run.estimated, run.platform)
+        top.plot(run.estimated.times, dp * 1e3, color="tab:orange", label="estimated vs simulated")
+        bottom.plot(run.estimated.times, dq * 1e3, color="tab:orange", label="estimated vs simulated")
+    top.set_ylabel("position error [mm]")
+    bottom.set_ylabel("orientation error [mrad]")
+    bottom.set_xlabel("time [s]")
+    top.legend(fontsize=8, loc="upper right")
+    top.set_title("platform pose error; step ends grey", fontsize=10)
+    fig.tight_layout()
+    _save(fig, path)
