@@ -71,8 +71,7 @@ class BagWriter:
     def robot_description(self, tick: int, text: str) -> None:
         self.add(tick, "/cdpr/robot_description", "std_msgs/msg/String", self.t("std_msgs/msg/String")(data=text))
 
-    def plan(self, tick: int, plan, steps=None) -> None:
-        steps = plan.steps if steps is None else steps
+    def plan(self, tick: int, plan, steps) -> None:
         Step = self.t(PKG + "ReconfigurationStep")
         msg = self.t(PKG + "ReconfigurationPlan")(
             header=self.header(tick), success=plan.success, message=plan.message, robot_name="copacabana",
@@ -120,7 +119,7 @@ class BagWriter:
         return path
 
 
-def _estimate(robot, sim, readings, warm):
+def _estimate(robot, readings, warm):
     """Forward kinematics from the measured cable lengths, as the planner node estimates."""
     attached = [r for r in readings if r.connection is not None]
     cables = tuple(r.connection for r in attached)
@@ -129,16 +128,19 @@ def _estimate(robot, sim, readings, warm):
     return est.position, est.rotation
 
 
-def record_run(path: Path, robot, cell: Cell, plan, steps=None, ticks_after: int = 10, with_plan: bool = True) -> Path:
+def record_run(path: Path, robot, cell: Cell, plan, steps=None, published=None, ticks_after: int = 10,
+               with_plan: bool = True) -> Path:
     """Execute ``steps`` (default: the plan's) on ``cell`` tick by tick and write what the nodes
-    publish into the bag ``path``; ``with_plan`` False records an idle cell and no plan."""
+    publish into the bag ``path``; the plan message carries ``published`` (default: the executed
+    steps); ``with_plan`` False records an idle cell and no plan."""
     from scipy.spatial.transform import Rotation
 
+    steps = plan.steps if steps is None else steps
     bag = BagWriter(typestore(), cell.dt)
     bag.robot_description(0, ROBOT_FILE.read_text())
     if with_plan:
-        bag.plan(0, plan, steps)
-        cell.execute(plan.steps if steps is None else steps)
+        bag.plan(0, plan, steps if published is None else published)
+        cell.execute(steps)
     warm = (np.array(cell.sim.pose.position), quaternion_to_matrix(cell.sim.pose.orientation))
     last_key, tick, after = None, 0, 0
     while after < ticks_after:
@@ -150,7 +152,7 @@ def record_run(path: Path, robot, cell: Cell, plan, steps=None, ticks_after: int
         bag.winches(tick, readings)
         pose = cell.sim.pose
         bag.pose_stamped(tick, "/cdpr/platform_pose", pose.position, pose.orientation)
-        warm = _estimate(robot, cell.sim, readings, warm)
+        warm = _estimate(robot, readings, warm)
         bag.pose_stamped(tick, "/cdpr/estimated_pose", warm[0], Rotation.from_matrix(warm[1]).as_quat())
         key = (status.state, status.step_index, status.steps_completed, status.message)
         if key != last_key or tick % 25 == 0:

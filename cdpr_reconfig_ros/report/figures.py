@@ -80,6 +80,10 @@ def step_view(robot: RobotModel, plan: RecordedPlan, index: int, norm: Normalize
     _save(fig, path)
 
 
+def _ends_label(ends: dict[int, StepEnd]) -> str:
+    return "; step ends grey" if ends else ""
+
+
 def _mark_steps(ax, ends: dict[int, StepEnd]) -> None:
     for end in ends.values():
         ax.axvline(end.time, color="0.75", linewidth=0.7, zorder=0)
@@ -108,7 +112,7 @@ def tension_figure(winches: WinchSeries, robot: RobotModel | None, ends: dict[in
     for ax in axes[:, 0]:
         ax.set_ylabel("tension [N]", fontsize=8)
     limits = "" if robot is None else f"; f_min {robot.force_min:g} N, f_max {robot.force_max:g} N dashed red"
-    fig.suptitle(f"measured cable tensions ({WINCH_TOPIC}){limits}; step ends grey", fontsize=10)
+    fig.suptitle(f"measured cable tensions ({WINCH_TOPIC}){limits}{_ends_label(ends)}", fontsize=10)
     fig.tight_layout()
     _save(fig, path)
 
@@ -153,6 +157,6 @@ def pose_error_figure(run: RecordedRun, ends: dict[int, StepEnd], path: Path) ->
     bottom.set_ylabel("orientation error [mrad]")
     bottom.set_xlabel("time [s]")
     top.legend(fontsize=8, loc="upper right")
-    top.set_title("platform pose error; step ends grey", fontsize=10)
+    top.set_title(f"platform pose error{_ends_label(ends)}", fontsize=10)
     fig.tight_layout()
     _save(fig, path)
