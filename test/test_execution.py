@@ -5,17 +5,15 @@ import dataclasses
 
 import numpy as np
 import pytest
-from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROOT, reference_robot
+from execution_cases import DT, FAST, experiment_1_plan, new_cell
+from physics_cases import C_FIN, C_INIT, R_INIT, ROOT, reference_robot
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros.criterion import check
-from cdpr_reconfig_ros.execution import DONE, FAULT, HOLDING, IDLE, REFUSED, Cell, ExecutionSettings
+from cdpr_reconfig_ros.execution import DONE, FAULT, HOLDING, IDLE, REFUSED, ExecutionSettings
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import DETACH, START, PlanStep, plan
-from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
-
-FAST = ExecutionSettings(ramp_time=0.1, move_speed=2.0)
-DT = 0.02
+from cdpr_reconfig_ros.planner import DETACH, START, PlanStep
+from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM
 
 
 @pytest.fixture(scope="module")
@@ -25,13 +23,7 @@ def robot():
 
 @pytest.fixture(scope="module")
 def experiment_1(robot):
-    result = plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), 12)
-    assert result.success, result.message
-    return result
-
-
-def new_cell(robot, settings=FAST):
-    return Cell(WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT)), settings, DT)
+    return experiment_1_plan(robot)
 
 
 def run(cell, limit=100000):

@@ -13,18 +13,12 @@ import numpy as np
 import pytest
 import yaml
 from matplotlib.image import imread
-from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, reference_robot
+from execution_cases import DT, experiment_1_plan, new_cell
+from physics_cases import C_FIN, C_INIT, reference_robot
 from recorded_bag import record_run
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros.cli.main import main
-from cdpr_reconfig_ros.execution import Cell, ExecutionSettings
-from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import plan
-from cdpr_reconfig_ros.winch_sim import WinchSimulation
-
-FAST = ExecutionSettings(ramp_time=0.1, move_speed=2.0)
-DT = 0.02
 
 
 @pytest.fixture(scope="module")
@@ -34,13 +28,7 @@ def robot():
 
 @pytest.fixture(scope="module")
 def experiment_1(robot):
-    result = plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), 12)
-    assert result.success, result.message
-    return result
-
-
-def new_cell(robot):
-    return Cell(WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT)), FAST, DT)
+    return experiment_1_plan(robot)
 
 
 @pytest.fixture(scope="module")

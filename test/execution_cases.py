@@ -1,0 +1,25 @@
+"""Experiment 1 on the simulated cell at a fast pace, shared by the execution and report tests (no ROS)."""
+
+from __future__ import annotations
+
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
+
+from cdpr_reconfig_ros.execution import Cell, ExecutionSettings
+from cdpr_reconfig_ros.kinematics import Pose
+from cdpr_reconfig_ros.planner import plan
+from cdpr_reconfig_ros.winch_sim import WinchSimulation
+
+FAST = ExecutionSettings(ramp_time=0.1, move_speed=2.0)
+DT = 0.02  # s, control period
+
+
+def experiment_1_plan(robot):
+    """The plan of experiment 1 (C_init at r_init to C_fin at r_fin, m_max 12)."""
+    result = plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), 12)
+    assert result.success, result.message
+    return result
+
+
+def new_cell(robot, settings=FAST):
+    """The cell with 12 winches, C_init at r_init."""
+    return Cell(WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT)), settings, DT)
