@@ -19,7 +19,7 @@ from cdpr_reconfig_ros.criterion import CLASSES
 from cdpr_reconfig_ros.execution import ACTIONS, STATES, Cell
 from cdpr_reconfig_ros.forward_kinematics import estimate_pose
 from cdpr_reconfig_ros.kinematics import quaternion_to_matrix
-from cdpr_reconfig_ros.winch_sim import FAULTS
+from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, FAULTS
 
 MSG_DIR = Path(sys.prefix) / "share" / "cdpr_reconfig_interfaces" / "msg"
 PKG = "cdpr_reconfig_interfaces/msg/"
@@ -129,10 +129,11 @@ def _estimate(robot, readings, warm):
 
 
 def record_run(path: Path, robot, cell: Cell, plan, steps=None, published=None, ticks_after: int = 10,
-               with_plan: bool = True) -> Path:
+               with_plan: bool = True, cable_break: tuple[int, int] | None = None) -> Path:
     """Execute ``steps`` (default: the plan's) on ``cell`` tick by tick and write what the nodes
     publish into the bag ``path``; the plan message carries ``published`` (default: the executed
-    steps); ``with_plan`` False records an idle cell and no plan."""
+    steps); ``with_plan`` False records an idle cell and no plan; ``cable_break`` (tick, winch id)
+    breaks that winch's cable before that tick."""
     from scipy.spatial.transform import Rotation
 
     steps = plan.steps if steps is None else steps
@@ -145,6 +146,8 @@ def record_run(path: Path, robot, cell: Cell, plan, steps=None, published=None, 
     last_key, tick, after = None, 0, 0
     while after < ticks_after:
         tick += 1
+        if cable_break is not None and tick == cable_break[0]:
+            cell.inject(cable_break[1], CABLE_BREAK)
         cell.tick()
         after += 0 if cell.busy else 1
         readings = cell.sim.readings(cell.dt)

@@ -15,7 +15,7 @@ import yaml
 from matplotlib.image import imread
 from execution_cases import DT, experiment_1_plan, new_cell
 from physics_cases import C_FIN, C_INIT, reference_robot
-from recorded_bag import record_run
+from recorded_bag import BagWriter, record_run, typestore
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros.cli.main import main
@@ -204,6 +204,18 @@ def test_report_of_a_refused_execution_says_so(robot, experiment_1, bags):
     assert len(payload["step_images"]) == len(experiment_1.steps)
 
 
+def test_report_of_a_cable_break_says_the_execution_stopped(robot, experiment_1, bags):
+    bag = record_run(bags / "break", robot, new_cell(robot), experiment_1, cable_break=(40, 1))  # in the move
+    out = bags / "break_report"
+    payload = json_report(bag, out)
+    page = page_of(out)
+    move = next(i for i, s in enumerate(experiment_1.steps) if s.action == "move")
+    assert page.severity == "problem" and "stopped (fault)" in page.verdict and "cable-break on winch 1" in page.verdict
+    assert f"after {move - 1} of" in page.verdict
+    assert [r[-1] == "not executed" for r in page.rows] == [i >= move for i in range(len(experiment_1.steps))]
+    assert "pose_error.png" in payload["images"] and "tensions.png" in payload["images"]
+
+
 def test_bad_arguments_name_the_argument_without_a_traceback(recorded, bags, tmp_path):
     def error(bag, out, *extra):
         code, stdout, stderr = report(bag, out, *extra)
@@ -225,6 +237,9 @@ def test_bad_arguments_name_the_argument_without_a_traceback(recorded, bags, tmp
     [name] = yaml.safe_load((broken / "metadata.yaml").read_text())["rosbag2_bagfile_information"]["relative_file_paths"]
     (broken / name).write_bytes(b"not an mcap file at all")
     assert "cannot be read as a ROS 2 MCAP file" in error(broken, tmp_path / "o5")
+    bad_robot = BagWriter(typestore(), DT)
+    bad_robot.robot_description(0, "name: r\ncables: {force_min: 5}\n")
+    assert "/cdpr/robot_description" in error(bad_robot.write(tmp_path / "bad_robot"), tmp_path / "o6")
     assert "--output: " in error(recorded, a_file) and "not a directory" in error(recorded, a_file)
     assert "--output: " in error(recorded, a_file / "sub") and "cannot write" in error(recorded, a_file / "sub")
     assert not (tmp_path / "o1").exists()  # nothing written for a bad bag

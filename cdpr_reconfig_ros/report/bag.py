@@ -16,6 +16,7 @@ from ..errors import InputError
 from ..yamlfile import parse_yaml
 
 ARGUMENT = "DIR"  # the bag directory argument of ``cdpr-reconfig report``
+REINDEX_HINT = "a recording that was killed before it finished can be rebuilt with `cdpr-reconfig reindex DIR`"
 
 
 @dataclass(frozen=True)
@@ -39,8 +40,7 @@ def bag_files(bag_dir: str | Path) -> list[Path]:
     try:
         text = meta_path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise InputError(ARGUMENT, f"{bag} has no metadata.yaml: not a rosbag2 bag directory "
-                                   "(a bag recorded without finishing can be rebuilt with `cdpr-reconfig reindex`)") from None
+        raise InputError(ARGUMENT, f"{bag} has no metadata.yaml: not a rosbag2 bag directory; {REINDEX_HINT}") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(ARGUMENT, f"cannot read {meta_path}: {exc}") from None
     data = parse_yaml(text, ARGUMENT, str(meta_path))
@@ -83,7 +83,7 @@ def read_messages(bag_dir: str | Path, topics: Iterable[str]) -> list[BagMessage
                     out.append(BagMessage(topic, message.log_time, decoded))
         except bad as exc:
             where = f" (topic {topic})" if topic else ""
-            raise InputError(ARGUMENT, f"{path}{where} cannot be read as a ROS 2 MCAP file: "
-                                       f"{type(exc).__name__}: {exc}") from None
+            raise InputError(ARGUMENT, f"{path}{where} cannot be read as a ROS 2 MCAP file ({exc or type(exc).__name__}); "
+                                       f"{REINDEX_HINT}") from None
     out.sort(key=lambda m: m.log_time_ns)
     return out

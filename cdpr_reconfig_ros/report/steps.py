@@ -105,6 +105,9 @@ def verdict(run: RecordedRun) -> Verdict:
     refused = next((s for s in statuses if s.state == "refused"), None)
     last = refused or statuses[-1]
     done = max(last.steps_completed - 1, 0)
+    final = run.statuses[-1]
+    if refused is None and final.state == "fault" and final.time >= last.time:
+        last = final  # a fault ends the execution; the cell then reports it without the plan
     if last.state == "refused":
         return Verdict(PROBLEM, f"Execution REFUSED after {done} of {n} steps: {last.message}")
     if last.state == "done":
