@@ -5,8 +5,8 @@ import dataclasses
 
 import numpy as np
 import pytest
-from execution_cases import DT, FAST, experiment_1_plan, new_cell
-from physics_cases import C_FIN, C_INIT, R_INIT, ROOT, reference_robot
+from execution_cases import DT, FAST, experiment_1, new_cell, robot  # noqa: F401 (fixtures)
+from physics_cases import C_FIN, C_INIT, R_INIT, ROOT
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros.criterion import check
@@ -14,16 +14,6 @@ from cdpr_reconfig_ros.execution import DONE, FAULT, HOLDING, IDLE, REFUSED, Exe
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import DETACH, START, PlanStep
 from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return reference_robot()
-
-
-@pytest.fixture(scope="module")
-def experiment_1(robot):
-    return experiment_1_plan(robot)
 
 
 def run(cell, limit=100000):

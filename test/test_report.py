@@ -13,22 +13,12 @@ import numpy as np
 import pytest
 import yaml
 from matplotlib.image import imread
-from execution_cases import DT, experiment_1_plan, new_cell
-from physics_cases import C_FIN, C_INIT, reference_robot
+from execution_cases import DT, experiment_1, new_cell, robot  # noqa: F401 (fixtures)
+from physics_cases import C_FIN, C_INIT
 from recorded_bag import BagWriter, record_run, typestore
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros.cli.main import main
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return reference_robot()
-
-
-@pytest.fixture(scope="module")
-def experiment_1(robot):
-    return experiment_1_plan(robot)
 
 
 @pytest.fixture(scope="module")

@@ -11,6 +11,7 @@ from .steps import StepRow, Verdict
 
 COLUMNS = ("step", "action", "cable", "cables", "min tension [N]", "tension margin [N]", "min eigenvalue",
            "classification", "end [s]", "measured vs planned: largest |diff| [N]")
+TEXT_COLUMNS = (1, 2, 7, 9)  # left-aligned: action, cable, classification, measured vs planned
 
 STYLE = """
 body { font-family: sans-serif; margin: 1.5em; color: #222; }
@@ -54,7 +55,7 @@ def _table(rows: list[StepRow]) -> str:
     body = []
     for row in rows:
         cells = row_cells(row)
-        body.append("<tr>" + "".join(f'<td class="text">{escape(c)}</td>' if k in (1, 2, 7, 9) else f"<td>{escape(c)}</td>"
+        body.append("<tr>" + "".join(f'<td class="text">{escape(c)}</td>' if k in TEXT_COLUMNS else f"<td>{escape(c)}</td>"
                                      for k, c in enumerate(cells)) + "</tr>")
     return f'<table id="steps"><tr>{head}</tr>\n' + "\n".join(body) + "\n</table>"
 
