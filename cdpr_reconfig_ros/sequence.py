@@ -23,9 +23,9 @@ not assumed to be safe: they are orders this search considers, and each of their
 from __future__ import annotations
 
 import heapq
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from functools import partial
+from functools import cached_property, partial
 
 import numpy as np
 
@@ -109,13 +109,20 @@ def _evaluate_part(evs: list[StateEvaluator], sets: list[State]) -> None:
 
 @dataclass(frozen=True)
 class StepSequence:
-    """States C^0 ... C^k at one pose; ``found`` False carries the first blocking step."""
+    """States C^0 ... C^k at one pose; ``found`` False carries the first blocking step, worded
+    on first access (``why``: the criterion's reason is one more evaluation, and the planner
+    reads it only for searches it reports, not for the many failing auto-pose candidates)."""
 
     found: bool
     states: tuple[StateInfo, ...]
     explored: int  # sets evaluated by this search (new to the evaluator's cache)
     bottleneck: float  # smallest margin over the states
-    blocked: str | None = None
+    why: Callable[[], str] | None = field(default=None, compare=False, repr=False)
+
+    @cached_property
+    def blocked(self) -> str | None:
+        """Why no sequence exists (None when found)."""
+        return None if self.why is None else self.why()
 
 
 def next_states(state: State, goal: State, max_cables: int, one_per_anchor: bool) -> list[tuple[str, tuple, State]]:
@@ -161,28 +168,77 @@ def search_many(evaluators, start, goal, max_cables: int, one_per_anchor: bool =
     return results
 
 
+LAST_STEP_CERTIFICATE = True  # prove failure from the sets one step before the goal (off: tests compare)
+
+
 def _search(evaluator, start, goal, max_cables, one_per_anchor, best):
     """:func:`search` as a generator: yields the sets it needs evaluated, receives their StateInfos,
-    returns the StepSequence."""
+    returns the StepSequence.
+
+    After start and goal, the first steps from start (which every search expands first) and the
+    last steps into goal (:func:`last_steps`) are evaluated in one call. Every sequence ends with
+    one of those last steps from a minimal-stable set, so when none is minimal-stable while a
+    first step is, no sequence exists: the search stops there instead of expanding every set
+    reachable from start (the expensive case of a failing search). When no first step is
+    minimal-stable the walk stops at start and names that blocking step, as without the check.
+    """
     before = len(evaluator.cache)
     first = yield [start, goal]
     if not first[0].minimal_stable or not first[1].minimal_stable:
         which, info = ("initial", first[0]) if not first[0].minimal_stable else ("target", first[1])
         state = start if which == "initial" else goal
         return StepSequence(False, (), len(evaluator.cache) - before, -np.inf,
-                            f"the {which} set {cfg.format_cables(info.cables)} is not minimal-stable here: "
-                            f"{evaluator.reason(state)}")
+                            lambda: f"the {which} set {cfg.format_cables(info.cables)} is not minimal-stable "
+                                    f"here: {evaluator.reason(state)}")
     expand = partial(next_states, goal=goal, max_cables=max_cables, one_per_anchor=one_per_anchor)
+    if LAST_STEP_CERTIFICATE and start != goal:
+        firsts = [k for _, _, k in expand(start)]
+        lasts = last_steps(start, goal, max_cables, one_per_anchor)
+        infos = yield firsts + [p for _, _, p in lasts]
+        if any(i.minimal_stable for i in infos[:len(firsts)]) and \
+                not any(i.minimal_stable for i in infos[len(firsts):]):
+            why = partial(_last_blocked, evaluator, start, goal, max_cables, lasts, infos[len(firsts):])
+            return StepSequence(False, (), len(evaluator.cache) - before, -np.inf, why)
     if best is None:
         best = evaluator.objective != "any"
     walk = _widest_path if best else _depth_first
     path, deepest = yield from walk(start, goal, expand)
     explored = len(evaluator.cache) - before
     if path is None:
-        blocked = yield from _blocked(evaluator, deepest, start, goal, expand)
-        return StepSequence(False, (), explored, -np.inf, blocked)
+        why = yield from _blocked(evaluator, deepest, start, goal, expand)
+        return StepSequence(False, (), explored, -np.inf, why)
     infos = yield path
     return StepSequence(True, tuple(infos), explored, min(i.margin for i in infos))
+
+
+def last_steps(start: State, goal: State, max_cables: int, one_per_anchor: bool) -> list[tuple[str, tuple, State]]:
+    """(action, cable, set before it) for every allowed one-cable step into ``goal`` from a set that
+    a search from ``start`` can reach: attach c (c in goal - start) from goal - c, detach c (c in
+    start - goal) from goal + c. A reachable set has at most max(m_max, |start|) cables (attaching
+    needs fewer than m_max) and, when start uses every frame anchor once and the rule is on, so
+    does it; sets outside those bounds are left out (keeping them would only weaken the test)."""
+    size = max(max_cables, len(start))
+    distinct = one_per_anchor and len({a for a, _ in start}) == len(start)
+    out = []
+    for action, c, before in [("attach", c, goal - {c}) for c in sorted(goal - start)] + \
+                             [("detach", c, goal | {c}) for c in sorted(start - goal)]:
+        if len(before) > size or (distinct and len({a for a, _ in before}) < len(before)):
+            continue
+        if any(kid == goal for _, _, kid in next_states(before, goal, max_cables, one_per_anchor)):
+            out.append((action, c, before))
+    return out
+
+
+def _last_blocked(evaluator, start, goal, max_cables, lasts, infos) -> str:
+    """The blocking step of a search stopped by the last-step test: the least violated set before it."""
+    head = f"no stable sequence from {cfg.format_cables(cfg.canonical(start))} to {cfg.format_cables(cfg.canonical(goal))}"
+    if not lasts:
+        return f"{head}: no step allowed into the target within max_cables={max_cables} and one cable per frame anchor"
+    j = int(np.argmax([i.tension_margin for i in infos]))
+    action, cable, before = lasts[j]
+    return (f"{head} (no set one step before the target is minimal-stable); blocking step {action} "
+            f"{cable[0]}:{cable[1]} as the last step, from {cfg.format_cables(cfg.canonical(before))}: "
+            f"{evaluator.reason(before)}")
 
 
 def _depth_first(start, goal, expand):
@@ -288,7 +344,7 @@ def _pop_open(heap, value, beat: float, size: int) -> list:
 
 def _blocked(evaluator, state, start, goal, expand):
     """The first blocking step: from the deepest reached set, the least violated next step (a
-    generator, as _search, returning the message)."""
+    generator, as _search, evaluating the steps; returns a function that words the message)."""
     steps = expand(state)
     done = len(state ^ start)
     total = len(start ^ goal)
@@ -298,8 +354,8 @@ def _blocked(evaluator, state, start, goal, expand):
         f"{cfg.format_cables(cfg.canonical(state))})"
     )
     if not steps:
-        return f"{head}: no step allowed within max_cables={len(state)} and one cable per frame anchor"
+        return lambda: f"{head}: no step allowed within max_cables={len(state)} and one cable per frame anchor"
     infos = yield [k for _, _, k in steps]
     j = int(np.argmax([i.tension_margin for i in infos]))
     action, cable, kid = steps[j]
-    return f"{head}; blocking step {action} {cable[0]}:{cable[1]}: {evaluator.reason(kid)}"
+    return lambda: f"{head}; blocking step {action} {cable[0]}:{cable[1]}: {evaluator.reason(kid)}"

@@ -16,7 +16,8 @@ from cdpr_reconfig_ros.criterion import evaluate_configurations, evaluate_poses
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import plan
 from cdpr_reconfig_ros.scenario import load_scenario
-from cdpr_reconfig_ros.sequence import StateEvaluator, search, search_many
+from cdpr_reconfig_ros import sequence
+from cdpr_reconfig_ros.sequence import StateEvaluator, last_steps, next_states, search, search_many
 from cdpr_reconfig_ros.transition import transition_candidates
 
 SCENARIOS = ROOT / "config" / "scenarios.yaml"
@@ -223,6 +224,70 @@ def test_search_agrees_with_brute_force(robot):
             assert best_seq.bottleneck == pytest.approx(expected, rel=1e-9)
             assert any_seq.bottleneck <= best_seq.bottleneck + 1e-9
     assert found >= 3 and missing >= 3
+
+
+def test_last_steps_include_every_reachable_set_before_the_goal():
+    """last_steps lists every set that one-cable steps from start can reach (criterion aside) and
+    that steps into goal: the last-step test is sound only if no such set is left out."""
+    rng = np.random.default_rng(7)
+    cables = [(a, b) for a in range(1, 9) for b in range(1, 5)]
+    for _ in range(300):
+        start = frozenset(cables[i] for i in rng.choice(len(cables), int(rng.integers(1, 7)), replace=False))
+        goal = frozenset(cables[i] for i in rng.choice(len(cables), int(rng.integers(1, 7)), replace=False))
+        m_max, one_per_anchor = int(rng.integers(1, 9)), bool(rng.integers(2))
+        seen, todo = {start}, [start]
+        while todo:
+            for _, _, kid in next_states(todo.pop(), goal, m_max, one_per_anchor):
+                if kid not in seen:
+                    seen.add(kid)
+                    todo.append(kid)
+        before = {s for s in seen if any(k == goal for _, _, k in next_states(s, goal, m_max, one_per_anchor))}
+        listed = [p for _, _, p in last_steps(start, goal, m_max, one_per_anchor)]
+        assert before <= set(listed) and len(listed) == len(set(listed))
+
+
+def test_last_step_test_changes_no_search(robot, monkeypatch):
+    """Searches that stop when no set one step before the goal is minimal-stable answer as the full
+    search (found, bottleneck, sequence) on random cases and near the mirror plane of experiment 2,
+    where the test decides some searches; every sequence found ends with a listed last step."""
+    tra = transition_candidates(robot, C_INIT, C_FIN, 8, 0, 1)[0]
+    rng = np.random.default_rng(11)
+    cables = [(a, b) for a in robot.frame_ids for b in robot.platform_ids]
+    cases = []
+    for i in range(40):
+        pose = rng.uniform([3.3, 1.6, 1.6], [4.1, 2.4, 2.1])
+        start, goal = [(tra, C_FIN), (C_FIN, tra), (C_INIT, tra), (tra, C_INIT)][i % 4]
+        cases.append((pose, start, goal, int(rng.choice([8, 9]))))
+    while len(cases) < 70:
+        pose = rng.uniform([1.5, 1.3, 1.2], [3.9, 2.7, 2.5])
+        n = int(rng.choice([8, 9]))
+        start = tuple(cables[i] for i in rng.choice(len(cables), n, replace=False))
+        used = {a for a, _ in start}
+        fresh = [c for c in cables if c[0] not in used]
+        swap_in = [fresh[i] for i in rng.choice(len(fresh), int(rng.integers(1, 5)), replace=False)]
+        goal = tuple(c for c in start if c not in start[:int(rng.integers(1, 5))]) + tuple(swap_in)
+        if len(used) < n or len({a for a, _ in goal}) < len(goal) or \
+                not evaluate_configurations(robot, [start, goal], pose).minimal_stable.all():
+            continue
+        cases.append((pose, start, goal, int(rng.choice([len(goal), len(goal) + 1, max(n, len(goal)) + 2]))))
+    decided = found = 0
+    for pose, start, goal, m_max in cases:
+        for objective in ("any", "tension-margin"):
+            runs = []
+            for on in (True, False):
+                monkeypatch.setattr(sequence, "LAST_STEP_CERTIFICATE", on)
+                runs.append(search(StateEvaluator(robot, Pose.of(pose), objective), start, goal, m_max))
+            fast, full = runs
+            assert (fast.found, fast.bottleneck) == (full.found, full.bottleneck)
+            assert [s.cables for s in fast.states] == [s.cables for s in full.states]
+            if fast.found:
+                found += 1
+                lasts = [p for _, _, p in last_steps(frozenset(start), frozenset(goal), m_max, True)]
+                assert frozenset(fast.states[-2].cables) in lasts
+            elif "one step before the target" in fast.blocked:
+                decided += 1
+                assert "blocking step" in fast.blocked and "one step before" not in full.blocked
+    assert decided >= 4 and found >= 20
 
 
 def test_cli_plan_json_and_bad_input(robot, capsys):
