@@ -14,7 +14,8 @@ where cable sets are evaluated). Searches are generators that yield the sets the
   batched call) finds the sequence whose weakest state has the largest margin (tension margin
   [N] or smallest eigenvalue of K); it proves optimality by expanding every set whose value
   exceeds the optimum, so a low optimum in a large state graph (|C^0 delta C^k| = 16: up to
-  2^16 sets) is its expensive case, as a failing search, which expands every reachable set.
+  2^16 sets) is its expensive case, as a failing search, which expands every reachable set
+  unless no set one step before the goal is minimal-stable (then it stops after its first call).
 
 The paper's shortcut cases (only attaching, only detaching, Gagliardini's attach-all-first) are
 not assumed to be safe: they are orders this search considers, and each of their states is checked.
