@@ -25,6 +25,8 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-rtree</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <!-- Not in rosdep: install with pip (versions in requirements.txt): trimesh, mcap, mcap-ros2-support -->
 
   <test_depend>python3-pytest</test_depend>
