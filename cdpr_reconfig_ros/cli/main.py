@@ -12,9 +12,9 @@ import sys
 from collections.abc import Callable
 
 from ..errors import InputError, NoAnswer
-from . import bringup, check, operate, plan, workspace
+from . import bag, bringup, check, operate, plan, workspace
 
-COMMAND_MODULES = (check, workspace, plan, operate, bringup)
+COMMAND_MODULES = (check, workspace, plan, operate, bringup, bag)
 
 DESCRIPTION = "Stability-checked cable reconfiguration planning for cable-driven parallel robots."
 

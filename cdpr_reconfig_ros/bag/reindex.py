@@ -1,0 +1,111 @@
+"""Rebuild a bag whose recorder was killed (like ``ros2 bag reindex``): each .mcap file is read
+record by record up to its last complete record (a truncated tail, a missing summary and footer
+are expected), its schemas, channels and messages are written again as a complete file in its
+place, and metadata.yaml is written from what was recovered.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+from io import BytesIO
+from pathlib import Path
+
+from mcap.exceptions import McapError
+from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Schema
+from mcap.stream_reader import MAGIC_SIZE, StreamReader, breakup_chunk
+
+from . import metadata as meta
+from .qos import parse_profiles
+from .reader import BagError, storage_files
+from .writer import McapBagFile, finalise
+
+MAGIC = b"\x89MCAP0\r\n"
+RECORD_HEAD = struct.Struct("<BQ")  # opcode, record length (MCAP spec)
+FOOTER_OPCODE, DATA_END_OPCODE = 0x02, 0x0F
+
+
+@dataclass
+class Recovered:
+    """What one file held: schemas and channels by id, messages, and the bytes that were dropped."""
+
+    schemas: dict
+    channels: dict
+    messages: list
+    dropped_bytes: int
+
+
+def complete_prefix(data: bytes) -> int:
+    """Length of the part of ``data`` made of whole records (up to the data section's end)."""
+    pos = MAGIC_SIZE
+    while pos + RECORD_HEAD.size <= len(data):
+        opcode, length = RECORD_HEAD.unpack_from(data, pos)
+        end = pos + RECORD_HEAD.size + length
+        if end > len(data) or opcode in (FOOTER_OPCODE, DATA_END_OPCODE):
+            break
+        pos = end
+    return pos
+
+
+def recover(path: Path) -> Recovered:
+    """The readable content of one (possibly truncated) MCAP file."""
+    data = Path(path).read_bytes()
+    if data[:MAGIC_SIZE] != MAGIC:
+        raise BagError(f"{path} is not an MCAP file (bad magic)")
+    end = complete_prefix(data)
+    out = Recovered({}, {}, [], len(data) - end)
+    try:
+        for record in StreamReader(BytesIO(data[:end]), emit_chunks=True).records:
+            for item in _unchunked(record, out):
+                if isinstance(item, Schema):
+                    out.schemas[item.id] = item
+                elif isinstance(item, Channel):
+                    out.channels[item.id] = item
+                elif isinstance(item, Message) and item.channel_id in out.channels:
+                    out.messages.append(item)
+    except McapError:  # EndOfFile after the last whole record: the file had no footer
+        pass
+    return out
+
+
+def _unchunked(record, out: Recovered):
+    """The records of a chunk (none when its CRC or content is broken), or the record itself."""
+    if not isinstance(record, Chunk):
+        return [record]
+    try:
+        return breakup_chunk(record, validate_crc=True)
+    except (McapError, ValueError, struct.error, EOFError):
+        out.dropped_bytes += len(record.data)
+        return []
+
+
+def reindex(directory: str | Path) -> dict:
+    """Rewrite every .mcap file of the bag and its metadata.yaml; returns
+    {"files", "message_count", "topics" (name -> count), "dropped_bytes"}."""
+    directory = Path(directory)
+    files, dropped = [], 0
+    for path in storage_files(directory):
+        got = recover(path)
+        dropped += got.dropped_bytes
+        tmp = path.with_name(path.name + ".reindex")
+        tmp.unlink(missing_ok=True)
+        out = McapBagFile(tmp, flush_period=float("inf"))
+        for channel in got.channels.values():
+            schema = got.schemas.get(channel.schema_id)
+            try:
+                profiles = parse_profiles(channel.metadata.get("offered_qos_profiles", ""))
+            except (ValueError, KeyError, TypeError):
+                profiles = []
+            out.add_topic(meta.TopicInfo(channel.topic, schema.name if schema else "", profiles,
+                                         channel.metadata.get("topic_type_hash", ""), channel.message_encoding),
+                          (schema.encoding, schema.data.decode("utf-8", "replace")) if schema else ("", ""))
+        for message in sorted(got.messages, key=lambda m: m.log_time):
+            out.write(got.channels[message.channel_id].topic, message.data, message.log_time, message.publish_time)
+        out.stats.path = path.name
+        files.append((out, tmp, path))
+    info = finalise(directory, [f for f, _, _ in files])
+    for _, tmp, path in files:
+        tmp.replace(path)
+    return {"files": [str(p) for _, _, p in files], "message_count": info["message_count"],
+            "topics": {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]},
+            "dropped_bytes": dropped}

@@ -1,0 +1,144 @@
+"""``cdpr-reconfig record | reindex | replay``: rosbag2 MCAP bags of a run (``ros2 bag record -s
+mcap``, ``ros2 bag reindex``, ``ros2 bag play`` without a ROS 2 installation).
+
+``record`` and ``replay`` stop on Ctrl-C or SIGTERM (exit 0, the bag finalised); exit 2 bad
+input (an existing output directory, a missing or unreadable bag, a bad rate, offset or topic).
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from ..errors import InputError
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser("record", help="record /cdpr/* topics into a rosbag2 MCAP bag (Ctrl-C stops)")
+    p.add_argument("--output", required=True, help="bag directory to create (DIR/metadata.yaml, DIR/DIR_0.mcap)")
+    p.add_argument("--topics", nargs="+", metavar="TOPIC", help="topics to record (default: every /cdpr/* topic)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (what was recorded) at the end")
+    p.set_defaults(handler=run_record)
+
+    p = sub.add_parser("reindex", help="rebuild a bag whose recorder was killed (like ros2 bag reindex)")
+    p.add_argument("bag", metavar="DIR", help="bag directory")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.set_defaults(handler=run_reindex)
+
+    p = sub.add_parser("replay", help="republish a bag with its recorded timing and QoS (Ctrl-C stops)")
+    p.add_argument("bag", metavar="DIR", help="bag directory")
+    p.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
+    p.add_argument("--start", type=float, default=0.0, metavar="S",
+                   help="start S seconds after the bag's first message (default 0)")
+    p.add_argument("--topics", nargs="+", metavar="TOPIC", help="topics to replay (default: all)")
+    p.add_argument("--loop", action="store_true", help="play again from the start until stopped")
+    p.add_argument("--clock", action="store_true", help="publish the bag time on /clock (for use_sim_time)")
+    p.add_argument("--delay", type=float, default=1.0, metavar="S",
+                   help="seconds between creating the publishers and the first message (default 1)")
+    p.add_argument("--json", action="store_true", help="print one JSON object (what was published) at the end")
+    p.set_defaults(handler=run_replay)
+
+
+@contextmanager
+def _stop_requested() -> Iterator[list]:
+    """A flag set by SIGINT or SIGTERM (the spin loops stop between callbacks, never inside one)."""
+    flag: list = []
+    previous = {sig: signal.signal(sig, lambda *_: flag.append(True)) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield flag
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _open_bag(path: str, field: str):
+    from ..bag.reader import Bag, BagError
+
+    try:
+        return Bag(path)
+    except BagError as exc:
+        raise InputError(field, str(exc)) from None
+
+
+def run_record(args):
+    from ..bag.writer import BagWriter
+    from ..nodes.operator import client_node
+    from ..nodes.recorder import Recorder
+
+    out = Path(args.output)
+    if out.exists():
+        raise InputError("--output", f"{str(out)!r} exists already; a bag is never overwritten")
+    for topic in args.topics or []:
+        if not topic.startswith("/"):
+            raise InputError("--topics", f"a topic name starts with '/', got {topic!r}")
+    try:
+        writer = BagWriter(out)
+    except OSError as exc:
+        raise InputError("--output", f"cannot create {str(out)!r}: {exc.strerror}") from None
+    started = time.monotonic()
+    with _stop_requested() as stop, client_node("cdpr_reconfig_recorder") as (node, executor):
+        try:
+            recorder = Recorder(node, writer, args.topics, echo=lambda line: print(line, flush=True))
+            print(f"record: recording to {out} ({'topics ' + ' '.join(args.topics) if args.topics else 'every /cdpr/* topic'}); "
+                  "Ctrl-C stops", flush=True)
+            while not stop:
+                executor.spin_once(timeout_sec=0.1)
+        finally:
+            info = writer.close()
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
+    payload = {"bag": str(out), "message_count": info["message_count"], "topics": counts,
+               "duration_s": info["duration"]["nanoseconds"] / 1e9, "wall_time_s": time.monotonic() - started,
+               "not_recorded": sorted(recorder.skipped)}
+    return payload, _counts_table(f"recorded {info['message_count']} messages on {len(counts)} topics over "
+                                  f"{payload['duration_s']:.1f} s to {out}", counts)
+
+
+def _counts_table(title: str, counts: dict) -> str:
+    width = max(map(len, counts), default=0)
+    return "\n".join([title] + [f"  {name:<{width}}  {n:>7}" for name, n in sorted(counts.items())])
+
+
+def run_reindex(args):
+    from ..bag.reader import BagError
+    from ..bag.reindex import reindex
+
+    try:
+        result = reindex(args.bag)
+    except BagError as exc:
+        raise InputError("DIR", str(exc)) from None
+    result["bag"] = args.bag
+    title = f"reindexed {args.bag}: {result['message_count']} messages recovered"
+    if result["dropped_bytes"]:
+        title += f", {result['dropped_bytes']} bytes of an unfinished tail dropped"
+    return result, _counts_table(title, result["topics"])
+
+
+def run_replay(args):
+    from ..nodes.operator import client_node
+    from ..nodes.replayer import ReplayOptions, replay
+
+    if not (math.isfinite(args.rate) and args.rate > 0):
+        raise InputError("--rate", f"must be a finite number > 0, got {args.rate!r}")
+    if not (math.isfinite(args.delay) and args.delay >= 0):
+        raise InputError("--delay", f"must be a finite number >= 0, got {args.delay!r}")
+    bag = _open_bag(args.bag, "DIR")
+    length_s = max(bag.end_ns - bag.start_ns, 0) / 1e9
+    if not (math.isfinite(args.start) and 0 <= args.start <= length_s):
+        raise InputError("--start", f"must be in [0, {length_s:.3f}] s (the bag's length), got {args.start!r}")
+    unknown = [t for t in args.topics or [] if t not in bag.topics]
+    if unknown:
+        raise InputError("--topics", f"{unknown[0]!r} is not in the bag (it has {', '.join(sorted(bag.topics))})")
+    options = ReplayOptions(args.rate, args.start, args.topics, args.loop, args.clock, args.delay)
+    with _stop_requested() as stop, client_node("cdpr_reconfig_replay") as (node, _):
+        try:
+            counts = replay(node, bag, options, lambda: bool(stop), echo=lambda line: print(line, flush=True))
+        except LookupError as exc:  # a message type of the bag that is not installed here
+            raise InputError("DIR", str(exc)) from None
+    payload = {"bag": args.bag, "message_count": sum(counts.values()), "topics": dict(counts), "stopped": bool(stop)}
+    return payload, _counts_table(f"replayed {payload['message_count']} messages from {args.bag}"
+                                  f"{' (stopped)' if stop else ''}", counts)
