@@ -18,6 +18,9 @@ from . import metadata as meta
 from .qos import parse_profiles
 
 
+REINDEX_HINT = "if its recorder was killed, `cdpr-reconfig reindex DIR` recovers it"
+
+
 class BagError(ValueError):
     """The directory is no readable rosbag2 MCAP bag; the message says why."""
 
@@ -104,16 +107,16 @@ class Bag:
             with open(path, "rb") as f:
                 summary = make_reader(f).get_summary()
         except (McapError, OSError, ValueError) as exc:
-            raise BagError(f"{path} is not a readable MCAP file ({exc})") from None
+            raise BagError(f"{path} is not a complete MCAP file ({exc}); {REINDEX_HINT}") from None
         if summary is None:
-            raise BagError(f"{path} has no summary: the recording did not finish (run `cdpr-reconfig reindex` on it)")
+            raise BagError(f"{path} has no summary; {REINDEX_HINT}")
         return summary
 
     def messages(self, topics: list[str] | None = None, start_ns: int | None = None) -> Iterator[BagMessage]:
         """Messages of ``topics`` (default all) with log time >= ``start_ns``, in log-time order."""
         def one_file(path):
             with open(path, "rb") as f:
-                for _, channel, message in make_reader(f).iter_messages(topics=topics, start_time=start_ns,
+                for _, channel, message in make_reader(f).iter_messages(topics=topics, starting_at=start_ns,
                                                                         log_time_order=True):
                     yield BagMessage(channel.topic, message.log_time, message.publish_time, message.data)
 

@@ -66,16 +66,16 @@ def _open_bag(path: str, field: str):
 
 
 def run_record(args):
-    from ..bag.writer import BagWriter
-    from ..nodes.operator import client_node
-    from ..nodes.recorder import Recorder
-
     out = Path(args.output)
     if out.exists():
         raise InputError("--output", f"{str(out)!r} exists already; a bag is never overwritten")
     for topic in args.topics or []:
         if not topic.startswith("/"):
             raise InputError("--topics", f"a topic name starts with '/', got {topic!r}")
+    from ..bag.writer import BagWriter
+    from ..nodes.operator import client_node
+    from ..nodes.recorder import Recorder
+
     try:
         writer = BagWriter(out)
     except OSError as exc:
@@ -119,9 +119,6 @@ def run_reindex(args):
 
 
 def run_replay(args):
-    from ..nodes.operator import client_node
-    from ..nodes.replayer import ReplayOptions, replay
-
     if not (math.isfinite(args.rate) and args.rate > 0):
         raise InputError("--rate", f"must be a finite number > 0, got {args.rate!r}")
     if not (math.isfinite(args.delay) and args.delay >= 0):
@@ -133,6 +130,9 @@ def run_replay(args):
     unknown = [t for t in args.topics or [] if t not in bag.topics]
     if unknown:
         raise InputError("--topics", f"{unknown[0]!r} is not in the bag (it has {', '.join(sorted(bag.topics))})")
+    from ..nodes.operator import client_node
+    from ..nodes.replayer import ReplayOptions, replay
+
     options = ReplayOptions(args.rate, args.start, args.topics, args.loop, args.clock, args.delay)
     with _stop_requested() as stop, client_node("cdpr_reconfig_replay") as (node, _):
         try:
