@@ -2,7 +2,6 @@
 a bag written here read by the independent reader ``rosbags``, and a truncated file recovered."""
 
 import re
-from pathlib import Path
 
 import pytest
 import yaml

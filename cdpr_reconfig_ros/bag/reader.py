@@ -35,12 +35,6 @@ class BagMessage:
     data: bytes
 
 
-@dataclass
-class Schema:
-    encoding: str
-    text: str
-
-
 def storage_files(directory: Path) -> list[Path]:
     """The bag's .mcap files; raises BagError when there are none."""
     directory = Path(directory)
@@ -63,8 +57,8 @@ def storage_files(directory: Path) -> list[Path]:
 
 
 class Bag:
-    """An open bag: ``topics`` (name -> TopicInfo), ``schemas`` (type -> Schema), ``start_ns``,
-    ``end_ns``, ``message_count``."""
+    """An open bag: ``topics`` (name -> TopicInfo), ``start_ns`` and ``end_ns`` (first and last
+    log time [ns]), ``message_count``."""
 
     def __init__(self, directory: str | Path):
         self.directory = Path(directory)
@@ -72,7 +66,6 @@ class Bag:
         info = meta.read(self.directory)
         recorded = meta.topics_of(info) if info else {}
         self.topics: dict[str, meta.TopicInfo] = {}
-        self.schemas: dict[str, Schema] = {}
         self.message_count, self.start_ns, self.end_ns = 0, meta.NO_START, 0
         for path in self.files:
             summary = self._summary(path)
@@ -80,8 +73,6 @@ class Bag:
             for channel in summary.channels.values():
                 schema = summary.schemas.get(channel.schema_id)
                 type_name = schema.name if schema else ""
-                if schema is not None:
-                    self.schemas.setdefault(type_name, Schema(schema.encoding, schema.data.decode("utf-8", "replace")))
                 count = stats.channel_message_counts.get(channel.id, 0) if stats else 0
                 if channel.topic in self.topics:
                     self.topics[channel.topic].message_count += count

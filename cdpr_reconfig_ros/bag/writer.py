@@ -116,9 +116,6 @@ class BagWriter:
     def add_topic(self, name: str, type_name: str, offered_qos_profiles: list, type_description_hash: str = "") -> None:
         self.file.add_topic(meta.TopicInfo(name, type_name, list(offered_qos_profiles), type_description_hash))
 
-    def has_topic(self, name: str) -> bool:
-        return name in self.file.topics
-
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
         self.file.write(topic, data, log_time, publish_time)
 

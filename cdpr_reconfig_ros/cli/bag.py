@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import signal
-import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -74,18 +73,18 @@ def run_record(args):
             raise InputError("--topics", f"a topic name starts with '/', got {topic!r}")
     from ..bag.writer import BagWriter
     from ..nodes.operator import client_node
-    from ..nodes.recorder import Recorder
+    from ..nodes.recorder import FLUSH_PERIOD, Recorder
 
     try:
-        writer = BagWriter(out)
+        writer = BagWriter(out, flush_period=FLUSH_PERIOD)
     except OSError as exc:
         raise InputError("--output", f"cannot create {str(out)!r}: {exc.strerror}") from None
     started = time.monotonic()
     with _stop_requested() as stop, client_node("cdpr_reconfig_recorder") as (node, executor):
         try:
             recorder = Recorder(node, writer, args.topics, echo=lambda line: print(line, flush=True))
-            print(f"record: recording to {out} ({'topics ' + ' '.join(args.topics) if args.topics else 'every /cdpr/* topic'}); "
-                  "Ctrl-C stops", flush=True)
+            what = "topics " + " ".join(args.topics) if args.topics else "every /cdpr/* topic"
+            print(f"record: recording to {out} ({what}); Ctrl-C stops", flush=True)
             while not stop:
                 executor.spin_once(timeout_sec=0.1)
         finally:
@@ -114,7 +113,7 @@ def run_reindex(args):
     result["bag"] = args.bag
     title = f"reindexed {args.bag}: {result['message_count']} messages recovered"
     if result["dropped_bytes"]:
-        title += f", {result['dropped_bytes']} bytes of an unfinished tail dropped"
+        title += f", {result['dropped_bytes']} unreadable bytes (an unfinished tail, damaged chunks) dropped"
     return result, _counts_table(title, result["topics"])
 
 

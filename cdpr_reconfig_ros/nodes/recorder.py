@@ -4,8 +4,9 @@ Like ``ros2 bag record -s mcap``: topics are discovered by polling the graph (ev
 ``DISCOVERY_PERIOD`` s, so topics that appear later are recorded from then on), each is
 subscribed with raw (serialized) messages and a QoS that matches all its publishers (transient
 local when they all offer it, so the latched plan and status are recorded), and its publishers'
-offered profiles and type hash go into the bag. The bag's chunks are flushed at least every
-second (:mod:`..bag.writer`).
+offered profiles and type hash go into the bag. The open chunk is flushed to the file every
+``FLUSH_PERIOD`` s (checked on every message and every ``FLUSH_CHECK_PERIOD`` s), so a recorder
+killed with SIGKILL loses at most the last second.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ from .qos import profile_dict, subscription_profile
 
 DISCOVERY_PERIOD = 0.2  # s between graph polls (rosbag2's --polling-interval is 0.1 s)
 FLUSH_CHECK_PERIOD = 0.25  # s between checks whether the open chunk is due to be flushed
+#: s between flushes of the open chunk: with the check period, a SIGKILL loses at most 1 s.
+FLUSH_PERIOD = 1.0 - FLUSH_CHECK_PERIOD
 DEFAULT_PREFIX = "/cdpr/"
 
 

@@ -90,7 +90,8 @@ def replay(node, bag: Bag, options: ReplayOptions, stopped: Callable[[], bool], 
 def _with_latched_state(bag: Bag, names: list[str], start_ns: int):
     """The messages from ``start_ns`` on, preceded by the last message before it of each
     transient-local topic (the plan and status a late joiner of the recorded run would have got)."""
-    latched = {n for n in names if playback_profile(bag.topics[n].offered_qos_profiles)["durability"] == "transient_local"}
+    latched = {n for n in names
+               if playback_profile(bag.topics[n].offered_qos_profiles)["durability"] == "transient_local"}
     last = {}
     if start_ns > bag.start_ns and latched:
         for m in bag.messages(sorted(latched)):
