@@ -271,3 +271,11 @@ def test_bad_input_is_named(ros_env, tmp_path):
         res = cli(ros_env, "replay", str(bag_dir), *args)
         assert res.returncode == 2 and f"error: {field}:" in res.stderr, (args, res.stderr)
         assert "Traceback" not in res.stderr
+
+
+def test_hidden_and_foreign_topics_are_not_recorded_by_default():
+    from cdpr_reconfig_ros.nodes.recorder import default_topic
+
+    assert default_topic("/cdpr/winch_states") and default_topic("/cdpr/sim/state")
+    assert not default_topic("/cdpr/execute_reconfiguration/_action/status")
+    assert not default_topic("/rosout") and not default_topic("/cdprx/thing")

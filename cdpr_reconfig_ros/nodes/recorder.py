@@ -36,13 +36,19 @@ def type_hash_string(infos) -> str:
     return f"RIHS{version:02d}_{value.hex()}"
 
 
+def default_topic(name: str) -> bool:
+    """Recorded without ``--topics``: under /cdpr/ and not hidden (no name part starting with "_",
+    such as an action's /_action/ topics; ``ros2 bag record`` skips those too)."""
+    return name.startswith(DEFAULT_PREFIX) and not any(part.startswith("_") for part in name.split("/"))
+
+
 class Recorder:
     """Subscribes the wanted topics of ``node``'s graph and writes every message to ``writer``.
-    ``topics`` None records every topic under /cdpr/; ``echo`` gets one line per topic recorded."""
+    ``topics`` None records the :func:`default_topic` ones; ``echo`` gets one line per topic recorded."""
 
     def __init__(self, node, writer: BagWriter, topics: list[str] | None, echo: Callable[[str], None]):
         self.node, self.writer, self.echo = node, writer, echo
-        self.wanted = (lambda name: name in topics) if topics else (lambda name: name.startswith(DEFAULT_PREFIX))
+        self.wanted = (lambda name: name in topics) if topics else default_topic
         self.subscriptions: dict[str, object] = {}
         self.skipped: set[str] = set()
         self.discover()
