@@ -286,3 +286,20 @@ def test_the_page_opens_in_chromium_with_every_image_loaded(recorded_report, tmp
     assert pixels.shape[:2] == (1600, 1280)
     assert distinct_colours(shot) > 200  # text, the table, the tension plot: not a blank page
     assert (pixels.min(axis=2) < 0.5).mean() > 0.01  # dark pixels (text, lines) cover some of it
+
+
+def test_estimate_errors_pair_poses_by_stamp_not_by_receive_time():
+    """A platform moving at 0.5 m/s, its estimate received 20 ms late: paired by header stamp the
+    error is the estimate's own (here 0), paired by receive time it would be 10 mm."""
+    from cdpr_reconfig_ros.report.figures import _estimate_errors
+    from cdpr_reconfig_ros.report.run import PoseSeries
+
+    stamps = np.arange(50) * 0.02
+    positions = np.column_stack([0.5 * stamps, np.full(50, 2.0), np.full(50, 1.83)])
+    quats = np.tile([0.0, 0.0, 0.0, 1.0], (50, 1))
+    truth = PoseSeries(stamps + 0.001, stamps, positions, quats)
+    late = PoseSeries(stamps + 0.021, stamps, positions, quats)
+    dp, dq = _estimate_errors(late, truth)
+    assert np.max(dp) < 1e-12 and np.max(dq) < 1e-9
+    shifted = PoseSeries(stamps + 0.021, stamps + 0.02, positions, quats)  # a stamp one tick off
+    assert np.max(_estimate_errors(shifted, truth)[0][1:-1]) == pytest.approx(0.01, rel=1e-6)

@@ -30,7 +30,8 @@ conventions:
               interrupted (Ctrl-C); the ROS commands request/status/execute: 0 answered,
               3 refused (an error code, or an execution refused/stopped/cancelled), 4 no
               service, action or topic answered within --timeout; bringup: 0 stopped,
-              4 a node not ready in time, 5 a node exited on its own
+              4 a node not ready in time, 5 a node exited on its own; record and replay
+              stop with 0 on Ctrl-C or SIGTERM (the bag finalised)
 The robot and scenario file formats and the JSON keys of every command are documented in
 docs/contract.md of the cdpr_reconfig_ros repository; `cdpr-reconfig COMMAND --help` lists
 the options of one command."""

@@ -125,10 +125,13 @@ def _rotation_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _estimate_errors(estimated: PoseSeries, truth: PoseSeries) -> tuple[np.ndarray, np.ndarray]:
-    """Position [m] and orientation [rad] error of the estimate against the simulated pose,
-    the latter interpolated to the estimate's times (orientation: nearest sample)."""
-    truth_p = np.column_stack([np.interp(estimated.times, truth.times, truth.positions[:, k]) for k in range(3)])
-    nearest = np.clip(np.searchsorted(truth.times, estimated.times), 0, len(truth.times) - 1)
+    """Position [m] and orientation [rad] error of the estimate against the simulated pose of the
+    same tick: matched by header stamp (both carry the winch state's), interpolated in between
+    (orientation: nearest sample). Receive times would pair poses a tick apart while moving."""
+    order = np.argsort(truth.stamps, kind="stable")
+    stamps, positions = truth.stamps[order], truth.positions[order]
+    truth_p = np.column_stack([np.interp(estimated.stamps, stamps, positions[:, k]) for k in range(3)])
+    nearest = order[np.clip(np.searchsorted(stamps, estimated.stamps), 0, len(stamps) - 1)]
     return (np.linalg.norm(estimated.positions - truth_p, axis=1),
             _rotation_angle(estimated.orientations, truth.orientations[nearest]))
 

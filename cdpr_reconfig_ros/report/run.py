@@ -94,7 +94,8 @@ class WinchSeries:
 
 @dataclass(frozen=True)
 class PoseSeries:
-    times: np.ndarray  # (N,) s
+    times: np.ndarray  # (N,) s, when recorded (log time)
+    stamps: np.ndarray  # (N,) s, the header stamps (the winch-state tick the pose belongs to)
     positions: np.ndarray  # (N, 3) m, K0
     orientations: np.ndarray  # (N, 4) unit quaternions x, y, z, w
 
@@ -175,7 +176,8 @@ def _poses(msgs: list[BagMessage], t0: int) -> PoseSeries | None:
     if not msgs:
         return None
     poses = [m.message.pose for m in msgs]
-    return PoseSeries(np.array([(m.log_time_ns - t0) * 1e-9 for m in msgs]),
+    stamps = [m.message.header.stamp.sec * 10**9 + m.message.header.stamp.nanosec for m in msgs]
+    return PoseSeries(np.array([(m.log_time_ns - t0) * 1e-9 for m in msgs]), np.array([(s - t0) * 1e-9 for s in stamps]),
                       np.array([[p.position.x, p.position.y, p.position.z] for p in poses]),
                       np.array([[p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w] for p in poses]))
 
