@@ -24,6 +24,7 @@ from cdpr_reconfig_interfaces.action import ExecuteReconfiguration  # noqa: E402
 from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchState, WinchStates  # noqa: E402
 from cdpr_reconfig_interfaces.srv import InjectFault  # noqa: E402
 from cdpr_reconfig_ros.nodes import conversions as conv  # noqa: E402
+from cdpr_reconfig_ros.nodes.qos import FEEDBACK  # noqa: E402
 
 NODE = str(Path(sys.executable).with_name("winch_sim_node"))
 FAST = ["--ros-args", "-p", "ramp_time:=0.05", "-p", "move_speed:=2.0", "-p", "rate:=50.0"]
@@ -108,7 +109,8 @@ def test_plan_published_before_the_sim_starts_is_executed(ros_node, ros_process,
 
 
 def send_goal(obs, plan_steps_msg, feedback, timeout_sec=60.0):
-    client = ActionClient(obs.node, ExecuteReconfiguration, "/cdpr/execute_reconfiguration")
+    client = ActionClient(obs.node, ExecuteReconfiguration, "/cdpr/execute_reconfiguration",
+                          feedback_sub_qos_profile=FEEDBACK)
     assert client.wait_for_server(timeout_sec=20)
     future = client.send_goal_async(ExecuteReconfiguration.Goal(plan=plan_steps_msg), feedback_callback=feedback)
     obs.spin_until(future.done, 20, "goal acceptance")

@@ -25,7 +25,7 @@ from geometry_msgs.msg import PoseStamped
 from ..errors import NoAnswer
 from ..kinematics import Pose
 from . import conversions as conv
-from .qos import LATCHED, STATE
+from .qos import FEEDBACK, LATCHED, STATE
 
 
 @contextmanager
@@ -125,7 +125,8 @@ def execute(plan: ReconfigurationPlan, timeout: float,
             on_feedback: Callable[[ExecuteReconfiguration.Feedback], None]) -> ExecuteReconfiguration.Result:
     """Send the plan to /cdpr/execute_reconfiguration and wait for the result (Ctrl-C cancels)."""
     with client_node("cdpr_reconfig_execute") as (node, executor):
-        client = ActionClient(node, ExecuteReconfiguration, "/cdpr/execute_reconfiguration")
+        client = ActionClient(node, ExecuteReconfiguration, "/cdpr/execute_reconfiguration",
+                              feedback_sub_qos_profile=FEEDBACK)
         deadline = time.monotonic() + timeout
         spin_until(executor, client.server_is_ready, deadline,
                    "action server /cdpr/execute_reconfiguration (is winch_sim_node up?)")

@@ -34,7 +34,7 @@ from ..winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
 from . import conversions as conv
 from .markers import cell_markers
 from .parameters import ParamSpec, declare, default_robot_file
-from .qos import LATCHED, STATE, STATUS
+from .qos import FEEDBACK, LATCHED, STATE, STATUS
 from .spin import run
 
 STATUS_PERIOD = 0.5  # s between status publications when nothing changes
@@ -115,7 +115,8 @@ class WinchSimNode(Node):
         self.create_service(InjectFault, "/cdpr/sim/inject_fault", self._on_fault, callback_group=services)
         self.action = ActionServer(self, ExecuteReconfiguration, "/cdpr/execute_reconfiguration", self._execute,
                                    goal_callback=lambda _: GoalResponse.ACCEPT,
-                                   cancel_callback=lambda _: CancelResponse.ACCEPT, callback_group=services)
+                                   cancel_callback=lambda _: CancelResponse.ACCEPT, callback_group=services,
+                                   feedback_pub_qos_profile=FEEDBACK)
         self.get_logger().info(
             f"winch_sim_node ready: {n} winches, {cfg.format_cables(cfg.canonical(cables))} at "
             f"{list(pose.position)} m, {self.params['rate']:g} Hz")
