@@ -26,14 +26,15 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 from . import configuration as cfg
 from .criterion import evaluate_poses
 from .errors import InputError
 from .kinematics import Pose, quaternion_to_matrix
+from .motion import along
 from .planner import ATTACH, DETACH, MOVE, START, PlanStep
-from .plant import CableSet, solve_equilibrium, unstretched_for
+from .plant import CableSet, solve_equilibrium, unstretched_at
 from .winch_sim import CABLE_BREAK, NO_FAULT, WINCH_JAM, WinchSimulation
 
 IDLE, EXECUTING, HOLDING, REFUSED, DONE, FAULT = "idle", "executing", "holding", "refused", "done", "fault"
@@ -82,15 +83,6 @@ class Status:
     planned_tensions: tuple[float, ...]
     position_error: float
     orientation_error: float
-
-
-def straight_path(start: Pose, end: Pose, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """The n poses after ``start`` along the straight path to ``end`` (position linear,
-    orientation slerp), equally spaced: positions (n, 3) [m], quaternions (n, 4) (x, y, z, w)."""
-    s = np.arange(1, n + 1) / n
-    p0, p1 = np.asarray(start.position), np.asarray(end.position)
-    slerp = Slerp([0.0, 1.0], Rotation.from_quat([start.orientation, end.orientation]))
-    return p0 + s[:, None] * (p1 - p0), slerp(s).as_quat()
 
 
 def orientation_error(a: np.ndarray, b: np.ndarray) -> float:
@@ -176,8 +168,7 @@ class PlanExecution:
         cables = tuple(map(tuple, step.configuration))
         rot = quaternion_to_matrix(step.pose.orientation)
         a, b = cfg.anchor_arrays(robot, cables)
-        lengths = np.linalg.norm(a - np.asarray(step.pose.position) - b @ rot.T, axis=1)
-        l0 = unstretched_for(lengths, np.asarray(step.tensions, dtype=float), robot.axial_stiffness)
+        l0 = unstretched_at(a, b, step.pose.position, rot, step.tensions, robot.axial_stiffness)
         for i, cable in enumerate(cables):  # a jammed winch cannot follow its set-point
             winch = self.sim.winch_of(cable)
             if winch is not None and winch.fault == WINCH_JAM:
@@ -227,7 +218,7 @@ class PlanExecution:
         angle = orientation_error(quaternion_to_matrix(step.pose.orientation), quaternion_to_matrix(start.orientation))
         duration = max(dist / self.settings.move_speed, angle / self.settings.move_angular_speed)
         n = max(1, math.ceil(duration / self.dt - 1e-9))
-        positions, quats = straight_path(start, step.pose, n)
+        positions, quats = along(start, step.pose, np.arange(1, n + 1) / n)  # the n ticks after start
         batch = evaluate_poses(self.sim.robot, cables, positions, quats)
         return _Segment(cables, positions, Rotation.from_quat(quats).as_matrix(), batch.tensions, None,
                         bool(batch.minimal_stable.all()))
@@ -246,8 +237,7 @@ class PlanExecution:
         seg = self.segment
         j = self.tick_in_step
         a, b = cfg.anchor_arrays(self.sim.robot, seg.cables)
-        lengths = np.linalg.norm(a - seg.positions[j] - b @ seg.rotations[j].T, axis=1)
-        l0 = unstretched_for(lengths, seg.tensions[j], self.sim.robot.axial_stiffness)
+        l0 = unstretched_at(a, b, seg.positions[j], seg.rotations[j], seg.tensions[j], self.sim.robot.axial_stiffness)
         eq = self.sim.command({self.sim.winch_of(c).winch_id: x for c, x in zip(seg.cables, l0)})
         self.tick_in_step += 1
         if not eq.held:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kinematics import rotation_vector_matrix
+from .kinematics import cables_at, rotation_vector_matrix
 
 MAX_ITERATIONS = 50
 STEP_TOLERANCE = 1e-12  # m / rad: converged when the step is this small
@@ -43,10 +43,7 @@ class PoseEstimate:
 
 
 def _residuals_jacobian(frame_anchors, platform_anchors, lengths, position, rotation):
-    arms = platform_anchors @ rotation.T
-    vec = frame_anchors - position - arms
-    model = np.linalg.norm(vec, axis=1)
-    u = vec / np.maximum(model, 1e-12)[:, None]
+    model, u, arms = cables_at(frame_anchors, platform_anchors, position, rotation)
     jac = -np.concatenate([u, np.cross(arms, u)], axis=1)  # d(model)/dy, (m, 6)
     return model - lengths, jac
 

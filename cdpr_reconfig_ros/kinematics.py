@@ -29,6 +29,13 @@ class Pose:
         q = (0.0, 0.0, 0.0, 1.0) if orientation is None else unit_quaternion(orientation)
         return cls(tuple(float(x) for x in position), q)
 
+    @classmethod
+    def of_matrix(cls, position, rotation: np.ndarray) -> "Pose":
+        """The pose of a position [m] and a rotation matrix (3, 3)."""
+        from scipy.spatial.transform import Rotation
+
+        return cls.of(position, Rotation.from_matrix(rotation).as_quat())
+
 
 def unit_quaternion(q, field: str = "orientation") -> tuple[float, float, float, float]:
     """Validated quaternion (x, y, z, w): 4 finite numbers, norm within 1e-3 of 1, normalised."""
@@ -78,6 +85,15 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
     out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
     return out
+
+
+def cables_at(frame_anchors: np.ndarray, platform_anchors: np.ndarray, position, rotation: np.ndarray):
+    """Eq. (1) at one pose, unbatched: lengths l (m,) [m], unit vectors u (m, 3) from platform to
+    frame anchor, and moment arms p = R b (m, 3) [m] of anchors a (m, 3) in K0 and b (m, 3) in KP."""
+    arms = platform_anchors @ np.asarray(rotation).T
+    vec = frame_anchors - np.asarray(position, dtype=float) - arms
+    lengths = np.linalg.norm(vec, axis=1)
+    return lengths, vec / np.maximum(lengths, 1e-12)[:, None], arms
 
 
 @dataclass(frozen=True)

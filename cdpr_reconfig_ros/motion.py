@@ -34,27 +34,28 @@ def path_samples(start: Pose, end: Pose, spacing: float) -> int:
     return max(2, int(np.ceil(length / spacing)) + 1)
 
 
-def interpolate(start: Pose, end: Pose, spacing: float) -> tuple[np.ndarray, np.ndarray]:
-    """Positions (n, 3) [m] and quaternions (n, 4) along the path, consecutive ones <= spacing apart."""
+def along(start: Pose, end: Pose, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (n, 3) [m] and quaternions (n, 4) at the fractions ``s`` (n,) of the straight
+    path start -> end: position linear, orientation slerp."""
+    s = np.asarray(s, dtype=float)
     p0, p1 = np.asarray(start.position), np.asarray(end.position)
-    n = path_samples(start, end, spacing)
-    s = np.linspace(0.0, 1.0, n)
     positions = p0 + s[:, None] * (p1 - p0)
     if np.allclose(start.orientation, end.orientation):
-        quats = np.tile(start.orientation, (n, 1))
-    else:
-        from scipy.spatial.transform import Rotation, Slerp
+        return positions, np.tile(start.orientation, (len(s), 1))
+    from scipy.spatial.transform import Rotation, Slerp
 
-        quats = Slerp([0.0, 1.0], Rotation.from_quat([start.orientation, end.orientation]))(s).as_quat()
-    return positions, quats
+    return positions, Slerp([0.0, 1.0], Rotation.from_quat([start.orientation, end.orientation]))(s).as_quat()
+
+
+def interpolate(start: Pose, end: Pose, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (n, 3) [m] and quaternions (n, 4) along the path, consecutive ones <= spacing apart."""
+    return along(start, end, np.linspace(0.0, 1.0, path_samples(start, end, spacing)))
 
 
 def midpoint(start: Pose, end: Pose) -> Pose:
     """The pose halfway along the straight path."""
-    from scipy.spatial.transform import Rotation, Slerp
-
-    rot = Slerp([0.0, 1.0], Rotation.from_quat([start.orientation, end.orientation]))([0.5])
-    return Pose.of(0.5 * (np.asarray(start.position) + np.asarray(end.position)), rot.as_quat()[0])
+    positions, quats = along(start, end, [0.5])
+    return Pose.of(positions[0], quats[0])
 
 
 def check_path(

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kinematics import rotation_vector_matrix, skew
+from .kinematics import cables_at, rotation_vector_matrix, skew
 
 STABLE, LABILE, UNSTABLE, LOST = "stable", "labile", "unstable", "lost"
 GRADIENT_TOLERANCE = 1e-9  # |grad U| relative to the load scale sum|f| + |F| [N]
@@ -87,10 +87,7 @@ class Equilibrium:
 
 def cable_forces(cables: CableSet, position: np.ndarray, rotation: np.ndarray) -> CableForces:
     """Lengths, directions and tensions f = k max(0, l - l0) of the cables at a pose."""
-    arms = cables.platform_anchors @ rotation.T
-    vec = cables.frame_anchors - position - arms
-    lengths = np.linalg.norm(vec, axis=1)
-    units = vec / np.maximum(lengths, 1e-12)[:, None]
+    lengths, units, arms = cables_at(cables.frame_anchors, cables.platform_anchors, position, rotation)
     k = cables.axial_stiffness / cables.unstretched
     stretch = lengths - cables.unstretched
     taut = stretch > 0.0
@@ -107,7 +104,11 @@ def potential(cables: CableSet, load: Load, position: np.ndarray, rotation: np.n
 
 def gradient_hessian(cables: CableSet, load: Load, position: np.ndarray, rotation: np.ndarray):
     """grad U (6,) and hess U (6, 6) in the chart (dr, dtheta) at the pose (see module doc)."""
-    s = cable_forces(cables, position, rotation)
+    return _derivatives(cable_forces(cables, position, rotation), load, rotation)
+
+
+def _derivatives(s: CableForces, load: Load, rotation: np.ndarray):
+    """grad U and hess U from the cable state ``s`` at the pose of ``rotation``."""
     u, p, f = s.unit_vectors, s.arms, s.tensions
     moments = np.cross(p, u)
     arm = rotation @ load.center_of_mass
@@ -161,12 +162,12 @@ def solve_equilibrium(
     scale = float(np.linalg.norm(load.force))
     message = "converged"
     for it in range(MAX_ITERATIONS + 1):
-        grad, hess = gradient_hessian(cables, load, r, rot)
-        tens = cable_forces(cables, r, rot).tensions
-        tol = GRADIENT_TOLERANCE * (scale + float(np.sum(tens)))
+        state = cable_forces(cables, r, rot)
+        grad, hess = _derivatives(state, load, rot)
+        tol = GRADIENT_TOLERANCE * (scale + float(np.sum(state.tensions)))
         if np.linalg.norm(grad) <= tol:
             lam = np.linalg.eigvalsh(hess)
-            return Equilibrium(r, rot, tens, cable_forces(cables, r, rot).lengths, lam,
+            return Equilibrium(r, rot, state.tensions, state.lengths, lam,
                                float(np.linalg.norm(grad)), it, _classify(lam), message)
         if it == MAX_ITERATIONS:
             message = f"no equilibrium after {MAX_ITERATIONS} Newton iterations (|grad U| = {np.linalg.norm(grad):.3g})"
@@ -195,3 +196,10 @@ def solve_equilibrium(
 def unstretched_for(lengths: np.ndarray, tensions: np.ndarray, axial_stiffness: float) -> np.ndarray:
     """l0 [m] with E*A/l0 (l - l0) = f at the lengths l [m]: l0 = E*A l / (E*A + f)."""
     return axial_stiffness * lengths / (axial_stiffness + np.asarray(tensions, dtype=float))
+
+
+def unstretched_at(frame_anchors: np.ndarray, platform_anchors: np.ndarray, position, rotation: np.ndarray,
+                   tensions, axial_stiffness: float) -> np.ndarray:
+    """l0 [m] of cables a (m, 3) K0 -> b (m, 3) KP that pull ``tensions`` [N] at the pose."""
+    lengths = cables_at(frame_anchors, platform_anchors, position, rotation)[0]
+    return unstretched_for(lengths, tensions, axial_stiffness)

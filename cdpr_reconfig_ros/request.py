@@ -20,7 +20,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from scipy.spatial.transform import Rotation
 
 from . import configuration as cfg
 from .criterion import check
@@ -63,7 +62,7 @@ class Answer:
 
 def current_pose(assessment: StateAssessment) -> Pose:
     """The estimated pose as a library pose (quaternion x, y, z, w)."""
-    return Pose.of(assessment.estimate.position, Rotation.from_matrix(assessment.estimate.rotation).as_quat())
+    return Pose.of_matrix(assessment.estimate.position, assessment.estimate.rotation)
 
 
 def validate(robot: RobotModel, request: Request, current: cfg.Configuration, here: Pose,

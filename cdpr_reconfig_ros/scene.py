@@ -8,6 +8,7 @@ import itertools
 import numpy as np
 
 from .configuration import anchor_arrays
+from .kinematics import cables_at
 from .robot import RobotModel
 
 SLACK_GREY = (0.55, 0.55, 0.55, 1.0)
@@ -39,4 +40,4 @@ def cable_segments(robot: RobotModel, cables, position: np.ndarray, rotation: np
     if not cables:
         return np.zeros((0, 2, 3))
     a, b = anchor_arrays(robot, cables)
-    return np.stack([a, position + b @ rotation.T], axis=1)
+    return np.stack([a, position + cables_at(a, b, position, rotation)[2]], axis=1)

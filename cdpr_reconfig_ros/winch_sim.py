@@ -12,13 +12,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from . import configuration as cfg
 from .criterion import check
 from .errors import InputError
-from .kinematics import Pose, quaternion_to_matrix
-from .plant import CableSet, Equilibrium, Load, solve_equilibrium, unstretched_for
+from .kinematics import Pose, cables_at, quaternion_to_matrix
+from .plant import CableSet, Equilibrium, Load, solve_equilibrium, unstretched_at
 from .robot import RobotModel
 
 NO_FAULT, CABLE_BREAK, WINCH_JAM = "none", "cable-break", "winch-jam"
@@ -75,8 +74,7 @@ class WinchSimulation:
         winches = [Winch(i + 1) for i in range(n_winches)]
         rot = quaternion_to_matrix(pose.orientation)
         a, b = cfg.anchor_arrays(robot, cables)
-        lengths = np.linalg.norm(a - np.asarray(pose.position) - b @ rot.T, axis=1)
-        l0 = unstretched_for(lengths, state.tensions, robot.axial_stiffness)
+        l0 = unstretched_at(a, b, pose.position, rot, state.tensions, robot.axial_stiffness)
         for winch, cable, length in zip(winches, cables, l0):
             winch.connection, winch.unstretched = cable, float(length)
         sim = cls(robot, winches, equilibrium=None)  # type: ignore[arg-type]
@@ -138,7 +136,7 @@ class WinchSimulation:
         a, b = cfg.anchor_arrays(self.robot, [tuple(cable)])
         eq = self.equilibrium
         winch.connection = tuple(cable)
-        winch.unstretched = float(np.linalg.norm(a[0] - eq.position - eq.rotation @ b[0]))
+        winch.unstretched = float(cables_at(a, b, eq.position, eq.rotation)[0][0])
         self.settle()
         return winch
 
@@ -188,4 +186,4 @@ class WinchSimulation:
     @property
     def pose(self) -> Pose:
         """The simulated platform pose (the truth)."""
-        return Pose.of(self.equilibrium.position, Rotation.from_matrix(self.equilibrium.rotation).as_quat())
+        return Pose.of_matrix(self.equilibrium.position, self.equilibrium.rotation)

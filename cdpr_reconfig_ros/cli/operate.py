@@ -94,7 +94,8 @@ def _code_name(code: int) -> str:
 def run_status(args):
     from ..nodes import operator
     from ..nodes.conversions import cables_of
-    from ..nodes.cell_controller import STATE_NAMES
+    from ..execution import STATES
+    from ..nodes.conversions import name_of
 
     snap = operator.snapshot(_timeout(args))
     winches = [] if snap.winch_states is None else [
@@ -107,7 +108,7 @@ def run_status(args):
         return None if msg is None else [msg.pose.position.x, msg.pose.position.y, msg.pose.position.z]
 
     status = None if snap.status is None else {
-        "state": STATE_NAMES.get(snap.status.state, "?"), "step_index": snap.status.step_index,
+        "state": name_of(STATES, snap.status.state), "step_index": snap.status.step_index,
         "step_count": snap.status.step_count, "message": snap.status.message}
     payload = {"winches": winches, "estimated_position": pose(snap.estimated_pose),
                "platform_position": pose(snap.platform_pose), "execution": status}

@@ -14,15 +14,13 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
-from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, ReconfigurationStep, WinchStates
+from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
 
 from .. import configuration as cfg
+from ..execution import ACTIONS, STATES
 from . import conversions as conv
 from .qos import LATCHED, STATE
 
-ACTION_NAMES = {ReconfigurationStep.ACTION_START: "start", ReconfigurationStep.ACTION_ATTACH: "attach",
-                ReconfigurationStep.ACTION_DETACH: "detach", ReconfigurationStep.ACTION_MOVE: "move"}
-STATE_NAMES = {getattr(ExecutionStatus, n): n[6:].lower() for n in dir(ExecutionStatus) if n.startswith("STATE_")}
 ENDED = {ExecutionStatus.STATE_DONE, ExecutionStatus.STATE_REFUSED, ExecutionStatus.STATE_HOLDING,
          ExecutionStatus.STATE_FAULT}
 
@@ -55,13 +53,13 @@ class CellController(Node):
             self._print_step(self.printed, msg)
             self.printed += 1
         if msg.state in ENDED:
-            print(f"execution {STATE_NAMES[msg.state]}: {msg.message}", flush=True)
+            print(f"execution {conv.name_of(STATES, msg.state)}: {msg.message}", flush=True)
             self.finished = self.exit_after_plan
 
     def _print_step(self, i: int, status: ExecutionStatus):
         step = self.plan.steps[i]
         cable = f" {step.cable.frame_anchor}:{step.cable.platform_anchor}" if step.cable.frame_anchor else ""
-        line = f"step {i:>2}/{len(self.plan.steps) - 1} {ACTION_NAMES.get(step.action, '?')}{cable}: " \
+        line = f"step {i:>2}/{len(self.plan.steps) - 1} {conv.name_of(ACTIONS, step.action)}{cable}: " \
                f"{len(step.configuration)} cables"
         if i == status.steps_completed - 1:  # the status reports this step's end as measured
             worst = max((abs(m - p) for m, p in zip(status.tensions, status.planned_tensions)), default=0.0)

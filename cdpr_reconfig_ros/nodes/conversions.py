@@ -19,6 +19,11 @@ from ..planner import Plan, PlanStep
 from ..winch_sim import FAULTS, WinchReading
 
 
+def name_of(names: tuple[str, ...], code: int) -> str:
+    """The name of a message constant whose value indexes ``names`` (ACTIONS, STATES, CLASSES)."""
+    return names[code] if 0 <= code < len(names) else f"unknown ({code})"
+
+
 def cable_msg(cable: cfg.Cable | None) -> CableConnection:
     if cable is None:
         return CableConnection()

@@ -153,24 +153,20 @@ class PlannerNode(Node):
         if age > self.params["state_timeout"]:
             return Answer("ERROR_STALE_STATE", f"the last winch state is {age:.2f} s old (state_timeout "
                                                f"{self.params['state_timeout']:g} s); is the cell publishing?")
-        try:
-            req = request_of(request)
-        except InputError as exc:
-            return Answer("ERROR_INVALID_REQUEST", str(exc))
-        max_cables = req.max_cables or self.params["max_cables"]
-        req = Request(req.goal, req.goal_position, req.goal_orientation, max_cables, req.auto_pose)
+        req = request_of(request, self.params["max_cables"])
         seconds = self.params["planning_budget"] or None
         budget = Budget.of(self.robot.planner, seconds, seconds_option="parameter planning_budget")
         return answer(self.robot, req, latest[2], latest[1], self.params["objective"] or None, budget)
 
 
-def request_of(msg) -> Request:
-    """The library request of a service request; raises InputError for a malformed goal pose."""
-    goal = conv.cables_of(msg.goal_configuration)
-    if not msg.use_goal_pose:
-        return Request(goal, None, None, int(msg.max_cables), bool(msg.auto_pose))
-    p, q = msg.goal_pose.position, msg.goal_pose.orientation
-    return Request(goal, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w), int(msg.max_cables), bool(msg.auto_pose))
+def request_of(msg, default_max_cables: int) -> Request:
+    """The library request of a service request (validated later, by :func:`..request.answer`);
+    ``max_cables`` 0 becomes ``default_max_cables`` (0 again: the robot's)."""
+    pose = msg.goal_pose
+    p, q = pose.position, pose.orientation
+    position, orientation = ((p.x, p.y, p.z), (q.x, q.y, q.z, q.w)) if msg.use_goal_pose else (None, None)
+    return Request(conv.cables_of(msg.goal_configuration), position, orientation,
+                   int(msg.max_cables) or default_max_cables, bool(msg.auto_pose))
 
 
 def main(args=None) -> int:

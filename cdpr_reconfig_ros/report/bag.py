@@ -12,11 +12,11 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..bag.reader import REINDEX_HINT
 from ..errors import InputError
 from ..yamlfile import parse_yaml
 
 ARGUMENT = "DIR"  # the bag directory argument of ``cdpr-reconfig report``
-REINDEX_HINT = "a recording that was killed before it finished can be rebuilt with `cdpr-reconfig reindex DIR`"
 
 
 @dataclass(frozen=True)
