@@ -5,7 +5,7 @@ Run: make bench
 """
 
 import numpy as np
-from common import C_INIT, R_INIT, ROBOT_FILE, best_of, pin_one_core
+from common import C_INIT, R_INIT, ROBOT_FILE, median_time, pin_one_core
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.forward_kinematics import estimate_pose
@@ -22,7 +22,7 @@ def main() -> None:
     truth = np.asarray(R_INIT)
     lengths = np.linalg.norm(a - truth - b, axis=1)
     start_r, start_rot = truth + 1e-3, rotation_vector_matrix(np.full(3, 1e-3))
-    t, est = best_of(lambda: [estimate_pose(a, b, lengths, start_r, start_rot) for _ in range(CALLS)][-1], 3)
+    t, est = median_time(lambda: [estimate_pose(a, b, lengths, start_r, start_rot) for _ in range(CALLS)][-1])
     print(f"forward kinematics, 8 cables, warm start 1 mm / 1 mrad off: {t / CALLS * 1e3:.3f} ms per estimate, "
           f"{est.iterations} iterations, error {np.linalg.norm(est.position - truth):.1e} m (target < 1 ms)")
 
