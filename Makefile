@@ -15,7 +15,7 @@ ROBOT := --robot config/copacabana.yaml
 C_INIT := 1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8
 C_FIN := 8:1,4:2,5:3,7:4,16:5,12:6,13:7,15:8
 
-.PHONY: all venv bootstrap test demo bench clean
+.PHONY: all venv bootstrap test lint format demo bench clean
 all: test
 
 venv bootstrap: $(STAMP)
@@ -25,6 +25,16 @@ $(STAMP):
 
 test: $(STAMP)
 	$(ROS_ENV) $(VPY) -m pytest test -q
+
+# The lint gate (CI runs it before the tests): ruff's rules and its formatter, zero findings.
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+# Apply the formatter and ruff's safe fixes.
+format: $(STAMP)
+	$(VENV)/bin/ruff format .
+	$(VENV)/bin/ruff check --fix .
 
 # The paper's scenario (Sec. 5) on the reference robot: criterion, workspaces, both experiments.
 demo: $(STAMP)

@@ -40,9 +40,9 @@ def stable_sets(robot, size: int = 8, n: int = 4000) -> list[frozenset]:
     platform = np.resize(np.arange(1, 9), size)
     for _ in range(n):
         frame = rng.choice(np.arange(1, 21), size, replace=False)
-        sets.append(tuple(sorted(zip(frame.tolist(), rng.permutation(platform).tolist()))))
+        sets.append(tuple(sorted(zip(frame.tolist(), rng.permutation(platform).tolist(), strict=False))))
     ok = evaluate_configurations(robot, sets, CENTRE.position).minimal_stable
-    return [frozenset(s) for s, good in zip(sets, ok) if good]
+    return [frozenset(s) for s, good in zip(sets, ok, strict=False) if good]
 
 
 def pair_with_difference(sets: list[frozenset], d: int) -> tuple[frozenset, frozenset]:
@@ -85,10 +85,19 @@ def auto_pose_table(robot) -> None:
         settings = dataclasses.replace(robot.planner, auto_pose_spacing=spacing, auto_pose_radius=radius)
         variant = dataclasses.replace(robot, planner=settings)
         t0 = time.perf_counter()
-        result = plan(variant, sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables, True,
-                      budget=Budget(LIMIT_S, 10**9))
-        print(f"| {spacing} | {radius} | {time.perf_counter() - t0:.2f} | {result.states_explored} | "
-              f"{result.success} |")
+        result = plan(
+            variant,
+            sc.initial,
+            sc.final,
+            sc.initial_pose,
+            sc.final_pose,
+            sc.max_cables,
+            True,
+            budget=Budget(LIMIT_S, 10**9),
+        )
+        print(
+            f"| {spacing} | {radius} | {time.perf_counter() - t0:.2f} | {result.states_explored} | {result.success} |"
+        )
 
 
 def main() -> None:

@@ -26,14 +26,18 @@ def main() -> None:
     for label, poses in sets.items():
         rates = {}
         for path, model in (("reference", exact(robot)), ("fast", robot)):
-            t_batch, ev = median_time(lambda: evaluate_poses(model, C_INIT, poses))
-            t_single, _ = median_time(lambda: [evaluate_poses(model, C_INIT, p[None]) for p in poses[:N_SINGLE]])
+            t_batch, ev = median_time(lambda model=model, poses=poses: evaluate_poses(model, C_INIT, poses))
+            t_single, _ = median_time(
+                lambda model=model, poses=poses: [evaluate_poses(model, C_INIT, p[None]) for p in poses[:N_SINGLE]]
+            )
             rates[path] = (N_BATCH / t_batch, N_SINGLE / t_single, ev)
         ref, fast = rates["reference"], rates["fast"]
         same = np.array_equal(ref[2].code, fast[2].code)
-        print(f"C_init, {label} ({fast[2].minimal_stable.mean():.0%} minimal-stable, {fast[2].lp_fallbacks} LP "
-              f"fallbacks, same classes as the reference: {same}, max tension difference "
-              f"{np.abs(ref[2].tensions - fast[2].tensions).max():.1e} N)")
+        print(
+            f"C_init, {label} ({fast[2].minimal_stable.mean():.0%} minimal-stable, {fast[2].lp_fallbacks} LP "
+            f"fallbacks, same classes as the reference: {same}, max tension difference "
+            f"{np.abs(ref[2].tensions - fast[2].tensions).max():.1e} N)"
+        )
         print("  " + side_by_side("batch", ref[0], fast[0], "poses/s", ">= 100,000", rate=True))
         print("  " + side_by_side("one by one", ref[1], fast[1], "poses/s", "none", rate=True))
 

@@ -23,8 +23,10 @@ def main() -> None:
     lengths = np.linalg.norm(a - truth - b, axis=1)
     start_r, start_rot = truth + 1e-3, rotation_vector_matrix(np.full(3, 1e-3))
     t, est = median_time(lambda: [estimate_pose(a, b, lengths, start_r, start_rot) for _ in range(CALLS)][-1])
-    print(f"forward kinematics, 8 cables, warm start 1 mm / 1 mrad off: {t / CALLS * 1e3:.3f} ms per estimate, "
-          f"{est.iterations} iterations, error {np.linalg.norm(est.position - truth):.1e} m (target < 1 ms)")
+    print(
+        f"forward kinematics, 8 cables, warm start 1 mm / 1 mrad off: {t / CALLS * 1e3:.3f} ms per estimate, "
+        f"{est.iterations} iterations, error {np.linalg.norm(est.position - truth):.1e} m (target < 1 ms)"
+    )
 
 
 if __name__ == "__main__":

@@ -25,11 +25,16 @@ def main() -> None:
             times, plans = {}, {}
             for path, model in (("reference", exact(robot)), ("fast", robot)):
                 times[path], plans[path] = median_time(
-                    lambda: plan(model, sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables, auto))
+                    lambda model=model, sc=sc, auto=auto: plan(
+                        model, sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables, auto
+                    )
+                )
             result, t = plans["fast"], times["fast"]
-            print(f"{name} {'auto-pose' if auto else 'paper poses'}: success {result.success}, bottleneck "
-                  f"{result.bottleneck} (reference {plans['reference'].bottleneck}), {result.states_explored} "
-                  f"evaluations, objective {result.objective}, {paper / t:,.0f}x faster than the paper's {paper} s")
+            print(
+                f"{name} {'auto-pose' if auto else 'paper poses'}: success {result.success}, bottleneck "
+                f"{result.bottleneck} (reference {plans['reference'].bottleneck}), {result.states_explored} "
+                f"evaluations, objective {result.objective}, {paper / t:,.0f}x faster than the paper's {paper} s"
+            )
             print("  " + side_by_side("median of 5", times["reference"], t, "s", TARGETS.get((name, auto), "< 1 s")))
 
 

@@ -26,8 +26,9 @@ def round_trips(runs: int) -> list[float]:
     from cdpr_reconfig_ros.nodes.conversions import cables_msg, pose_msg
     from cdpr_reconfig_ros.nodes.operator import client_node, spin_until
 
-    request = PlanReconfiguration.Request(goal_configuration=cables_msg(C_FIN), goal_pose=pose_msg(Pose.of(R_FIN)),
-                                          use_goal_pose=True, max_cables=12)
+    request = PlanReconfiguration.Request(
+        goal_configuration=cables_msg(C_FIN), goal_pose=pose_msg(Pose.of(R_FIN)), use_goal_pose=True, max_cables=12
+    )
     times = []
     with client_node("bench_planner_node") as (node, executor):
         client = node.create_client(PlanReconfiguration, "/cdpr/plan_reconfiguration")
@@ -43,8 +44,11 @@ def round_trips(runs: int) -> list[float]:
 
 
 def main() -> None:
-    os.environ.update(ROS_DOMAIN_ID=str(random.randint(100, 200)), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                      FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
+    os.environ.update(
+        ROS_DOMAIN_ID=str(random.randint(100, 200)),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        FASTDDS_BUILTIN_TRANSPORTS="UDPv4",
+    )
     from cdpr_reconfig_ros.nodes.bringup import Bringup
 
     lines = []
@@ -55,10 +59,14 @@ def main() -> None:
     finally:
         cell.stop()
     rates = [float(m.group(1)) for m in (re.search(r"taken meanwhile, (\d+) Hz", line) for line in lines) if m]
-    print(f"service round trip, experiment 1, one client: median {statistics.median(times):.3f} s, best "
-          f"{min(times):.3f} s of {RUNS} (target < 0.5 s)")
-    print(f"winch states taken by planner_node while planning: median {statistics.median(rates):.0f} Hz "
-          f"of the simulation's 50 Hz ({len(rates)} requests)")
+    print(
+        f"service round trip, experiment 1, one client: median {statistics.median(times):.3f} s, best "
+        f"{min(times):.3f} s of {RUNS} (target < 0.5 s)"
+    )
+    print(
+        f"winch states taken by planner_node while planning: median {statistics.median(rates):.0f} Hz "
+        f"of the simulation's 50 Hz ({len(rates)} requests)"
+    )
 
 
 if __name__ == "__main__":

@@ -34,23 +34,41 @@ SEED = 7
 def large_robot():
     """The 12 x 8 x 6 m robot of this benchmark, otherwise as config/copacabana.yaml."""
     ring = [(0, 0), (6, 0), (12, 0), (12, 4), (12, 8), (6, 8), (0, 8), (0, 4)]
-    anchors = {i + 1: [float(x), float(y), float(z)] for i, (z, (x, y)) in
-               enumerate((z, p) for z in (0.0, 3.0, 6.0) for p in ring)}
+    anchors = {
+        i + 1: [float(x), float(y), float(z)]
+        for i, (z, (x, y)) in enumerate((z, p) for z in (0.0, 3.0, 6.0) for p in ring)
+    }
     base = load_robot(ROBOT_FILE)
-    return robot_from_dict({
-        "name": "large",
-        "frame": {"anchors": anchors, "bounds": {"min": [0, 0, 0], "max": [12, 8, 6]}},
-        "platform": {"mass": base.mass, "anchors": dict(zip(base.platform_ids, base.platform_anchors.tolist()))},
-        "cables": {"force_min": base.force_min, "force_max": base.force_max, "youngs_modulus": base.youngs_modulus,
-                   "diameter": base.diameter, "max_cables": 16},
-    })
+    return robot_from_dict(
+        {
+            "name": "large",
+            "frame": {"anchors": anchors, "bounds": {"min": [0, 0, 0], "max": [12, 8, 6]}},
+            "platform": {
+                "mass": base.mass,
+                "anchors": dict(zip(base.platform_ids, base.platform_anchors.tolist(), strict=False)),
+            },
+            "cables": {
+                "force_min": base.force_min,
+                "force_max": base.force_max,
+                "youngs_modulus": base.youngs_modulus,
+                "diameter": base.diameter,
+                "max_cables": 16,
+            },
+        }
+    )
 
 
 def anchor_sets(robot, rng, count, m):
     """``count`` random sets of m cables on distinct frame anchors."""
-    return [tuple((int(a), int(b)) for a, b in zip(rng.choice(robot.frame_ids, m, replace=False),
-                                                   rng.choice(robot.platform_ids, m)))
-            for _ in range(count)]
+    return [
+        tuple(
+            (int(a), int(b))
+            for a, b in zip(
+                rng.choice(robot.frame_ids, m, replace=False), rng.choice(robot.platform_ids, m), strict=False
+            )
+        )
+        for _ in range(count)
+    ]
 
 
 def minimal_stable(robot, sets, position) -> np.ndarray:
@@ -66,12 +84,12 @@ def scenario(robot, rng, k):
         step = rng.normal(size=3)
         y1 = np.clip(y0 + rng.uniform(2.0, 6.0) * step / np.linalg.norm(step), [2, 2, 1.5], [10, 6, 4.5])
         candidates = anchor_sets(robot, rng, 400, 8)
-        good = [c for c, ok in zip(candidates, minimal_stable(robot, candidates, y0)) if ok]
+        good = [c for c, ok in zip(candidates, minimal_stable(robot, candidates, y0), strict=False) if ok]
         if not good:
             continue
         start = good[0]
         finals = [swap(robot, rng, start, k // 2) for _ in range(400)]
-        ok = [c for c, fine in zip(finals, minimal_stable(robot, finals, y1)) if fine]
+        ok = [c for c, fine in zip(finals, minimal_stable(robot, finals, y1), strict=False) if fine]
         if ok:
             return start, ok[0], Pose.of(y0), Pose.of(y1)
 
@@ -80,8 +98,10 @@ def swap(robot, rng, cables, n):
     """``cables`` with n of them replaced by cables on frame anchors it does not use."""
     keep = [cables[i] for i in sorted(rng.choice(len(cables), len(cables) - n, replace=False))]
     free = [a for a in robot.frame_ids if a not in {c[0] for c in cables}]
-    new = [(int(a), int(b)) for a, b in zip(rng.choice(free, n, replace=False),
-                                             rng.choice(robot.platform_ids, n))]
+    new = [
+        (int(a), int(b))
+        for a, b in zip(rng.choice(free, n, replace=False), rng.choice(robot.platform_ids, n), strict=False)
+    ]
     return tuple(keep + new)
 
 
@@ -116,17 +136,23 @@ def _cell(times, counts, wins) -> str:
     done = [t for t in times if t is not None]
     if not done:
         return f"all > {CAP_S:g} s"
-    shown = f"{statistics.median(done):.2f} s (max {max(done):.2f}), {statistics.median([c for c in counts if c]):,.0f} evaluations"
-    return shown + f", {sum(bool(w) for w in wins)}/{len(wins)} plans" + (
-        f", {len(times) - len(done)} > {CAP_S:g} s" if len(done) < len(times) else "")
+    evaluations = statistics.median([c for c in counts if c])
+    shown = f"{statistics.median(done):.2f} s (max {max(done):.2f}), {evaluations:,.0f} evaluations"
+    return (
+        shown
+        + f", {sum(bool(w) for w in wins)}/{len(wins)} plans"
+        + (f", {len(times) - len(done)} > {CAP_S:g} s" if len(done) < len(times) else "")
+    )
 
 
 def main() -> None:
     pin_one_core()
     robot = large_robot()
     rng = np.random.default_rng(SEED)
-    print(f"robot: 12 x 8 x 6 m frame, {len(robot.frame_ids)} frame anchors, {len(robot.platform_ids)} platform "
-          f"anchors; {SCENARIOS_PER_SWAP} random scenarios per k; CPU time per plan, cap {CAP_S:g} s")
+    print(
+        f"robot: 12 x 8 x 6 m frame, {len(robot.frame_ids)} frame anchors, {len(robot.platform_ids)} platform "
+        f"anchors; {SCENARIOS_PER_SWAP} random scenarios per k; CPU time per plan, cap {CAP_S:g} s"
+    )
     first = None
     for k in SWAPS:
         m_max = min(8 + k // 2, 16)
@@ -135,16 +161,23 @@ def main() -> None:
             case = scenario(robot, rng, k)
             first = first or case
             for auto in (False, True):
-                for column, value in zip(rows[auto], capped_plan(robot, case, m_max, auto)):
+                for column, value in zip(rows[auto], capped_plan(robot, case, m_max, auto), strict=False):
                     column.append(value)
-            print(f"  k = {k:2d}: " + "; ".join(f"{'auto-pose' if auto else 'given poses'} {_case(*(c[-1] for c in rows[auto]))}"
-                                             for auto in (False, True)))
+            print(
+                f"  k = {k:2d}: "
+                + "; ".join(
+                    f"{'auto-pose' if auto else 'given poses'} {_case(*(c[-1] for c in rows[auto]))}"
+                    for auto in (False, True)
+                )
+            )
         print(f"k = {k:2d}, m_max {m_max}, median: given poses {_cell(*rows[False])}; auto-pose {_cell(*rows[True])}")
     for depth in DEPTHS:
         t0 = time.process_time()
         ws = compute_workspace(robot, first[0], depth=depth, start=first[2].position)
-        print(f"hull of a C_init, depth {depth} ({len(ws.directions)} directions): {time.process_time() - t0:.2f} s, "
-              f"{ws.evaluations:,} evaluations")
+        print(
+            f"hull of a C_init, depth {depth} ({len(ws.directions)} directions): {time.process_time() - t0:.2f} s, "
+            f"{ws.evaluations:,} evaluations"
+        )
 
 
 if __name__ == "__main__":

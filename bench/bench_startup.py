@@ -17,8 +17,15 @@ RUNS = 7
 TARGET_S = 0.3
 COMMANDS = {
     "--help": ["--help"],
-    "check": ["check", "--robot", str(ROBOT_FILE), "--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
-              "--position", "1.35,2,1.83"],
+    "check": [
+        "check",
+        "--robot",
+        str(ROBOT_FILE),
+        "--cables",
+        "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
+        "--position",
+        "1.35,2,1.83",
+    ],
 }
 
 
@@ -36,8 +43,13 @@ def import_seconds(stderr: str) -> float:
 def run_once(args: list[str]) -> tuple[float, float]:
     """(import time [s], wall time [s]) of one ``python -X importtime -m cdpr_reconfig_ros.cli``."""
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "cdpr_reconfig_ros.cli", *args],
-                          capture_output=True, text=True, env=os.environ, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-X", "importtime", "-m", "cdpr_reconfig_ros.cli", *args],
+        capture_output=True,
+        text=True,
+        env=os.environ,
+        check=False,
+    )
     wall = time.perf_counter() - t0
     if proc.returncode != 0:
         raise SystemExit(f"cdpr-reconfig {' '.join(args)} failed: {proc.stderr[-500:]}")
@@ -51,8 +63,10 @@ def main() -> None:
         imports = statistics.median(r[0] for r in runs)
         wall = statistics.median(r[1] for r in runs)
         verdict = "ok" if imports < TARGET_S else "OVER TARGET"
-        print(f"cdpr-reconfig {name}: imports {imports:.3f} s, process {wall:.3f} s "
-              f"(median of {RUNS}; target imports < {TARGET_S} s: {verdict})")
+        print(
+            f"cdpr-reconfig {name}: imports {imports:.3f} s, process {wall:.3f} s "
+            f"(median of {RUNS}; target imports < {TARGET_S} s: {verdict})"
+        )
 
 
 if __name__ == "__main__":

@@ -41,26 +41,38 @@ def tick_times(robot, sc, result) -> list[float]:
 
 def over_dds(result) -> None:
     import rclpy
+    from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-    from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
     from cdpr_reconfig_ros.nodes.conversions import plan_msg
 
-    env = dict(os.environ, ROS_DOMAIN_ID=str(random.randint(100, 200)), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               FASTDDS_BUILTIN_TRANSPORTS="UDPv4")
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(random.randint(100, 200)),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        FASTDDS_BUILTIN_TRANSPORTS="UDPv4",
+    )
     os.environ.update(env)
-    sim = subprocess.Popen([str(Path(sys.executable).with_name("winch_sim_node"))], env=env,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    sim = subprocess.Popen(
+        [str(Path(sys.executable).with_name("winch_sim_node"))],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     rclpy.init()
     try:
         node = rclpy.create_node("bench_winch_sim")
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        latched = QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+        )
         stamps, status = [], {}
         node.create_subscription(WinchStates, "/cdpr/winch_states", lambda m: stamps.append(time.monotonic()), 100)
-        node.create_subscription(ExecutionStatus, "/cdpr/execution_status",
-                                 lambda m: status.setdefault(m.state, time.monotonic()), latched)
+        node.create_subscription(
+            ExecutionStatus, "/cdpr/execution_status", lambda m: status.setdefault(m.state, time.monotonic()), latched
+        )
         node.create_publisher(ReconfigurationPlan, "/cdpr/reconfiguration_plan", latched).publish(
-            plan_msg(result, "copacabana", "world"))
+            plan_msg(result, "copacabana", "world")
+        )
         deadline = time.monotonic() + 90
         while ExecutionStatus.STATE_DONE not in status and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
@@ -70,8 +82,9 @@ def over_dds(result) -> None:
             return
         during = [t for t in stamps if start <= t <= end]
         rate = (len(during) - 1) / (during[-1] - during[0])
-        print(f"DDS: /cdpr/winch_states while executing {rate:.1f} Hz over {len(during)} messages "
-              f"(target 50 Hz +- 5 %)")
+        print(
+            f"DDS: /cdpr/winch_states while executing {rate:.1f} Hz over {len(during)} messages (target 50 Hz +- 5 %)"
+        )
         print(f"DDS: experiment-1 execution wall time {end - start:.1f} s at the default pace (target < 30 s)")
     finally:
         rclpy.try_shutdown()
@@ -84,9 +97,11 @@ def main() -> None:
     pin_one_core()
     times = tick_times(robot, sc, result)
     ms = sorted(t * 1e3 for t in times)
-    print(f"control tick (equilibrium solve + set-points), experiment 1, {len(ms)} ticks: median "
-          f"{statistics.median(ms):.3f} ms, 99th percentile {ms[int(0.99 * len(ms))]:.3f} ms, max {ms[-1]:.3f} ms "
-          f"(target < 2 ms)")
+    print(
+        f"control tick (equilibrium solve + set-points), experiment 1, {len(ms)} ticks: median "
+        f"{statistics.median(ms):.3f} ms, 99th percentile {ms[int(0.99 * len(ms))]:.3f} ms, max {ms[-1]:.3f} ms "
+        f"(target < 2 ms)"
+    )
     if "--no-ros" not in sys.argv:
         os.sched_setaffinity(0, os.sched_getaffinity(0) | set(range(os.cpu_count() or 1)))
         over_dds(result)

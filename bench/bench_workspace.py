@@ -17,11 +17,14 @@ def main() -> None:
     times, hulls = {}, {}
     for path, model in (("reference", exact(robot)), ("fast", robot)):
         times[path], hulls[path] = median_time(
-            lambda: compute_workspace(model, C_INIT, kind="minimal-stable", depth=3, tolerance=1e-3))
+            lambda model=model: compute_workspace(model, C_INIT, kind="minimal-stable", depth=3, tolerance=1e-3)
+        )
     ws = hulls["fast"]
     same = (hulls["reference"].distances == ws.distances).all()
-    print(f"W_ms(C_init) depth 3 ({len(ws.directions)} directions), tolerance 1 mm: {ws.evaluations} evaluations, "
-          f"volume {ws.volume:.4f} m^3, area {ws.area:.4f} m^2, same hull as the reference: {same}")
+    print(
+        f"W_ms(C_init) depth 3 ({len(ws.directions)} directions), tolerance 1 mm: {ws.evaluations} evaluations, "
+        f"volume {ws.volume:.4f} m^3, area {ws.area:.4f} m^2, same hull as the reference: {same}"
+    )
     print("  " + side_by_side("median of 5", times["reference"], times["fast"], "s", "< 0.15 s"))
 
 

@@ -40,5 +40,7 @@ def side_by_side(label: str, reference: float, fast: float, unit: str, target: s
     else a time: reference / fast)."""
     speedup = fast / reference if rate else reference / fast
     fmt = ",.0f" if rate else ".3f"
-    return (f"{label}: reference {reference:{fmt}} {unit}, fast {fast:{fmt}} {unit}, {speedup:.1f}x faster "
-            f"(target {target})")
+    return (
+        f"{label}: reference {reference:{fmt}} {unit}, fast {fast:{fmt}} {unit}, {speedup:.1f}x faster "
+        f"(target {target})"
+    )

@@ -21,7 +21,7 @@ class BudgetExhausted(Exception):
     """A limit of the budget was reached; carries the budget (its progress), the limit and the
     number of evaluations that were about to be made."""
 
-    def __init__(self, budget: "Budget", limit: str, pending: int):
+    def __init__(self, budget: Budget, limit: str, pending: int):
         super().__init__(limit)
         self.budget, self.limit, self.pending = budget, limit, pending  # limit "time" or "evaluations"
 
@@ -39,16 +39,29 @@ class Budget:
     started: float = field(default_factory=time.perf_counter)
 
     @classmethod
-    def of(cls, settings, seconds=None, evaluations=None, seconds_option: str | None = None,
-           evaluations_option: str | None = None) -> "Budget":
+    def of(
+        cls,
+        settings,
+        seconds=None,
+        evaluations=None,
+        seconds_option: str | None = None,
+        evaluations_option: str | None = None,
+    ) -> Budget:
         """The robot's planner settings (``budget_s``, ``budget_evaluations``), overridden per call
         by ``seconds``/``evaluations``, which errors and messages call ``*_option`` (e.g. ``--budget-s``)."""
-        s = settings.budget_s if seconds is None else \
-            number(seconds, seconds_option or "budget_s", 0.0, MAX_BUDGET_S, open_low=True)
-        e = settings.budget_evaluations if evaluations is None else \
-            integer(evaluations, evaluations_option or "budget_evaluations", 1)
-        return cls(s, e, _hint("planner.budget_s", seconds_option),
-                   _hint("planner.budget_evaluations", evaluations_option))
+        s = (
+            settings.budget_s
+            if seconds is None
+            else number(seconds, seconds_option or "budget_s", 0.0, MAX_BUDGET_S, open_low=True)
+        )
+        e = (
+            settings.budget_evaluations
+            if evaluations is None
+            else integer(evaluations, evaluations_option or "budget_evaluations", 1)
+        )
+        return cls(
+            s, e, _hint("planner.budget_s", seconds_option), _hint("planner.budget_evaluations", evaluations_option)
+        )
 
     @property
     def elapsed(self) -> float:
@@ -65,14 +78,16 @@ class Budget:
             raise BudgetExhausted(self, "time", n)
         self.used += n
 
-    def message(self, exc: "BudgetExhausted", detail: str = "") -> str:
+    def message(self, exc: BudgetExhausted, detail: str = "") -> str:
         """Why the plan stopped, how far it got and what to raise."""
         if exc.limit == "time":
             what, raise_ = f"the wall-time limit of {self.seconds:g} s", self.seconds_setting
         else:
             what, raise_ = f"the limit of {self.evaluations} evaluations", self.evaluations_setting
-        return (f"planning budget exhausted: {what} was reached after {self.used} criterion evaluations in "
-                f"{self.elapsed:.2f} s{detail}; raise {raise_} to search longer")
+        return (
+            f"planning budget exhausted: {what} was reached after {self.used} criterion evaluations in "
+            f"{self.elapsed:.2f} s{detail}; raise {raise_} to search longer"
+        )
 
 
 def _hint(setting: str, option: str | None) -> str:

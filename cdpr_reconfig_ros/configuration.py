@@ -76,8 +76,11 @@ def require_one_cable_per_frame_anchor(robot: RobotModel, cables: Configuration,
     seen: dict[int, Cable] = {}
     for a, b in cables:
         if a in seen:
-            raise InputError(field, f"frame anchor {a} is used twice ({format_cables([seen[a], (a, b)])}), "
-                                    "but planner.one_cable_per_frame_anchor is on in the robot file")
+            raise InputError(
+                field,
+                f"frame anchor {a} is used twice ({format_cables([seen[a], (a, b)])}), "
+                "but planner.one_cable_per_frame_anchor is on in the robot file",
+            )
         seen[a] = (a, b)
 
 
@@ -93,8 +96,10 @@ def canonical(cables: Iterable[Cable]) -> Configuration:
 def anchor_arrays(robot: RobotModel, cables: Configuration) -> tuple[np.ndarray, np.ndarray]:
     """Frame anchors a_i (m, 3) in K0 and platform anchors b_i (m, 3) in KP of the cables."""
     pairs = np.asarray(cables, dtype=int).reshape(-1, 2)
-    return (robot.frame_anchors[_positions(robot.frame_ids, pairs[:, 0])],
-            robot.platform_anchors[_positions(robot.platform_ids, pairs[:, 1])])
+    return (
+        robot.frame_anchors[_positions(robot.frame_ids, pairs[:, 0])],
+        robot.platform_anchors[_positions(robot.platform_ids, pairs[:, 1])],
+    )
 
 
 def _positions(ids: tuple[int, ...], wanted: np.ndarray) -> np.ndarray:

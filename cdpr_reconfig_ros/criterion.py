@@ -114,7 +114,9 @@ def evaluate(
     lam = np.full((n, 6), np.nan)
     if feasible.any():
         idx = np.flatnonzero(feasible)
-        k = stiffness_matrix(geo.take(idx), forces.tensions[idx], robot.axial_stiffness, load, rot[idx] @ robot.center_of_mass)
+        k = stiffness_matrix(
+            geo.take(idx), forces.tensions[idx], robot.axial_stiffness, load, rot[idx] @ robot.center_of_mass
+        )
         lam[idx] = eigenvalues(k)
     code = np.full(n, CLASSES.index(INFEASIBLE))
     with np.errstate(invalid="ignore"):
@@ -177,8 +179,9 @@ def evaluate_configurations(
 ) -> BatchEvaluation:
     """Criterion of N configurations at one pose: position (3,) [m], orientation (x, y, z, w)."""
     n = len(configurations)
-    return evaluate_pairs(robot, configurations, np.arange(n), np.broadcast_to(np.asarray(position, float), (n, 3)),
-                          orientation, method)
+    return evaluate_pairs(
+        robot, configurations, np.arange(n), np.broadcast_to(np.asarray(position, float), (n, 3)), orientation, method
+    )
 
 
 def evaluate_pairs(

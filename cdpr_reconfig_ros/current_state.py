@@ -52,8 +52,13 @@ class StateAssessment:
         return self.reason is None
 
 
-def assess(robot: RobotModel, state: MeasuredState, position: np.ndarray, rotation: np.ndarray,
-           force_tolerance: float = FORCE_TOLERANCE) -> StateAssessment:
+def assess(
+    robot: RobotModel,
+    state: MeasuredState,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    force_tolerance: float = FORCE_TOLERANCE,
+) -> StateAssessment:
     """Estimate the pose (warm start ``position``, ``rotation``) and check the measured state."""
     cables = tuple(state.cables)
     if not cables:
@@ -63,9 +68,12 @@ def assess(robot: RobotModel, state: MeasuredState, position: np.ndarray, rotati
     est = estimate_pose(a, b, state.lengths, position, rotation)
     geo = cable_geometry(a, b, est.position[None], est.rotation)
     f = np.asarray(state.tensions, dtype=float)
-    wrench = geo.structure_matrix[0] @ f + external_wrench(robot.gravity_wrench(), est.rotation, robot.center_of_mass)[0]
-    k = stiffness_matrix(geo, f[None], robot.axial_stiffness, robot.gravity_wrench(),
-                         (est.rotation @ robot.center_of_mass)[None])
+    wrench = (
+        geo.structure_matrix[0] @ f + external_wrench(robot.gravity_wrench(), est.rotation, robot.center_of_mass)[0]
+    )
+    k = stiffness_matrix(
+        geo, f[None], robot.axial_stiffness, robot.gravity_wrench(), (est.rotation @ robot.center_of_mass)[None]
+    )
     lam = eigenvalues(k)[0]
     res_f, res_m = float(np.linalg.norm(wrench[:3])), float(np.linalg.norm(wrench[3:]))
     reason = _reason(robot, cables, est, f, res_f, res_m, lam, force_tolerance)
@@ -74,12 +82,16 @@ def assess(robot: RobotModel, state: MeasuredState, position: np.ndarray, rotati
 
 def _reason(robot, cables, est, f, res_f, res_m, lam, tol) -> str | None:
     if not est.observable:
-        return (f"the pose is not determined by the {len(cables)} measured cable lengths "
-                f"(rank {est.rank} < 6), so the state cannot be checked")
+        return (
+            f"the pose is not determined by the {len(cables)} measured cable lengths "
+            f"(rank {est.rank} < 6), so the state cannot be checked"
+        )
     if res_f > tol or res_m > tol:
-        return (f"the measured tensions do not balance the platform at the estimated pose: residual "
-                f"{res_f:.3g} N, {res_m:.3g} N m (tolerance {tol:g})")
-    for (a, b), t in zip(cables, f):
+        return (
+            f"the measured tensions do not balance the platform at the estimated pose: residual "
+            f"{res_f:.3g} N, {res_m:.3g} N m (tolerance {tol:g})"
+        )
+    for (a, b), t in zip(cables, f, strict=False):
         if t < robot.force_min or t > robot.force_max:
             limit = f"< f_min = {robot.force_min:g} N" if t < robot.force_min else f"> f_max = {robot.force_max:g} N"
             return f"cable {a}:{b} measures {max(t, 0.0):.3f} N {limit}"

@@ -20,9 +20,9 @@ or a pose error above the limits; a lost or unstable platform is a fault.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -126,18 +126,24 @@ class PlanExecution:
             return "plan refused: its first step must be START (the initial state)"
         first, have = self.steps[0], self.sim.configuration()
         if cfg.as_set(first.configuration) != cfg.as_set(have):
-            return (f"plan refused: its initial configuration {cfg.format_cables(cfg.canonical(first.configuration))} "
-                    f"is not the simulated one {cfg.format_cables(have)}")
+            return (
+                f"plan refused: its initial configuration {cfg.format_cables(cfg.canonical(first.configuration))} "
+                f"is not the simulated one {cfg.format_cables(have)}"
+            )
         dp, dq = self._pose_errors(first.pose)
         if dp > self.settings.max_pose_error or dq > self.settings.max_orientation_error:
             sim_pose = self.sim.pose
-            return (f"plan refused: its initial pose {_fmt_pose(first.pose)} is not the simulated pose "
-                    f"{_fmt_pose(sim_pose)} (error {dp * 1000:.2f} mm, {math.degrees(dq):.3f} deg; "
-                    f"max_pose_error {self.settings.max_pose_error * 1000:g} mm)")
+            return (
+                f"plan refused: its initial pose {_fmt_pose(first.pose)} is not the simulated pose "
+                f"{_fmt_pose(sim_pose)} (error {dp * 1000:.2f} mm, {math.degrees(dq):.3f} deg; "
+                f"max_pose_error {self.settings.max_pose_error * 1000:g} mm)"
+            )
         for i, step in enumerate(self.steps[1:], 1):
             if len(step.tensions) != len(step.configuration) or step.action not in ACTIONS[1:]:
-                return f"plan refused: step {i} is malformed ({step.action}, {len(step.configuration)} cables, " \
-                       f"{len(step.tensions)} tensions)"
+                return (
+                    f"plan refused: step {i} is malformed ({step.action}, {len(step.configuration)} cables, "
+                    f"{len(step.tensions)} tensions)"
+                )
         return None
 
     def _pose_errors(self, pose: Pose, eq=None) -> tuple[float, float]:
@@ -156,8 +162,10 @@ class PlanExecution:
         if step.action == DETACH and cable not in have:
             return f"cable {cable[0]}:{cable[1]} is not attached"
         if after != expected:
-            return f"its configuration {cfg.format_cables(cfg.canonical(after))} does not follow from " \
-                   f"{cfg.format_cables(cfg.canonical(have))}"
+            return (
+                f"its configuration {cfg.format_cables(cfg.canonical(after))} does not follow from "
+                f"{cfg.format_cables(cfg.canonical(have))}"
+            )
         if step.action == ATTACH and not any(w.connection is None and w.fault == NO_FAULT for w in self.sim.winches):
             return f"no free winch for {cable[0]}:{cable[1]}"
         return None
@@ -173,24 +181,32 @@ class PlanExecution:
             winch = self.sim.winch_of(cable)
             if winch is not None and winch.fault == WINCH_JAM:
                 l0[i] = winch.unstretched
-        eq = solve_equilibrium(CableSet(a, b, l0, robot.axial_stiffness), self.sim.load(),
-                               self.sim.equilibrium.position, self.sim.equilibrium.rotation, self.sim.bounds())
+        eq = solve_equilibrium(
+            CableSet(a, b, l0, robot.axial_stiffness),
+            self.sim.load(),
+            self.sim.equilibrium.position,
+            self.sim.equilibrium.rotation,
+            self.sim.bounds(),
+        )
         if not eq.held:
             return f"the state after it is not held: {eq.message if eq.status == 'lost' else eq.status}" + (
-                f" (min eigenvalue {eq.eigenvalues[0]:.4g})" if eq.status != "lost" else "")
+                f" (min eigenvalue {eq.eigenvalues[0]:.4g})" if eq.status != "lost" else ""
+            )
         bad = self._limit_violation(cables, eq.tensions, None)
         if bad:
             return f"the state after it violates a tension limit: {bad}"
         dp, dq = self._pose_errors(step.pose, eq)
         if dp > self.settings.max_pose_error or dq > self.settings.max_orientation_error:
-            return (f"the platform would settle {dp * 1000:.2f} mm / {math.degrees(dq):.3f} deg from the planned "
-                    f"pose (max_pose_error {self.settings.max_pose_error * 1000:g} mm)")
+            return (
+                f"the platform would settle {dp * 1000:.2f} mm / {math.degrees(dq):.3f} deg from the planned "
+                f"pose (max_pose_error {self.settings.max_pose_error * 1000:g} mm)"
+            )
         return None
 
     def _limit_violation(self, cables, tensions, ramping) -> str | None:
         robot = self.sim.robot
         tol = self.settings.tension_tolerance * robot.force_max
-        for cable, f in zip(cables, tensions):
+        for cable, f in zip(cables, tensions, strict=False):
             low = 0.0 if tuple(cable) == ramping else robot.force_min
             if f < low - tol or f > robot.force_max + tol:
                 limit = f"f_max = {robot.force_max:g} N" if f > robot.force_max else f"f_min = {low:g} N"
@@ -200,7 +216,7 @@ class PlanExecution:
     # -- set-points -----------------------------------------------------------------------------
     def _segment(self, step: PlanStep) -> _Segment:
         cables = cfg.canonical(step.configuration)
-        planned = dict(zip(map(tuple, step.configuration), step.tensions))
+        planned = dict(zip(map(tuple, step.configuration), step.tensions, strict=False))
         if step.action == MOVE:
             return self._move_segment(step, cables)
         n = max(1, math.ceil(self.settings.ramp_time / self.dt - 1e-9))
@@ -220,8 +236,14 @@ class PlanExecution:
         n = max(1, math.ceil(duration / self.dt - 1e-9))
         positions, quats = along(start, step.pose, np.arange(1, n + 1) / n)  # the n ticks after start
         batch = evaluate_poses(self.sim.robot, cables, positions, quats)
-        return _Segment(cables, positions, Rotation.from_quat(quats).as_matrix(), batch.tensions, None,
-                        bool(batch.minimal_stable.all()))
+        return _Segment(
+            cables,
+            positions,
+            Rotation.from_quat(quats).as_matrix(),
+            batch.tensions,
+            None,
+            bool(batch.minimal_stable.all()),
+        )
 
     # -- the control loop -----------------------------------------------------------------------
     def tick(self) -> None:
@@ -238,13 +260,12 @@ class PlanExecution:
         j = self.tick_in_step
         a, b = cfg.anchor_arrays(self.sim.robot, seg.cables)
         l0 = unstretched_at(a, b, seg.positions[j], seg.rotations[j], seg.tensions[j], self.sim.robot.axial_stiffness)
-        eq = self.sim.command({self.sim.winch_of(c).winch_id: x for c, x in zip(seg.cables, l0)})
+        eq = self.sim.command({self.sim.winch_of(c).winch_id: x for c, x in zip(seg.cables, l0, strict=False)})
         self.tick_in_step += 1
         if not eq.held:
             self._stop(FAULT, f"step {self.index} ({_describe(step)}): {eq.status} platform: {eq.message}")
             return
-        bad = self._limit_violation(self.sim.configuration(), self.sim.tensions(self.sim.configuration()),
-                                    seg.ramping)
+        bad = self._limit_violation(self.sim.configuration(), self.sim.tensions(self.sim.configuration()), seg.ramping)
         dp = float(np.linalg.norm(eq.position - seg.positions[j]))
         dq = orientation_error(seg.rotations[j], eq.rotation)
         if bad or dp > self.settings.max_pose_error or dq > self.settings.max_orientation_error:
@@ -278,17 +299,21 @@ class PlanExecution:
         self.segment = None
         self.index += 1
         if self.index == len(self.steps):
-            self._stop(DONE, f"plan executed: {len(self.steps) - 1} steps after START, configuration "
-                             f"{cfg.format_cables(self.sim.configuration())}")
+            self._stop(
+                DONE,
+                f"plan executed: {len(self.steps) - 1} steps after START, configuration "
+                f"{cfg.format_cables(self.sim.configuration())}",
+            )
         elif self.cancel_requested:
             self._stop(IDLE, f"cancelled after step {self.index - 1} of {len(self.steps) - 1}")
 
     def _record(self, index: int, step: PlanStep) -> None:
-        self._planned = dict(zip(map(tuple, step.configuration), step.tensions))
+        self._planned = dict(zip(map(tuple, step.configuration), step.tensions, strict=False))
         cables = tuple(map(tuple, step.configuration))
         dp, dq = self._pose_errors(step.pose)
-        self.reports.append(StepReport(index, step.action, cables, tuple(self.sim.tensions(cables)),
-                                       tuple(step.tensions), dp, dq))
+        self.reports.append(
+            StepReport(index, step.action, cables, tuple(self.sim.tensions(cables)), tuple(step.tensions), dp, dq)
+        )
         self.completed = index + 1
 
     def _stop(self, state: str, message: str) -> None:
@@ -313,7 +338,7 @@ class PlanExecution:
         dp = dq = 0.0
         if seg is not None and self.tick_in_step > 0:
             j = self.tick_in_step - 1
-            planned = dict(zip(seg.cables, seg.tensions[j]))
+            planned = dict(zip(seg.cables, seg.tensions[j], strict=False))
             dp = float(np.linalg.norm(self.sim.equilibrium.position - seg.positions[j]))
             dq = orientation_error(seg.rotations[j], self.sim.equilibrium.rotation)
         elif step is not None:
@@ -364,8 +389,10 @@ class Cell:
         """Start executing ``steps``; raises InputError while another plan executes."""
         if self.busy:
             ex = self.execution
-            raise InputError("plan", f"another plan is executing (step {ex.index} of {len(ex.steps) - 1}); "
-                                     "cancel it or wait until it ends")
+            raise InputError(
+                "plan",
+                f"another plan is executing (step {ex.index} of {len(ex.steps) - 1}); cancel it or wait until it ends",
+            )
         self.execution = PlanExecution(self.sim, steps, self.settings, self.dt)
         self.fault_state = None
         return self.execution
@@ -401,5 +428,4 @@ class Cell:
 
     def _idle_status(self) -> Status:
         have = self.sim.configuration()
-        return Status(IDLE, -1, 0, 0, START, 0.0, self.idle_message, have, tuple(self.sim.tensions(have)), (),
-                      0.0, 0.0)
+        return Status(IDLE, -1, 0, 0, START, 0.0, self.idle_message, have, tuple(self.sim.tensions(have)), (), 0.0, 0.0)

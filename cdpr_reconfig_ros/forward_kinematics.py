@@ -48,15 +48,20 @@ def _residuals_jacobian(frame_anchors, platform_anchors, lengths, position, rota
     return model - lengths, jac
 
 
-def estimate_pose(frame_anchors: np.ndarray, platform_anchors: np.ndarray, lengths: np.ndarray,
-                  position: np.ndarray, rotation: np.ndarray) -> PoseEstimate:
+def estimate_pose(
+    frame_anchors: np.ndarray,
+    platform_anchors: np.ndarray,
+    lengths: np.ndarray,
+    position: np.ndarray,
+    rotation: np.ndarray,
+) -> PoseEstimate:
     """Pose whose cable lengths best match ``lengths`` (m,) [m]; anchors a (m, 3) in K0, b (m, 3)
     in KP; (position, rotation) is the warm start."""
     r, rot = np.asarray(position, dtype=float).copy(), np.asarray(rotation, dtype=float).copy()
     lengths = np.asarray(lengths, dtype=float)
     res, jac = _residuals_jacobian(frame_anchors, platform_anchors, lengths, r, rot)
     cost, damping, converged, it = float(res @ res), 1e-9, False, 0
-    for it in range(1, MAX_ITERATIONS + 1):
+    for it in range(1, MAX_ITERATIONS + 1):  # noqa: B007 - the count is returned
         jtj, jtr = jac.T @ jac, jac.T @ res
         scale = max(float(np.trace(jtj)), 1e-12)
         while True:

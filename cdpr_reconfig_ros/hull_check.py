@@ -121,21 +121,28 @@ def _inside_points(ws: Workspace, n: int, rng: np.random.Generator) -> np.ndarra
 def _warning(ws: Workspace, inside_failing: int, inside: int, depth: float, rays: int, flat: bool) -> str | None:
     if flat:
         short = int(np.sum(ws.distances <= ws.tolerance))
-        return (f"the criterion holds only on a set of measure zero for this configuration: the hull is flat "
-                f"(volume {ws.volume:.3g} m^3), {short} of {len(ws.directions)} rays left the workspace within "
-                f"the {ws.tolerance:g} m tolerance of the start point")
+        return (
+            f"the criterion holds only on a set of measure zero for this configuration: the hull is flat "
+            f"(volume {ws.volume:.3g} m^3), {short} of {len(ws.directions)} rays left the workspace within "
+            f"the {ws.tolerance:g} m tolerance of the start point"
+        )
     found = f"{inside_failing} of {inside} points sampled inside the hull fail the criterion, up to {depth:.3g} m deep"
     if rays:
-        return (f"the workspace is not star-shaped from the start point ({rays} of {len(ws.directions)} rays "
-                f"leave and re-enter it); {found}: the hull may hold poses outside the workspace")
+        return (
+            f"the workspace is not star-shaped from the start point ({rays} of {len(ws.directions)} rays "
+            f"leave and re-enter it); {found}: the hull may hold poses outside the workspace"
+        )
     if inside_failing and depth > ws.tolerance:
-        return (f"{found}, more than the {ws.tolerance:g} m tolerance: the boundary curves between neighbouring "
-                f"directions (a larger depth resolves it)")
+        return (
+            f"{found}, more than the {ws.tolerance:g} m tolerance: the boundary curves between neighbouring "
+            f"directions (a larger depth resolves it)"
+        )
     return None
 
 
 def check_hull(robot: RobotModel, ws: Workspace, seed: int = 0) -> HullCheck:
     """Sample the hull of ``ws`` against its criterion (module docstring)."""
+
     def ok(points: np.ndarray) -> np.ndarray:
         if not len(points):
             return np.zeros(0, bool)

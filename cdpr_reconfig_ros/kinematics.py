@@ -25,12 +25,12 @@ class Pose:
     orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
 
     @classmethod
-    def of(cls, position, orientation=None) -> "Pose":
+    def of(cls, position, orientation=None) -> Pose:
         q = (0.0, 0.0, 0.0, 1.0) if orientation is None else unit_quaternion(orientation)
         return cls(tuple(float(x) for x in position), q)
 
     @classmethod
-    def of_matrix(cls, position, rotation: np.ndarray) -> "Pose":
+    def of_matrix(cls, position, rotation: np.ndarray) -> Pose:
         """The pose of a position [m] and a rotation matrix (3, 3)."""
         from scipy.spatial.transform import Rotation
 
@@ -107,10 +107,16 @@ class CableGeometry:
     mask: np.ndarray  # (N, m) bool: cable present
     degenerate: np.ndarray  # (N,) bool: a present cable is shorter than MIN_CABLE_LENGTH
 
-    def take(self, idx: np.ndarray) -> "CableGeometry":
+    def take(self, idx: np.ndarray) -> CableGeometry:
         """The poses ``idx`` of the batch."""
-        return CableGeometry(self.lengths[idx], self.unit_vectors[idx], self.moment_arms[idx], self.moments[idx],
-                             self.mask[idx], self.degenerate[idx])
+        return CableGeometry(
+            self.lengths[idx],
+            self.unit_vectors[idx],
+            self.moment_arms[idx],
+            self.moments[idx],
+            self.mask[idx],
+            self.degenerate[idx],
+        )
 
     @property
     def structure_matrix(self) -> np.ndarray:

@@ -33,9 +33,9 @@ import numpy as np
 
 from . import configuration as cfg
 from .budget import CHUNK, Budget, BudgetExhausted
+from .criterion import CLASSES, evaluate_pairs
 from .errors import InputError
 from .kinematics import Pose
-from .criterion import CLASSES, evaluate_pairs
 from .motion import PathCheck, check_path, midpoint, path_samples
 from .robot import OBJECTIVES, RobotModel
 from .sequence import StateEvaluator, StateInfo, StepSequence, next_states, search_many
@@ -168,8 +168,9 @@ class _Planner:
         key = (frozenset(cables), a, b)
         if key not in self._paths:
             self.budget.charge(path_samples(a, b, self.settings.path_spacing))
-            self._paths[key] = check_path(self.robot, cfg.canonical(cables), a, b, self.settings.path_spacing,
-                                          self.objective)
+            self._paths[key] = check_path(
+                self.robot, cfg.canonical(cables), a, b, self.settings.path_spacing, self.objective
+            )
             self.pose_evaluations += self._paths[key].samples
         return self._paths[key]
 
@@ -181,14 +182,21 @@ class _Planner:
         best = self.objective != "any" if best is None else best
         keys = [(frozenset(start), frozenset(goal), pose, best) for pose in poses]
         new = list(dict.fromkeys(k for k in keys if k not in self._searches))
-        found = search_many([self.evaluator(k[2]) for k in new], start, goal, self.max_cables,
-                            self.settings.one_cable_per_frame_anchor, best)
-        self._searches.update(zip(new, found))
+        found = search_many(
+            [self.evaluator(k[2]) for k in new],
+            start,
+            goal,
+            self.max_cables,
+            self.settings.one_cable_per_frame_anchor,
+            best,
+        )
+        self._searches.update(zip(new, found, strict=False))
         return [self._searches[k] for k in keys]
 
     def transitions(self, a, b) -> list[cfg.Configuration]:
-        return transition_candidates(self.robot, a, b, self.max_cables, self.settings.seed,
-                                     self.settings.max_transition_candidates)
+        return transition_candidates(
+            self.robot, a, b, self.max_cables, self.settings.seed, self.settings.max_transition_candidates
+        )
 
     # -- routes with given reconfiguration poses --------------------------------------------
     def segment(self, ca, ya: Pose, cb, yb: Pose, depth: int) -> tuple[_Route | None, list[str]]:
@@ -206,7 +214,7 @@ class _Planner:
             unique.setdefault(frozenset(moving), (label, moving))
         options = list(unique.values())
         movings = [moving for _, moving in options]
-        for i in self._best_first(ca, ya, movings, cb, yb, lambda: best):
+        for i in self._best_first(ca, ya, movings, cb, yb, lambda: best):  # noqa: B023 - read late on purpose: the best route so far
             label, moving = options[i]
             route, why = self._via(ca, ya, moving, cb, yb)
             if route is None:
@@ -249,8 +257,8 @@ class _Planner:
         """min(margin C_a at y_a, M at y_a, M at y_b, C_b at y_b) per configuration M (-inf above
         max_cables), the sets at each pose evaluated in one call."""
         fits = [frozenset(m) for m in movings if len(m) <= self.max_cables]
-        at_a = dict(zip(fits, self.evaluator(ya)(fits)))
-        at_b = dict(zip(fits, self.evaluator(yb)(fits)))
+        at_a = dict(zip(fits, self.evaluator(ya)(fits), strict=False))
+        at_b = dict(zip(fits, self.evaluator(yb)(fits), strict=False))
         ends = min(self.state(ca, ya).margin, self.state(cb, yb).margin)
         return [min(ends, at_a[m].margin, at_b[m].margin) if m in at_a else -np.inf for m in map(frozenset, movings)]
 
@@ -278,8 +286,11 @@ class _Planner:
             left, _ = self.segment(ca, ya, moving, mid, depth - 1)
             right, _ = self.segment(moving, mid, cb, yb, depth - 1) if left else (None, [])
             if left and right:
-                route = _Route(left.legs + right.legs, min(left.score, right.score),
-                               left.transitions + [moving] + right.transitions)
+                route = _Route(
+                    left.legs + right.legs,
+                    min(left.score, right.score),
+                    left.transitions + [moving] + right.transitions,
+                )
                 return route, []
         return None, failures
 
@@ -358,13 +369,16 @@ class _Planner:
         start / goal. The searches run in waves in lockstep, the first of ``keep`` poses, each
         further one twice as large (failing searches are common near symmetric poses); the poses
         found are the first ones in rank order."""
-        reachable = (y for y in self._ranked(orientation, start, goal, tries)
-                     if (come_from is None or self.path(start, come_from, y).ok)
-                     and (go_to is None or self.path(goal, y, go_to).ok))
+        reachable = (
+            y
+            for y in self._ranked(orientation, start, goal, tries)
+            if (come_from is None or self.path(start, come_from, y).ok)
+            and (go_to is None or self.path(goal, y, go_to).ok)
+        )
         found: list[Pose] = []
         size = keep
         while len(found) < keep and (wave := list(itertools.islice(reachable, size))):
-            found += [y for y, seq in zip(wave, self.searches(start, goal, wave, best=True)) if seq.found]
+            found += [y for y, seq in zip(wave, self.searches(start, goal, wave, best=True), strict=False) if seq.found]
             size *= 2
         return found[:keep]
 
@@ -385,8 +399,9 @@ class _Planner:
     def _ranked(self, orientation, start, goal, keep: int) -> list[Pose]:
         """Up to ``keep`` grid poses by the weakest of: the margins of start and goal, and the best
         first step start -> goal (symmetric poses where every first step fails rank last)."""
-        steps = next_states(frozenset(start), frozenset(goal), self.max_cables,
-                            self.settings.one_cable_per_frame_anchor)
+        steps = next_states(
+            frozenset(start), frozenset(goal), self.max_cables, self.settings.one_cable_per_frame_anchor
+        )
         idx = np.arange(len(self.grid))
         score = self._grid_margins([start, goal], orientation, idx).min(axis=0)
         idx, score = idx[score > -np.inf], score[score > -np.inf]  # the workspace intersection
@@ -405,21 +420,31 @@ class _Planner:
             known = self._grid_cache.setdefault(key, np.full(len(self.grid), np.nan))
             missing += [(key, j) for j in idx[np.isnan(known[idx])]]
         for start in range(0, len(missing), CHUNK):  # chunks: the budget is charged between them
-            part = missing[start:start + CHUNK]
+            part = missing[start : start + CHUNK]
             self.budget.charge(len(part))
             unique = list(dict.fromkeys(key for key, _ in part))
             which = [unique.index(key) for key, _ in part]
-            batch = evaluate_pairs(self.robot, [cfg.canonical(k[0]) for k in unique], which,
-                                   self.grid[[j for _, j in part]], orientation)
+            batch = evaluate_pairs(
+                self.robot, [cfg.canonical(k[0]) for k in unique], which, self.grid[[j for _, j in part]], orientation
+            )
             self.pose_evaluations += len(part)
-            for (key, j), margin in zip(part, batch.margin(self.objective)):
+            for (key, j), margin in zip(part, batch.margin(self.objective), strict=False):
                 self._grid_cache[key][j] = margin
         return np.array([self._grid_cache[key][idx] for key in keys])
 
 
 def _info_step(action, cable, pose: Pose, info: StateInfo, samples: int = 0) -> PlanStep:
-    return PlanStep(action, cable, pose, info.cables, info.tensions, info.classification, info.min_eigenvalue,
-                    info.tension_margin, samples)
+    return PlanStep(
+        action,
+        cable,
+        pose,
+        info.cables,
+        info.tensions,
+        info.classification,
+        info.min_eigenvalue,
+        info.tension_margin,
+        samples,
+    )
 
 
 def _steps(planner: _Planner, initial, initial_pose: Pose, legs: list) -> list[PlanStep]:
@@ -430,20 +455,31 @@ def _steps(planner: _Planner, initial, initial_pose: Pose, legs: list) -> list[P
             if _same(leg.start, leg.end):
                 continue
             b = leg.path.batch  # the move's last sample is its end pose
-            steps.append(PlanStep(MOVE, None, leg.end, leg.cables, tuple(float(x) for x in b.tensions[-1]),
-                                  CLASSES[b.code[-1]], float(b.min_eigenvalue[-1]), float(b.tension_margin[-1]),
-                                  leg.path.samples))
+            steps.append(
+                PlanStep(
+                    MOVE,
+                    None,
+                    leg.end,
+                    leg.cables,
+                    tuple(float(x) for x in b.tensions[-1]),
+                    CLASSES[b.code[-1]],
+                    float(b.min_eigenvalue[-1]),
+                    float(b.tension_margin[-1]),
+                    leg.path.samples,
+                )
+            )
             continue
         states = leg.sequence.states
-        for before, after in zip(states, states[1:]):
+        for before, after in zip(states, states[1:], strict=False):
             added, removed = set(after.cables) - set(before.cables), set(before.cables) - set(after.cables)
             action, (cable,) = (ATTACH, added) if added else (DETACH, removed)
             steps.append(_info_step(action, cable, leg.pose, after))
     return steps
 
 
-def _checked_request(robot: RobotModel, initial, final, initial_pose: Pose, final_pose: Pose, max_cables,
-                     objective) -> tuple[cfg.Configuration, cfg.Configuration, int, str]:
+def _checked_request(
+    robot: RobotModel, initial, final, initial_pose: Pose, final_pose: Pose, max_cables, objective
+) -> tuple[cfg.Configuration, cfg.Configuration, int, str]:
     """Validated (initial, final, m_max, objective); InputError for malformed input."""
     initial = cfg.validate(robot, initial, "initial")
     final = cfg.validate(robot, final, "final")
@@ -479,15 +515,17 @@ def plan(
     ``budget`` (default: the robot's planner.budget_s / budget_evaluations), returns ``success=False``.
     """
     t0 = time.perf_counter()
-    initial, final, m_max, objective = _checked_request(robot, initial, final, initial_pose, final_pose,
-                                                        max_cables, objective)
+    initial, final, m_max, objective = _checked_request(
+        robot, initial, final, initial_pose, final_pose, max_cables, objective
+    )
     budget = budget or Budget.of(robot.planner)
     planner = _Planner(robot, m_max, objective, budget)
     base = Plan(False, "", m_max, initial, final, initial_pose, final_pose, objective, auto_pose)
 
     def failed(message: str) -> Plan:
-        return replace(base, message=message, states_explored=planner.explored,
-                       planning_time_s=time.perf_counter() - t0)
+        return replace(
+            base, message=message, states_explored=planner.explored, planning_time_s=time.perf_counter() - t0
+        )
 
     try:
         blocked = _ends_failure(planner, initial, final, initial_pose, final_pose)

@@ -167,8 +167,9 @@ def solve_equilibrium(
         tol = GRADIENT_TOLERANCE * (scale + float(np.sum(state.tensions)))
         if np.linalg.norm(grad) <= tol:
             lam = np.linalg.eigvalsh(hess)
-            return Equilibrium(r, rot, state.tensions, state.lengths, lam,
-                               float(np.linalg.norm(grad)), it, _classify(lam), message)
+            return Equilibrium(
+                r, rot, state.tensions, state.lengths, lam, float(np.linalg.norm(grad)), it, _classify(lam), message
+            )
         if it == MAX_ITERATIONS:
             message = f"no equilibrium after {MAX_ITERATIONS} Newton iterations (|grad U| = {np.linalg.norm(grad):.3g})"
             break
@@ -189,8 +190,9 @@ def solve_equilibrium(
             message = f"the platform left the region {lo.tolist()}..{hi.tolist()} m (at {np.round(r, 3).tolist()})"
             break
     s = cable_forces(cables, r, rot)
-    return Equilibrium(r, rot, s.tensions, s.lengths, np.full(6, np.nan), float("nan"), it, LOST,
-                       "platform lost: " + message)
+    return Equilibrium(
+        r, rot, s.tensions, s.lengths, np.full(6, np.nan), float("nan"), it, LOST, "platform lost: " + message
+    )
 
 
 def unstretched_for(lengths: np.ndarray, tensions: np.ndarray, axial_stiffness: float) -> np.ndarray:
@@ -198,8 +200,14 @@ def unstretched_for(lengths: np.ndarray, tensions: np.ndarray, axial_stiffness: 
     return axial_stiffness * lengths / (axial_stiffness + np.asarray(tensions, dtype=float))
 
 
-def unstretched_at(frame_anchors: np.ndarray, platform_anchors: np.ndarray, position, rotation: np.ndarray,
-                   tensions, axial_stiffness: float) -> np.ndarray:
+def unstretched_at(
+    frame_anchors: np.ndarray,
+    platform_anchors: np.ndarray,
+    position,
+    rotation: np.ndarray,
+    tensions,
+    axial_stiffness: float,
+) -> np.ndarray:
     """l0 [m] of cables a (m, 3) K0 -> b (m, 3) KP that pull ``tensions`` [N] at the pose."""
     lengths = cables_at(frame_anchors, platform_anchors, position, rotation)[0]
     return unstretched_for(lengths, tensions, axial_stiffness)

@@ -20,10 +20,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-
 from . import configuration as cfg
-from .criterion import check
 from .budget import Budget
+from .criterion import check
 from .current_state import StateAssessment
 from .errors import InputError
 from .kinematics import Pose, unit_quaternion
@@ -31,7 +30,11 @@ from .planner import Plan, plan
 from .robot import RobotModel
 
 ERROR_NONE, ERROR_INVALID_REQUEST, ERROR_GOAL_NOT_STABLE, ERROR_NO_PLAN = (
-    "ERROR_NONE", "ERROR_INVALID_REQUEST", "ERROR_GOAL_NOT_STABLE", "ERROR_NO_PLAN")
+    "ERROR_NONE",
+    "ERROR_INVALID_REQUEST",
+    "ERROR_GOAL_NOT_STABLE",
+    "ERROR_NO_PLAN",
+)
 ERROR_STATE_NOT_STABLE = "ERROR_STATE_NOT_STABLE"
 
 
@@ -65,8 +68,9 @@ def current_pose(assessment: StateAssessment) -> Pose:
     return Pose.of_matrix(assessment.estimate.position, assessment.estimate.rotation)
 
 
-def validate(robot: RobotModel, request: Request, current: cfg.Configuration, here: Pose,
-             n_winches: int) -> tuple[cfg.Configuration, Pose, int]:
+def validate(
+    robot: RobotModel, request: Request, current: cfg.Configuration, here: Pose, n_winches: int
+) -> tuple[cfg.Configuration, Pose, int]:
     """The goal set, goal pose and m_max of a well-formed request; raises InputError naming the field."""
     if not request.goal:
         raise InputError("goal_configuration", "is empty: name at least one cable")
@@ -88,12 +92,21 @@ def _goal_pose(robot: RobotModel, request: Request) -> Pose:
     return Pose(tuple(float(x) for x in position), unit_quaternion(request.goal_orientation, "goal_pose.orientation"))
 
 
-def answer(robot: RobotModel, request: Request, assessment: StateAssessment, n_winches: int,
-           objective: str | None = None, budget: Budget | None = None) -> Answer:
+def answer(
+    robot: RobotModel,
+    request: Request,
+    assessment: StateAssessment,
+    n_winches: int,
+    objective: str | None = None,
+    budget: Budget | None = None,
+) -> Answer:
     """Check the current state and the request, then plan (see the module doc for the order)."""
     if not assessment.minimal_stable:
-        return Answer(ERROR_STATE_NOT_STABLE, f"the current state {cfg.format_cables(assessment.cables)} is not "
-                                              f"minimal-stable as measured: {assessment.reason}")
+        return Answer(
+            ERROR_STATE_NOT_STABLE,
+            f"the current state {cfg.format_cables(assessment.cables)} is not "
+            f"minimal-stable as measured: {assessment.reason}",
+        )
     here = current_pose(assessment)
     try:
         goal, goal_pose, m_max = validate(robot, request, assessment.cables, here, n_winches)
@@ -101,8 +114,11 @@ def answer(robot: RobotModel, request: Request, assessment: StateAssessment, n_w
         return Answer(ERROR_INVALID_REQUEST, str(exc))
     at_goal = check(robot, goal, goal_pose.position, goal_pose.orientation)
     if not at_goal.minimal_stable:
-        return Answer(ERROR_GOAL_NOT_STABLE, f"the goal configuration {cfg.format_cables(goal)} is not "
-                                             f"minimal-stable at the goal pose: {at_goal.reason}")
+        return Answer(
+            ERROR_GOAL_NOT_STABLE,
+            f"the goal configuration {cfg.format_cables(goal)} is not "
+            f"minimal-stable at the goal pose: {at_goal.reason}",
+        )
     try:
         result = plan(robot, assessment.cables, goal, here, goal_pose, m_max, request.auto_pose, objective, budget)
     except InputError as exc:  # the current state breaks a planner rule (e.g. a frame anchor used twice)

@@ -111,11 +111,17 @@ class RobotModel:
             raise InputError(field, f"expected a finite position x, y, z [m], got {p.tolist()}")
         for k, axis in enumerate("xyz"):
             if p[k] < self.bounds_min[k]:
-                raise InputError(field, f"{axis} = {p[k]:g} m is below frame.bounds.min {axis} = "
-                                        f"{self.bounds_min[k]:g} m (poses lie inside the frame box)")
+                raise InputError(
+                    field,
+                    f"{axis} = {p[k]:g} m is below frame.bounds.min {axis} = "
+                    f"{self.bounds_min[k]:g} m (poses lie inside the frame box)",
+                )
             if p[k] > self.bounds_max[k]:
-                raise InputError(field, f"{axis} = {p[k]:g} m is above frame.bounds.max {axis} = "
-                                        f"{self.bounds_max[k]:g} m (poses lie inside the frame box)")
+                raise InputError(
+                    field,
+                    f"{axis} = {p[k]:g} m is above frame.bounds.max {axis} = "
+                    f"{self.bounds_max[k]:g} m (poses lie inside the frame box)",
+                )
 
 
 # Sanity ranges of the robot file: they keep every product of the criterion finite in float64.
@@ -218,15 +224,20 @@ def _planner_settings(section: Section, lo: np.ndarray, hi: np.ndarray) -> Plann
     )
     samples = length / settings.path_spacing
     if samples > MAX_PATH_SAMPLES:
-        raise InputError("planner.path_spacing", f"{settings.path_spacing:g} m makes {samples:.3g} samples along the "
-                                                 f"frame box diagonal (at most {MAX_PATH_SAMPLES}); use >= "
-                                                 f"{length / MAX_PATH_SAMPLES:.3g} m")
+        raise InputError(
+            "planner.path_spacing",
+            f"{settings.path_spacing:g} m makes {samples:.3g} samples along the "
+            f"frame box diagonal (at most {MAX_PATH_SAMPLES}); use >= "
+            f"{length / MAX_PATH_SAMPLES:.3g} m",
+        )
     reach = (hi - lo) + 2.0 * settings.auto_pose_radius
     points = float(np.prod(np.floor(reach / settings.auto_pose_spacing) + 1.0))
     if points > MAX_GRID_POINTS:
-        raise InputError("planner.auto_pose_spacing",
-                         f"{settings.auto_pose_spacing:g} m with auto_pose_radius {settings.auto_pose_radius:g} m "
-                         f"makes up to {points:.3g} candidate poses (at most {MAX_GRID_POINTS}); use a larger spacing")
+        raise InputError(
+            "planner.auto_pose_spacing",
+            f"{settings.auto_pose_spacing:g} m with auto_pose_radius {settings.auto_pose_radius:g} m "
+            f"makes up to {points:.3g} candidate poses (at most {MAX_GRID_POINTS}); use a larger spacing",
+        )
     return settings
 
 

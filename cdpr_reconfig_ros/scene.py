@@ -16,7 +16,7 @@ SLACK_GREY = (0.55, 0.55, 0.55, 1.0)
 
 def box_edges(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """The 12 edges (12, 2, 3) of the axis-aligned box lo..hi [m]."""
-    corners = np.array(list(itertools.product(*zip(lo, hi))))  # index bits: x, y, z
+    corners = np.array(list(itertools.product(*zip(lo, hi, strict=False))))  # index bits: x, y, z
     pairs = [(i, j) for i, j in itertools.combinations(range(8), 2) if bin(i ^ j).count("1") == 1]
     return np.array([[corners[i], corners[j]] for i, j in pairs])
 

@@ -131,6 +131,6 @@ class Section:
             raise InputError(self.at(key), f"expected a string, got {show(value)}")
         return value
 
-    def section(self, key, allowed, required=(), optional: bool = False) -> "Section":
+    def section(self, key, allowed, required=(), optional: bool = False) -> Section:
         value = self.data.get(key) if optional else self.get(key)
         return Section(value, self.at(key), allowed, required, optional)

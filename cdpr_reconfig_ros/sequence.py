@@ -82,7 +82,7 @@ def evaluate_many(requests: list[tuple[StateEvaluator, list[State]]]) -> list[li
     by_id = {id(ev): ev for ev, _ in requests}
     budget = next((ev.budget for ev, _ in requests if ev.budget is not None), None)
     for start in range(0, len(new), CHUNK):
-        part = new[start:start + CHUNK]
+        part = new[start : start + CHUNK]
         if budget is not None:
             budget.charge(len(part))
         _evaluate_part([by_id[i] for i, _ in part], [s for _, s in part])
@@ -93,11 +93,16 @@ def _evaluate_part(evs: list[StateEvaluator], sets: list[State]) -> None:
     """Evaluate sets[i] at evs[i]'s pose, all in one criterion call, into the evaluators' caches."""
     configs = [cfg.canonical(s) for s in sets]
     quats = np.array([ev.pose.orientation for ev in evs])
-    batch = evaluate_pairs(evs[0].robot, configs, np.arange(len(configs)), [ev.pose.position for ev in evs],
-                           quats[0] if (quats == quats[0]).all() else quats)
+    batch = evaluate_pairs(
+        evs[0].robot,
+        configs,
+        np.arange(len(configs)),
+        [ev.pose.position for ev in evs],
+        quats[0] if (quats == quats[0]).all() else quats,
+    )
     margin, lam = batch.margin(evs[0].objective).tolist(), batch.min_eigenvalue.tolist()
     tension_margin = np.where(batch.solvable, batch.tension_margin, -np.inf).tolist()
-    for i, (ev, s, c) in enumerate(zip(evs, sets, configs)):
+    for i, (ev, s, c) in enumerate(zip(evs, sets, configs, strict=False)):
         ev.cache[s] = StateInfo(
             cables=c,
             classification=CLASSES[batch.code[i]],
@@ -165,7 +170,7 @@ def search_many(evaluators, start, goal, max_cables: int, one_per_anchor: bool =
                 asks[i] = runs[i].send(reply)
             except StopIteration as done:
                 results[i] = done.value
-        replies = dict(zip(asks, evaluate_many([(evaluators[i], ask) for i, ask in asks.items()])))
+        replies = dict(zip(asks, evaluate_many([(evaluators[i], ask) for i, ask in asks.items()]), strict=False))
     return results
 
 
@@ -188,17 +193,25 @@ def _search(evaluator, start, goal, max_cables, one_per_anchor, best):
     if not first[0].minimal_stable or not first[1].minimal_stable:
         which, info = ("initial", first[0]) if not first[0].minimal_stable else ("target", first[1])
         state = start if which == "initial" else goal
-        return StepSequence(False, (), len(evaluator.cache) - before, -np.inf,
-                            lambda: f"the {which} set {cfg.format_cables(info.cables)} is not minimal-stable "
-                                    f"here: {evaluator.reason(state)}")
+        return StepSequence(
+            False,
+            (),
+            len(evaluator.cache) - before,
+            -np.inf,
+            lambda: (
+                f"the {which} set {cfg.format_cables(info.cables)} is not minimal-stable "
+                f"here: {evaluator.reason(state)}"
+            ),
+        )
     expand = partial(next_states, goal=goal, max_cables=max_cables, one_per_anchor=one_per_anchor)
     if LAST_STEP_CERTIFICATE and start != goal:
         firsts = [k for _, _, k in expand(start)]
         lasts = last_steps(start, goal, max_cables, one_per_anchor)
         infos = yield firsts + [p for _, _, p in lasts]
-        if any(i.minimal_stable for i in infos[:len(firsts)]) and \
-                not any(i.minimal_stable for i in infos[len(firsts):]):
-            why = partial(_last_blocked, evaluator, start, goal, max_cables, lasts, infos[len(firsts):])
+        if any(i.minimal_stable for i in infos[: len(firsts)]) and not any(
+            i.minimal_stable for i in infos[len(firsts) :]
+        ):
+            why = partial(_last_blocked, evaluator, start, goal, max_cables, lasts, infos[len(firsts) :])
             return StepSequence(False, (), len(evaluator.cache) - before, -np.inf, why)
     if best is None:
         best = evaluator.objective != "any"
@@ -221,8 +234,9 @@ def last_steps(start: State, goal: State, max_cables: int, one_per_anchor: bool)
     size = max(max_cables, len(start))
     distinct = one_per_anchor and len({a for a, _ in start}) == len(start)
     out = []
-    for action, c, before in [("attach", c, goal - {c}) for c in sorted(goal - start)] + \
-                             [("detach", c, goal | {c}) for c in sorted(start - goal)]:
+    for action, c, before in [("attach", c, goal - {c}) for c in sorted(goal - start)] + [
+        ("detach", c, goal | {c}) for c in sorted(start - goal)
+    ]:
         if len(before) > size or (distinct and len({a for a, _ in before}) < len(before)):
             continue
         if any(kid == goal for _, _, kid in next_states(before, goal, max_cables, one_per_anchor)):
@@ -232,14 +246,18 @@ def last_steps(start: State, goal: State, max_cables: int, one_per_anchor: bool)
 
 def _last_blocked(evaluator, start, goal, max_cables, lasts, infos) -> str:
     """The blocking step of a search stopped by the last-step test: the least violated set before it."""
-    head = f"no stable sequence from {cfg.format_cables(cfg.canonical(start))} to {cfg.format_cables(cfg.canonical(goal))}"
+    head = (
+        f"no stable sequence from {cfg.format_cables(cfg.canonical(start))} to {cfg.format_cables(cfg.canonical(goal))}"
+    )
     if not lasts:
         return f"{head}: no step allowed into the target within max_cables={max_cables} and one cable per frame anchor"
     j = int(np.argmax([i.tension_margin for i in infos]))
     action, cable, before = lasts[j]
-    return (f"{head} (no set one step before the target is minimal-stable); blocking step {action} "
-            f"{cable[0]}:{cable[1]} as the last step, from {cfg.format_cables(cfg.canonical(before))}: "
-            f"{evaluator.reason(before)}")
+    return (
+        f"{head} (no set one step before the target is minimal-stable); blocking step {action} "
+        f"{cable[0]}:{cable[1]} as the last step, from {cfg.format_cables(cfg.canonical(before))}: "
+        f"{evaluator.reason(before)}"
+    )
 
 
 def _depth_first(start, goal, expand):
@@ -256,7 +274,9 @@ def _depth_first(start, goal, expand):
             deepest[0] = state
         kids = [k for _, _, k in expand(state)]
         infos = yield kids
-        for _, kid in sorted(((-i.margin, k) for i, k in zip(infos, kids) if i.minimal_stable), key=_order):
+        for _, kid in sorted(
+            ((-i.margin, k) for i, k in zip(infos, kids, strict=False) if i.minimal_stable), key=_order
+        ):
             rest = yield from visit(kid, depth + 1)
             if rest is not None:
                 return [state] + rest
@@ -319,7 +339,7 @@ def _relax(group, expand, value: dict, parent: dict):
     generator, as _search)."""
     steps = [(s, kid) for s in group for _, _, kid in expand(s)]
     kids = sorted({kid for _, kid in steps}, key=cfg.canonical)
-    infos = dict(zip(kids, (yield kids)))
+    infos = dict(zip(kids, (yield kids), strict=False))
     improved = []
     for s, kid in steps:
         reach = min(infos[kid].margin, value[s])

@@ -58,7 +58,7 @@ class WinchSimulation:
     _previous_lengths: dict = field(default_factory=dict)
 
     @classmethod
-    def start(cls, robot: RobotModel, n_winches: int, cables, pose: Pose) -> "WinchSimulation":
+    def start(cls, robot: RobotModel, n_winches: int, cables, pose: Pose) -> WinchSimulation:
         """Winches 1..m hold ``cables`` at ``pose`` with l0 set so that the tensions are the
         library's force distribution there; raises InputError if that state is not minimal-stable
         or does not fit the winches."""
@@ -69,13 +69,15 @@ class WinchSimulation:
         robot.require_inside(pose.position, "initial_position")
         state = check(robot, cables, pose.position, pose.orientation)
         if not state.minimal_stable:
-            raise InputError("initial_configuration",
-                             f"{cfg.format_cables(cables)} is not minimal-stable at {list(pose.position)}: {state.reason}")
+            raise InputError(
+                "initial_configuration",
+                f"{cfg.format_cables(cables)} is not minimal-stable at {list(pose.position)}: {state.reason}",
+            )
         winches = [Winch(i + 1) for i in range(n_winches)]
         rot = quaternion_to_matrix(pose.orientation)
         a, b = cfg.anchor_arrays(robot, cables)
         l0 = unstretched_at(a, b, pose.position, rot, state.tensions, robot.axial_stiffness)
-        for winch, cable, length in zip(winches, cables, l0):
+        for winch, cable, length in zip(winches, cables, l0, strict=False):
             winch.connection, winch.unstretched = cable, float(length)
         sim = cls(robot, winches, equilibrium=None)  # type: ignore[arg-type]
         sim.equilibrium = sim.solve(np.asarray(pose.position, dtype=float), rot)
@@ -167,19 +169,22 @@ class WinchSimulation:
 
     # -- readings -----------------------------------------------------------------------------
     def _lengths(self) -> dict[int, float]:
-        return {w.winch_id: float(l) for w, l in zip(self.attached(), self.equilibrium.lengths)}
+        return {w.winch_id: float(length) for w, length in zip(self.attached(), self.equilibrium.lengths, strict=False)}
 
     def readings(self, dt: float) -> list[WinchReading]:
         """Every winch's reading; velocities are differences over the last ``dt`` [s]."""
         lengths = self._lengths()
-        tensions = {w.winch_id: float(f) for w, f in zip(self.attached(), self.equilibrium.tensions)}
+        tensions = {w.winch_id: float(f) for w, f in zip(self.attached(), self.equilibrium.tensions, strict=False)}
         out = []
         for w in self.winches:
             length = lengths.get(w.winch_id, 0.0)
             before = self._previous_lengths.get(w.winch_id, length)
             velocity = (length - before) / dt if dt > 0 and w.winch_id in lengths else 0.0
-            out.append(WinchReading(w.winch_id, w.connection, length, velocity, tensions.get(w.winch_id, 0.0),
-                                    w.unstretched, w.fault))
+            out.append(
+                WinchReading(
+                    w.winch_id, w.connection, length, velocity, tensions.get(w.winch_id, 0.0), w.unstretched, w.fault
+                )
+            )
         self._previous_lengths = lengths
         return out
 

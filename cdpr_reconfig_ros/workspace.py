@@ -75,7 +75,7 @@ class Workspace:
         """Whether positions (N, 3) or (3,) [m] lie inside the hull; (N,) bool."""
         return self.mesh.contains(np.atleast_2d(np.asarray(points, dtype=float)))
 
-    def intersects(self, other: "Workspace") -> bool:
+    def intersects(self, other: Workspace) -> bool:
         """Whether this hull and ``other`` overlap: the negation of Eq. (19).
 
         Two closed surfaces overlap exactly when a vertex of one lies inside the other or an edge

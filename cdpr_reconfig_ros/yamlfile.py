@@ -28,13 +28,18 @@ class StrictLoader(yaml.SafeLoader):
                 first = seen.setdefault(key, key_node)
             except TypeError:
                 raise yaml.constructor.ConstructorError(
-                    "while constructing a mapping", node.start_mark, f"found an unhashable key {key!r}",
-                    key_node.start_mark) from None
+                    "while constructing a mapping",
+                    node.start_mark,
+                    f"found an unhashable key {key!r}",
+                    key_node.start_mark,
+                ) from None
             if first is not key_node:
                 raise yaml.constructor.ConstructorError(
-                    "while constructing a mapping", node.start_mark,
+                    "while constructing a mapping",
+                    node.start_mark,
                     f"found duplicate key {key!r} (first at line {first.start_mark.line + 1})",
-                    key_node.start_mark)
+                    key_node.start_mark,
+                )
         return super().construct_mapping(node, deep)
 
 
@@ -52,7 +57,9 @@ def load_yaml(path: str | Path, option: str):
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise InputError(option, f"{path} is not UTF-8 text: byte 0x{raw[exc.start]:02x} at offset {exc.start}") from None
+        raise InputError(
+            option, f"{path} is not UTF-8 text: byte 0x{raw[exc.start]:02x} at offset {exc.start}"
+        ) from None
     return parse_yaml(text, option, str(path))
 
 

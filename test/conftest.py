@@ -17,6 +17,7 @@ Helpers meant for reuse by node integration tests (as fixtures, so tests need no
   ``call_service(executor, client, request, ...)`` (timeout + retry): also as fixtures
   ``spin_until`` and ``service_caller``.
 """
+
 from __future__ import annotations
 
 import os
@@ -41,8 +42,13 @@ ROS_ISOLATION_ENV = {
     "PYTHONUNBUFFERED": "1",
 }
 #: Variables that would widen or redirect discovery; removed.
-ROS_UNSET_ENV = ("ROS_LOCALHOST_ONLY", "ROS_STATIC_PEERS", "FASTRTPS_DEFAULT_PROFILES_FILE",
-                 "FASTDDS_DEFAULT_PROFILES_FILE", "ROS_DISCOVERY_SERVER")
+ROS_UNSET_ENV = (
+    "ROS_LOCALHOST_ONLY",
+    "ROS_STATIC_PEERS",
+    "FASTRTPS_DEFAULT_PROFILES_FILE",
+    "FASTDDS_DEFAULT_PROFILES_FILE",
+    "ROS_DISCOVERY_SERVER",
+)
 
 _domain_cm = None
 _log_dir = None
@@ -61,8 +67,7 @@ def pytest_configure(config):
     _log_dir = tempfile.TemporaryDirectory(prefix="cdpr-ros-log-")
     os.environ["ROS_LOG_DIR"] = _log_dir.name
     # lark-parser 0.12 (pulled in by the rosidl wheels) imports the deprecated sre_* modules.
-    config.addinivalue_line("filterwarnings",
-                            "ignore:module 'sre_(parse|constants)' is deprecated:DeprecationWarning")
+    config.addinivalue_line("filterwarnings", "ignore:module 'sre_(parse|constants)' is deprecated:DeprecationWarning")
 
 
 def pytest_unconfigure(config):
@@ -76,9 +81,11 @@ def pytest_unconfigure(config):
 
 
 def pytest_report_header(config):
-    return (f"ROS isolation: ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID')} "
-            f"discovery={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')} "
-            f"rmw={os.environ.get('RMW_IMPLEMENTATION')}")
+    return (
+        f"ROS isolation: ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID')} "
+        f"discovery={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')} "
+        f"rmw={os.environ.get('RMW_IMPLEMENTATION')}"
+    )
 
 
 def pytest_collection_finish(session):
@@ -86,7 +93,8 @@ def pytest_collection_finish(session):
     # and .ci/run treats every non-zero exit as a failure).
     if os.environ.get("CI") and not session.items:
         session.config.pluginmanager.get_plugin("terminalreporter").write_line(
-            "ERROR: no tests collected in CI", red=True)
+            "ERROR: no tests collected in CI", red=True
+        )
 
 
 # ----------------------------------------------------------------------------- environment
@@ -97,8 +105,7 @@ def ros_subprocess_env(extra: dict | None = None) -> dict:
     for name in ROS_UNSET_ENV:
         env.pop(name, None)
     env["ROS_DOMAIN_ID"] = os.environ["ROS_DOMAIN_ID"]
-    env["PYTHONPATH"] = os.pathsep.join(
-        p for p in (str(REPO_ROOT), env.get("PYTHONPATH", "")) if p)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO_ROOT), env.get("PYTHONPATH", "")) if p)
     if extra:
         env.update(extra)
     return env
@@ -116,9 +123,15 @@ class RosProcess:
     def __init__(self, args, env=None, cwd=None):
         self.args = [str(a) for a in args]
         self.popen = subprocess.Popen(
-            self.args, env=env or ros_subprocess_env(), cwd=cwd or REPO_ROOT,
-            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-            text=True, bufsize=1)
+            self.args,
+            env=env or ros_subprocess_env(),
+            cwd=cwd or REPO_ROOT,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            bufsize=1,
+        )
         self.lines: list[str] = []
         self._queue: queue.Queue = queue.Queue()
         self._reader = threading.Thread(target=self._read, daemon=True)
@@ -143,15 +156,17 @@ class RosProcess:
         while True:
             remaining = deadline - time.monotonic()
             if remaining <= 0:
-                raise TimeoutError(f"no matching line from {self.args} within {timeout_sec} s;"
-                                   f" output so far:\n{self.output()}")
+                raise TimeoutError(
+                    f"no matching line from {self.args} within {timeout_sec} s; output so far:\n{self.output()}"
+                )
             try:
                 line = self._queue.get(timeout=remaining)
             except queue.Empty:
                 continue
             if line is None:
-                raise RuntimeError(f"{self.args} exited ({self.popen.wait()}) before the line;"
-                                   f" output:\n{self.output()}")
+                raise RuntimeError(
+                    f"{self.args} exited ({self.popen.wait()}) before the line; output:\n{self.output()}"
+                )
             if predicate(line):
                 return line
 
@@ -209,8 +224,9 @@ def spin_until_future(executor, future, timeout_sec: float) -> bool:
     return True
 
 
-def call_service(executor, client, request, *, wait_timeout_sec: float = 20.0,
-                 call_timeout_sec: float = 5.0, attempts: int = 4):
+def call_service(
+    executor, client, request, *, wait_timeout_sec: float = 20.0, call_timeout_sec: float = 5.0, attempts: int = 4
+):
     """Call a service robustly: wait_for_service, then call_async with a timeout, retried.
 
     A reply can be lost while discovery settles (rmw_fastrtps #842), so an unanswered call is
@@ -227,8 +243,7 @@ def call_service(executor, client, request, *, wait_timeout_sec: float = 20.0,
         if spin_until_future(executor, future, call_timeout_sec):
             return future.result()
         client.remove_pending_request(future)
-    raise TimeoutError(f"no reply from {client.srv_name} after {attempts} attempts"
-                       f" of {call_timeout_sec} s")
+    raise TimeoutError(f"no reply from {client.srv_name} after {attempts} attempts of {call_timeout_sec} s")
 
 
 @pytest.fixture
@@ -276,3 +291,20 @@ def ros_node():
                 node.destroy_node()
             finally:
                 rclpy.try_shutdown(context=context)
+
+
+# -- physics fixtures shared by the library tests --------------------------------------------------
+@pytest.fixture(scope="module")
+def robot():
+    """The reference robot (``config/copacabana.yaml``)."""
+    from physics_cases import reference_robot
+
+    return reference_robot()
+
+
+@pytest.fixture(scope="module")
+def experiment_1(robot):
+    """The plan of experiment 1 (C_init at r_init to C_fin at r_fin, m_max 12)."""
+    from execution_cases import experiment_1_plan
+
+    return experiment_1_plan(robot)

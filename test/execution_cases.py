@@ -1,11 +1,10 @@
 """Experiment 1 on the simulated cell at a fast pace, shared by the execution and report tests (no ROS).
 
-The fixtures ``robot`` and ``experiment_1`` are used by importing them into a test module."""
+The fixtures ``robot`` and ``experiment_1`` live in ``conftest.py``."""
 
 from __future__ import annotations
 
-import pytest
-from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, reference_robot
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 
 from cdpr_reconfig_ros.execution import Cell, ExecutionSettings
 from cdpr_reconfig_ros.kinematics import Pose
@@ -26,13 +25,3 @@ def experiment_1_plan(robot):
 def new_cell(robot, settings=FAST):
     """The cell with 12 winches, C_init at r_init."""
     return Cell(WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT)), settings, DT)
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return reference_robot()
-
-
-@pytest.fixture(scope="module")
-def experiment_1(robot):
-    return experiment_1_plan(robot)

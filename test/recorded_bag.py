@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 from physics_cases import ROBOT_FILE
 from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros.criterion import CLASSES
@@ -56,8 +56,9 @@ class BagWriter:
         return Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="world")
 
     def cable(self, c):
-        return self.t(PKG + "CableConnection")(frame_anchor=0 if c is None else c[0],
-                                               platform_anchor=0 if c is None else c[1])
+        return self.t(PKG + "CableConnection")(
+            frame_anchor=0 if c is None else c[0], platform_anchor=0 if c is None else c[1]
+        )
 
     def cables(self, cs):
         return [self.cable(c) for c in cs]
@@ -74,34 +75,68 @@ class BagWriter:
     def plan(self, tick: int, plan, steps) -> None:
         Step = self.t(PKG + "ReconfigurationStep")
         msg = self.t(PKG + "ReconfigurationPlan")(
-            header=self.header(tick), success=plan.success, message=plan.message, robot_name="copacabana",
-            max_cables=plan.max_cables, initial_configuration=self.cables(plan.initial),
+            header=self.header(tick),
+            success=plan.success,
+            message=plan.message,
+            robot_name="copacabana",
+            max_cables=plan.max_cables,
+            initial_configuration=self.cables(plan.initial),
             initial_pose=self.pose(plan.initial_pose.position, plan.initial_pose.orientation),
             final_configuration=self.cables(plan.final),
             final_pose=self.pose(plan.final_pose.position, plan.final_pose.orientation),
-            steps=[Step(action=ACTIONS.index(s.action), cable=self.cable(s.cable),
-                        pose=self.pose(s.pose.position, s.pose.orientation),
-                        configuration=self.cables(s.configuration), tensions=np.array(s.tensions, dtype=float),
-                        classification=CLASSES.index(s.classification), min_eigenvalue=float(s.min_eigenvalue),
-                        path_checked=s.action == "move") for s in steps],
-            planning_time=float(plan.planning_time_s))
+            steps=[
+                Step(
+                    action=ACTIONS.index(s.action),
+                    cable=self.cable(s.cable),
+                    pose=self.pose(s.pose.position, s.pose.orientation),
+                    configuration=self.cables(s.configuration),
+                    tensions=np.array(s.tensions, dtype=float),
+                    classification=CLASSES.index(s.classification),
+                    min_eigenvalue=float(s.min_eigenvalue),
+                    path_checked=s.action == "move",
+                )
+                for s in steps
+            ],
+            planning_time=float(plan.planning_time_s),
+        )
         self.add(tick, "/cdpr/reconfiguration_plan", PKG + "ReconfigurationPlan", msg)
 
     def status(self, tick: int, s) -> None:
         msg = self.t(PKG + "ExecutionStatus")(
-            header=self.header(tick), state=STATES.index(s.state), step_index=s.step_index, step_count=s.step_count,
-            steps_completed=s.steps_completed, step_action=ACTIONS.index(s.action), step_progress=float(s.progress),
-            message=s.message, configuration=self.cables(s.configuration),
-            tensions=np.array(s.tensions, dtype=float), planned_tensions=np.array(s.planned_tensions, dtype=float),
-            position_error=float(s.position_error), orientation_error=float(s.orientation_error))
+            header=self.header(tick),
+            state=STATES.index(s.state),
+            step_index=s.step_index,
+            step_count=s.step_count,
+            steps_completed=s.steps_completed,
+            step_action=ACTIONS.index(s.action),
+            step_progress=float(s.progress),
+            message=s.message,
+            configuration=self.cables(s.configuration),
+            tensions=np.array(s.tensions, dtype=float),
+            planned_tensions=np.array(s.planned_tensions, dtype=float),
+            position_error=float(s.position_error),
+            orientation_error=float(s.orientation_error),
+        )
         self.add(tick, "/cdpr/execution_status", PKG + "ExecutionStatus", msg)
 
     def winches(self, tick: int, readings) -> None:
         State = self.t(PKG + "WinchState")
-        msg = self.t(PKG + "WinchStates")(header=self.header(tick), winches=[State(
-            winch_id=r.winch_id, attached=r.connection is not None, connection=self.cable(r.connection),
-            cable_length=float(r.length), cable_velocity=float(r.velocity), tension=float(r.tension),
-            unstretched_length=float(r.unstretched), fault=FAULTS.index(r.fault)) for r in readings])
+        msg = self.t(PKG + "WinchStates")(
+            header=self.header(tick),
+            winches=[
+                State(
+                    winch_id=r.winch_id,
+                    attached=r.connection is not None,
+                    connection=self.cable(r.connection),
+                    cable_length=float(r.length),
+                    cable_velocity=float(r.velocity),
+                    tension=float(r.tension),
+                    unstretched_length=float(r.unstretched),
+                    fault=FAULTS.index(r.fault),
+                )
+                for r in readings
+            ],
+        )
         self.add(tick, "/cdpr/winch_states", PKG + "WinchStates", msg)
 
     def pose_stamped(self, tick: int, topic: str, position, orientation) -> None:
@@ -128,8 +163,17 @@ def _estimate(robot, readings, warm):
     return est.position, est.rotation
 
 
-def record_run(path: Path, robot, cell: Cell, plan, steps=None, published=None, ticks_after: int = 10,
-               with_plan: bool = True, cable_break: tuple[int, int] | None = None) -> Path:
+def record_run(
+    path: Path,
+    robot,
+    cell: Cell,
+    plan,
+    steps=None,
+    published=None,
+    ticks_after: int = 10,
+    with_plan: bool = True,
+    cable_break: tuple[int, int] | None = None,
+) -> Path:
     """Execute ``steps`` (default: the plan's) on ``cell`` tick by tick and write what the nodes
     publish into the bag ``path``; the plan message carries ``published`` (default: the executed
     steps); ``with_plan`` False records an idle cell and no plan; ``cable_break`` (tick, winch id)

@@ -9,17 +9,17 @@ platform_anchor [N], at goal_pose if use_goal_pose else at the identity pose. Pr
 "READY <service> domain=<ROS_DOMAIN_ID>" once the service exists; exits after MAX_LIFETIME_S
 (default 120) or on SIGTERM/SIGINT.
 """
+
 import os
 import signal
 import sys
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-
 from cdpr_reconfig_interfaces.msg import CableConnection, ReconfigurationStep
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 from geometry_msgs.msg import Pose
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 
 def handle(request, response, node, counter):
@@ -40,18 +40,19 @@ def handle(request, response, node, counter):
     steps = [ReconfigurationStep(action=ReconfigurationStep.ACTION_START, pose=pose)]
     config = []
     for cable in request.goal_configuration:
-        config = config + [CableConnection(frame_anchor=cable.frame_anchor,
-                                           platform_anchor=cable.platform_anchor)]
-        steps.append(ReconfigurationStep(
-            action=ReconfigurationStep.ACTION_ATTACH,
-            cable=cable,
-            pose=pose,
-            configuration=config,
-            tensions=[10.0 * c.frame_anchor + c.platform_anchor for c in config],
-            classification=ReconfigurationStep.CLASSIFICATION_STABLE,
-            min_eigenvalue=1.5,
-            path_checked=request.auto_pose,
-        ))
+        config = config + [CableConnection(frame_anchor=cable.frame_anchor, platform_anchor=cable.platform_anchor)]
+        steps.append(
+            ReconfigurationStep(
+                action=ReconfigurationStep.ACTION_ATTACH,
+                cable=cable,
+                pose=pose,
+                configuration=config,
+                tensions=[10.0 * c.frame_anchor + c.platform_anchor for c in config],
+                classification=ReconfigurationStep.CLASSIFICATION_STABLE,
+                min_eigenvalue=1.5,
+                path_checked=request.auto_pose,
+            )
+        )
     plan.steps = steps
     plan.success = True
     plan.message = f"request {counter[0]}"
@@ -71,8 +72,7 @@ def main() -> int:
     try:
         node = rclpy.create_node("test_plan_server")
         counter = [0]
-        node.create_service(PlanReconfiguration, service_name,
-                            lambda req, resp: handle(req, resp, node, counter))
+        node.create_service(PlanReconfiguration, service_name, lambda req, resp: handle(req, resp, node, counter))
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         stop = []

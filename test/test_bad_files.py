@@ -64,8 +64,9 @@ ROBOT_CASES = [
 ]
 
 
-@pytest.mark.parametrize("path, value, key, shown", ROBOT_CASES, ids=[".".join(map(str, c[0])) + f"={c[1]!r}"
-                                                                         for c in ROBOT_CASES])
+@pytest.mark.parametrize(
+    "path, value, key, shown", ROBOT_CASES, ids=[".".join(map(str, c[0])) + f"={c[1]!r}" for c in ROBOT_CASES]
+)
 def test_bad_robot_content_exits_2_naming_file_key_and_value(tmp_path, capsys, path, value, key, shown):
     bad = tmp_path / "robot.yaml"
     bad.write_text(yaml.safe_dump(with_value(reference_dict(), path, value)))
@@ -133,8 +134,9 @@ SCENARIO_CASES = [
 ]
 
 
-@pytest.mark.parametrize("path, value, key, shown", SCENARIO_CASES,
-                         ids=[".".join(map(str, c[0][1:])) + f"={c[1]!r}" for c in SCENARIO_CASES])
+@pytest.mark.parametrize(
+    "path, value, key, shown", SCENARIO_CASES, ids=[".".join(map(str, c[0][1:])) + f"={c[1]!r}" for c in SCENARIO_CASES]
+)
 def test_bad_scenario_content_exits_2_naming_file_key_and_value(tmp_path, capsys, path, value, key, shown):
     bad = tmp_path / "scenarios.yaml"
     bad.write_text(yaml.safe_dump(with_value(yaml.safe_load(SCENARIOS_FILE.read_text()), path, value)))

@@ -11,9 +11,17 @@ from cdpr_reconfig_ros.bag.reader import Bag, BagError
 from cdpr_reconfig_ros.bag.reindex import RECORD_HEAD, complete_prefix, reindex
 from cdpr_reconfig_ros.bag.writer import BagWriter
 
-LATCHED_OFFER = {"history": "unknown", "depth": 0, "reliability": "reliable", "durability": "transient_local",
-                 "deadline": qos.INFINITE, "lifespan": qos.INFINITE, "liveliness": "automatic",
-                 "liveliness_lease_duration": qos.INFINITE, "avoid_ros_namespace_conventions": False}
+LATCHED_OFFER = {
+    "history": "unknown",
+    "depth": 0,
+    "reliability": "reliable",
+    "durability": "transient_local",
+    "deadline": qos.INFINITE,
+    "lifespan": qos.INFINITE,
+    "liveliness": "automatic",
+    "liveliness_lease_duration": qos.INFINITE,
+    "avoid_ros_namespace_conventions": False,
+}
 
 
 def test_schema_text_embeds_every_dependency_once_depth_first_in_sorted_order():
@@ -21,9 +29,15 @@ def test_schema_text_embeds_every_dependency_once_depth_first_in_sorted_order():
     blocks = text.split("\n" + "=" * 80 + "\n")
     assert blocks[0] == definitions.msg_file("geometry_msgs/msg/PoseStamped").read_text()
     names = [b.split("\n", 1)[0] for b in blocks[1:]]
-    # PoseStamped: std_msgs/Header header, Pose pose -> sorted: geometry_msgs/Pose (Point, Quaternion), std_msgs/Header (Time)
-    assert names == ["MSG: geometry_msgs/Pose", "MSG: geometry_msgs/Point", "MSG: geometry_msgs/Quaternion",
-                     "MSG: std_msgs/Header", "MSG: builtin_interfaces/Time"]
+    # PoseStamped: std_msgs/Header header, Pose pose -> sorted:
+    # geometry_msgs/Pose (Point, Quaternion), std_msgs/Header (Time)
+    assert names == [
+        "MSG: geometry_msgs/Pose",
+        "MSG: geometry_msgs/Point",
+        "MSG: geometry_msgs/Quaternion",
+        "MSG: std_msgs/Header",
+        "MSG: builtin_interfaces/Time",
+    ]
     for block in blocks[1:]:
         name, body = block.split("\n", 1)
         assert body == definitions.msg_file(name[5:]).read_text()  # comments kept, as rosbag2
@@ -33,16 +47,23 @@ def test_schema_text_of_the_plan_has_its_custom_and_standard_types():
     text = definitions.full_text("cdpr_reconfig_interfaces/msg/ReconfigurationPlan")
     names = re.findall(r"^MSG: (\S+)$", text, re.M)
     assert len(names) == len(set(names))
-    assert {"cdpr_reconfig_interfaces/CableConnection", "cdpr_reconfig_interfaces/ReconfigurationStep",
-            "std_msgs/Header", "geometry_msgs/Pose", "builtin_interfaces/Time"} <= set(names)
+    assert {
+        "cdpr_reconfig_interfaces/CableConnection",
+        "cdpr_reconfig_interfaces/ReconfigurationStep",
+        "std_msgs/Header",
+        "geometry_msgs/Pose",
+        "builtin_interfaces/Time",
+    } <= set(names)
     with pytest.raises(definitions.DefinitionNotFound):
         definitions.full_text("no_such_pkg/msg/Thing")
 
 
 def test_qos_profiles_of_old_bags_read_as_version_9():
-    v8 = ("- history: 3\n  depth: 0\n  reliability: 1\n  durability: 1\n  deadline:\n    sec: 2147483647\n"
-          "    nsec: 4294967295\n  lifespan:\n    sec: 0\n    nsec: 0\n  liveliness: 1\n"
-          "  liveliness_lease_duration:\n    sec: 0\n    nsec: 0\n  avoid_ros_namespace_conventions: false")
+    v8 = (
+        "- history: 3\n  depth: 0\n  reliability: 1\n  durability: 1\n  deadline:\n    sec: 2147483647\n"
+        "    nsec: 4294967295\n  lifespan:\n    sec: 0\n    nsec: 0\n  liveliness: 1\n"
+        "  liveliness_lease_duration:\n    sec: 0\n    nsec: 0\n  avoid_ros_namespace_conventions: false"
+    )
     [p] = qos.parse_profiles(v8)
     assert p["history"] == "unknown" and p["reliability"] == "reliable" and p["durability"] == "transient_local"
     assert p["deadline"] == qos.INFINITE  # Fast DDS's Foxy "infinity"
@@ -112,6 +133,7 @@ def test_a_truncated_file_is_recovered_up_to_its_last_whole_chunk(tmp_path):
     result = reindex(bag_dir)
     assert result["message_count"] == 29 and result["topics"] == {"/cdpr/robot_description": 29}
     with AnyReader([bag_dir]) as reader:
-        assert [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages()] == \
-            [f"m{i}" for i in range(29)]
+        assert [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages()] == [
+            f"m{i}" for i in range(29)
+        ]
     assert metadata.topics_of(metadata.read(bag_dir))["/cdpr/robot_description"].offered_qos_profiles == [LATCHED_OFFER]

@@ -17,17 +17,28 @@ PLAN_TOPIC, POSE_TOPIC, ROBOT_TOPIC = "/cdpr/reconfiguration_plan", "/cdpr/platf
 
 
 def cli(ros_env, *args, timeout=30):
-    return subprocess.run([CLI, *args], env=ros_env, capture_output=True, text=True, timeout=timeout,
-                          stdin=subprocess.DEVNULL)
+    return subprocess.run(
+        [CLI, *args], env=ros_env, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL
+    )
 
 
 def _plan():
     from cdpr_reconfig_interfaces.msg import CableConnection, ReconfigurationPlan, ReconfigurationStep
 
-    step = ReconfigurationStep(action=1, cable=CableConnection(frame_anchor=8, platform_anchor=1),
-                               tensions=[float(t) for t in (10.5, 20.25, 30.0)], min_eigenvalue=float(2.5))
-    return ReconfigurationPlan(success=True, message="plan for the test", robot_name="copacabana", max_cables=12,
-                               steps=[step], planning_time=float(0.75))
+    step = ReconfigurationStep(
+        action=1,
+        cable=CableConnection(frame_anchor=8, platform_anchor=1),
+        tensions=[float(t) for t in (10.5, 20.25, 30.0)],
+        min_eigenvalue=2.5,
+    )
+    return ReconfigurationPlan(
+        success=True,
+        message="plan for the test",
+        robot_name="copacabana",
+        max_cables=12,
+        steps=[step],
+        planning_time=0.75,
+    )
 
 
 def _pose(x: float):
@@ -36,7 +47,7 @@ def _pose(x: float):
     msg = PoseStamped()
     msg.header.frame_id = "world"
     msg.pose.position.x = float(x)
-    msg.pose.orientation.w = float(1.0)
+    msg.pose.orientation.w = 1.0
     return msg
 
 
@@ -67,8 +78,9 @@ def _publishers(node):
 
     from cdpr_reconfig_ros.nodes.qos import LATCHED, STATE
 
-    return node.create_publisher(ReconfigurationPlan, PLAN_TOPIC, LATCHED), \
-        node.create_publisher(PoseStamped, POSE_TOPIC, STATE)
+    return node.create_publisher(ReconfigurationPlan, PLAN_TOPIC, LATCHED), node.create_publisher(
+        PoseStamped, POSE_TOPIC, STATE
+    )
 
 
 def test_a_recorded_run_reads_back_with_rosbags_and_the_mcap_ros2_decoder(ros_process, ros_node, tmp_path):
@@ -157,8 +169,9 @@ REPLAY_DELAY = "5"  # s: longer than a DDS participant announcement period (~3 s
 def _replay(ros_process, node, topic, bag_dir, *args):
     """Start ``replay`` and return once it plays; the test's subscriber must have discovered the
     replayer during its --delay, else the first volatile messages would be lost."""
-    play = ros_process([CLI, "replay", str(bag_dir), "--delay", REPLAY_DELAY, *args], ready="replay: playing",
-                       timeout_sec=20)
+    play = ros_process(
+        [CLI, "replay", str(bag_dir), "--delay", REPLAY_DELAY, *args], ready="replay: playing", timeout_sec=20
+    )
     assert node.count_publishers(topic) == 1, f"{topic}: the replayer was not discovered within --delay"
     return play
 
@@ -172,8 +185,12 @@ def test_replay_keeps_order_timing_and_the_latched_plan(ros_process, ros_node, t
     node, executor = ros_node("bag_test_subscriber")
     early, clock = [], []
     _subscribe(node, early)
-    node.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec + m.clock.nanosec * 1e-9),
-                             QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))  # as use_sim_time
+    node.create_subscription(
+        Clock,
+        "/clock",
+        lambda m: clock.append(m.clock.sec + m.clock.nanosec * 1e-9),
+        QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT),
+    )  # as use_sim_time
     play = _replay(ros_process, node, POSE_TOPIC, bag_dir, "--clock")
     started = time.monotonic()
     _spin_for(executor, 0.5)
@@ -188,7 +205,11 @@ def test_replay_keeps_order_timing_and_the_latched_plan(ros_process, ros_node, t
     assert early == [("plan", "plan for the test")] + [float(i) for i in range(25)]
     assert late == [("plan", "plan for the test")]
     assert 2.3 < elapsed < 6.0  # 2.4 s of recorded spacing at rate 1
-    assert clock and all(b >= a for a, b in zip(clock, clock[1:])) and 1_700_000_000 <= clock[-1] <= 1_700_000_003
+    assert (
+        clock
+        and all(b >= a for a, b in zip(clock, clock[1:], strict=False))
+        and 1_700_000_000 <= clock[-1] <= 1_700_000_003
+    )
 
 
 def test_replay_of_a_bag_written_by_rosbags(ros_process, ros_node, tmp_path):
@@ -199,13 +220,26 @@ def test_replay_of_a_bag_written_by_rosbags(ros_process, ros_node, tmp_path):
     store = get_typestore(Stores.ROS2_JAZZY)
     String = store.types["std_msgs/msg/String"]
     forever = QosTime(9223372036, 854775807)
-    latched = Qos(QosHistory.UNKNOWN, 0, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL, forever, forever,
-                  QosLiveliness.AUTOMATIC, forever, False)
+    latched = Qos(
+        QosHistory.UNKNOWN,
+        0,
+        QosReliability.RELIABLE,
+        QosDurability.TRANSIENT_LOCAL,
+        forever,
+        forever,
+        QosLiveliness.AUTOMATIC,
+        forever,
+        False,
+    )
     bag_dir = tmp_path / "by_rosbags"
     with Writer(bag_dir, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        conn = writer.add_connection(ROBOT_TOPIC, "std_msgs/msg/String", typestore=store, offered_qos_profiles=[latched])
+        conn = writer.add_connection(
+            ROBOT_TOPIC, "std_msgs/msg/String", typestore=store, offered_qos_profiles=[latched]
+        )
         for i in range(5):
-            writer.write(conn, 2_000_000_000 + i * 100_000_000, store.serialize_cdr(String(data=f"robot {i}"), conn.msgtype))
+            writer.write(
+                conn, 2_000_000_000 + i * 100_000_000, store.serialize_cdr(String(data=f"robot {i}"), conn.msgtype)
+            )
     assert (bag_dir / "by_rosbags.mcap").is_file()  # rosbags' naming, read from metadata.yaml
 
     from std_msgs.msg import String as RosString
@@ -266,8 +300,13 @@ def test_bad_input_is_named(ros_env, tmp_path):
     assert res.returncode == 2 and "no .mcap file" in res.stderr
     bag_dir = tmp_path / "run"
     _write_bag(bag_dir, poses=3)
-    for args, field in ((["--rate", "0"], "--rate"), (["--rate", "nan"], "--rate"), (["--start", "5"], "--start"),
-                        (["--topics", "/cdpr/nope"], "--topics"), (["--delay", "-1"], "--delay")):
+    for args, field in (
+        (["--rate", "0"], "--rate"),
+        (["--rate", "nan"], "--rate"),
+        (["--start", "5"], "--start"),
+        (["--topics", "/cdpr/nope"], "--topics"),
+        (["--delay", "-1"], "--delay"),
+    ):
         res = cli(ros_env, "replay", str(bag_dir), *args)
         assert res.returncode == 2 and f"error: {field}:" in res.stderr, (args, res.stderr)
         assert "Traceback" not in res.stderr

@@ -15,9 +15,11 @@ from cdpr_reconfig_ros.nodes.winch_sim_node import PARAMETERS as SIM
 from cdpr_reconfig_ros.nodes.winch_sim_node import start_specs
 from cdpr_reconfig_ros.scenario import load_scenario
 
-SPECS = {"planner_node": PLANNER,
-         "winch_sim_node": SIM + start_specs(load_scenario(reference_robot(), ROOT / "config" / "scenarios.yaml",
-                                                            "experiment_1"))}
+SPECS = {
+    "planner_node": PLANNER,
+    "winch_sim_node": SIM
+    + start_specs(load_scenario(reference_robot(), ROOT / "config" / "scenarios.yaml", "experiment_1")),
+}
 
 
 @pytest.mark.parametrize("name", ["nodes.yaml", "demo_nodes.yaml"])

@@ -2,17 +2,12 @@
 
 import numpy as np
 import pytest
-from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, planar_robot, point_platform_robot, reference_robot
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, planar_robot, point_platform_robot
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.criterion import check, evaluate_configurations, evaluate_poses
 
 G = 9.81
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return reference_robot()
 
 
 def test_four_symmetric_top_cables_share_the_weight(robot):
@@ -40,7 +35,7 @@ def test_paper_initial_configuration_is_stable_at_r_init(robot):
     assert all(robot.force_min <= f <= robot.force_max for f in res.tensions)
     assert min(res.eigenvalues) > 0
     # mirror symmetry y -> 4 - y of C_init about y = 2: cable pairs carry equal tensions
-    t = dict(zip(C_INIT, res.tensions))
+    t = dict(zip(C_INIT, res.tensions, strict=False))
     assert t[(1, 1)] == pytest.approx(t[(3, 2)], rel=1e-9)
     assert t[(9, 5)] == pytest.approx(t[(11, 6)], rel=1e-9)
 

@@ -76,7 +76,7 @@ def test_fast_path_equals_reference_for_hanging_platforms():
     (unstable) of a point-like platform, hanging under their frame anchors."""
     robot = point_platform_robot()
     rng = np.random.default_rng(23)
-    top = [i for i, a in zip(robot.frame_ids, robot.frame_anchors) if a[2] > 3]
+    top = [i for i, a in zip(robot.frame_ids, robot.frame_anchors, strict=False) if a[2] > 3]
     sets, positions = [], []
     for _ in range(300):
         a = int(rng.choice(top))

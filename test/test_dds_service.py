@@ -3,13 +3,13 @@
 No mocks: the generated cdpr_reconfig_interfaces type support, rmw_fastrtps_cpp and Fast DDS
 discovery on localhost (domain reserved per test process by conftest.py).
 """
+
 import json
 import os
 import uuid
 from pathlib import Path
 
 import pytest
-
 from cdpr_reconfig_interfaces.msg import CableConnection, ReconfigurationStep
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 
@@ -34,7 +34,10 @@ def server(ros_process, service_name):
 def make_request(cables, position=(1.35, 2.0, 1.83), use_goal_pose=True, max_cables=8):
     req = PlanReconfiguration.Request(
         goal_configuration=[CableConnection(frame_anchor=a, platform_anchor=b) for a, b in cables],
-        use_goal_pose=use_goal_pose, max_cables=max_cables, auto_pose=True)
+        use_goal_pose=use_goal_pose,
+        max_cables=max_cables,
+        auto_pose=True,
+    )
     req.goal_pose.position.x, req.goal_pose.position.y, req.goal_pose.position.z = position
     return req
 
@@ -43,8 +46,9 @@ def test_server_subprocess_answers_pytest_client(server, service_name, ros_node,
     node, executor = ros_node("pytest_plan_client")
     client = node.create_client(PlanReconfiguration, service_name)
     cables = [(1, 1), (3, 2), (4, 3), (8, 4)]
-    resp = service_caller(executor, client, make_request(cables), wait_timeout_sec=20.0,
-                          call_timeout_sec=5.0, attempts=4)
+    resp = service_caller(
+        executor, client, make_request(cables), wait_timeout_sec=20.0, call_timeout_sec=5.0, attempts=4
+    )
 
     assert resp.success is True
     assert resp.error_code == PlanReconfiguration.Response.ERROR_NONE
@@ -54,7 +58,8 @@ def test_server_subprocess_answers_pytest_client(server, service_name, ros_node,
     assert plan.success and plan.header.frame_id == "k0" and plan.max_cables == 8
     assert plan.header.stamp.sec > 0
     assert [s.action for s in plan.steps] == (
-        [ReconfigurationStep.ACTION_START] + [ReconfigurationStep.ACTION_ATTACH] * len(cables))
+        [ReconfigurationStep.ACTION_START] + [ReconfigurationStep.ACTION_ATTACH] * len(cables)
+    )
     last = plan.steps[-1]
     assert [(c.frame_anchor, c.platform_anchor) for c in last.configuration] == cables
     assert list(last.tensions) == [10.0 * a + b for a, b in cables]
@@ -80,13 +85,15 @@ def test_server_and_client_in_two_subprocesses(server, service_name, ros_process
     out = client.output()
     assert rc == 0, out
     line = next(ln for ln in client.lines if ln.startswith("RESULT "))
-    result = json.loads(line[len("RESULT "):])
+    result = json.loads(line[len("RESULT ") :])
     assert result["success"] is True
     assert result["error_code"] == PlanReconfiguration.Response.ERROR_NONE
     assert result["max_cables"] == 8
-    assert result["actions"] == [ReconfigurationStep.ACTION_START,
-                                 ReconfigurationStep.ACTION_ATTACH,
-                                 ReconfigurationStep.ACTION_ATTACH]
+    assert result["actions"] == [
+        ReconfigurationStep.ACTION_START,
+        ReconfigurationStep.ACTION_ATTACH,
+        ReconfigurationStep.ACTION_ATTACH,
+    ]
     assert result["final"] == [[1, 1], [3, 2]]
     assert result["tensions"] == [11.0, 32.0]
     assert result["z"] == pytest.approx(1.83)
@@ -110,6 +117,7 @@ def test_other_domain_does_not_see_the_service(server, service_name, ros_process
         "    rclpy.try_shutdown()\n"
     )
     import sys
+
     probe = ros_process([sys.executable, "-c", code], env=env)
     assert probe.wait(timeout_sec=60) == 0, probe.output()
     assert "UNAVAILABLE" in probe.lines, probe.output()

@@ -5,14 +5,14 @@ import dataclasses
 
 import numpy as np
 import pytest
-from execution_cases import DT, FAST, experiment_1, new_cell, robot  # noqa: F401 (fixtures)
-from physics_cases import C_FIN, C_INIT, R_INIT, ROOT
+from execution_cases import DT, FAST, new_cell
+from physics_cases import C_FIN, C_INIT, R_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros.criterion import check
 from cdpr_reconfig_ros.execution import DONE, FAULT, HOLDING, IDLE, REFUSED, ExecutionSettings
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import DETACH, START, PlanStep
+from cdpr_reconfig_ros.planner import DETACH, PlanStep
 from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM
 
 
@@ -35,7 +35,7 @@ def test_experiment_1_executes_to_c_fin_keeping_poses_and_tensions(robot, experi
     assert cell.status().state == DONE, cell.status().message
     assert cfg.as_set(cell.sim.configuration()) == cfg.as_set(C_FIN)
     assert len(execution.reports) == len(experiment_1.steps)
-    for report, step in zip(execution.reports, experiment_1.steps):
+    for report, step in zip(execution.reports, experiment_1.steps, strict=False):
         assert report.configuration == step.configuration
         assert report.position_error < 1e-6, report
         np.testing.assert_allclose(report.tensions, step.tensions, rtol=1e-6)
@@ -55,7 +55,7 @@ def test_tensions_follow_the_linear_ramp(robot, experiment_1):
         cell.tick()
         seen.append(cell.sim.tension(cable))
     assert first.action == "attach"  # experiment 1 starts by attaching at r_init
-    target = dict(zip(first.configuration, first.tensions))[cable]
+    target = dict(zip(first.configuration, first.tensions, strict=False))[cable]
     np.testing.assert_allclose(seen, target * np.arange(1, 11) / 10, rtol=1e-6, atol=1e-6)
 
 
@@ -64,7 +64,9 @@ def test_mismatching_plan_is_refused_naming_both(robot, experiment_1):
     wrong_set = [dataclasses.replace(experiment_1.steps[0], configuration=cfg.canonical(C_FIN))]
     ex = cell.execute(wrong_set + list(experiment_1.steps[1:]))
     assert ex.state == REFUSED
-    assert cfg.format_cables(cfg.canonical(C_FIN)) in ex.message and cfg.format_cables(cfg.canonical(C_INIT)) in ex.message
+    assert (
+        cfg.format_cables(cfg.canonical(C_FIN)) in ex.message and cfg.format_cables(cfg.canonical(C_INIT)) in ex.message
+    )
     moved = dataclasses.replace(experiment_1.steps[0], pose=Pose.of((1.35, 2.0, 1.85)))
     ex = cell.execute([moved] + list(experiment_1.steps[1:]))
     assert ex.state == REFUSED and "1.8500" in ex.message and "1.8300" in ex.message and "20.00 mm" in ex.message
@@ -114,8 +116,9 @@ def test_cancel_stops_at_the_end_of_the_current_step(robot, experiment_1):
     run(cell)
     assert ex.state == IDLE and "cancelled after step 2" in ex.message
     assert cfg.as_set(cell.sim.configuration()) == cfg.as_set(experiment_1.steps[2].configuration)
-    np.testing.assert_allclose(cell.sim.tensions(experiment_1.steps[2].configuration),
-                               experiment_1.steps[2].tensions, rtol=1e-6)
+    np.testing.assert_allclose(
+        cell.sim.tensions(experiment_1.steps[2].configuration), experiment_1.steps[2].tensions, rtol=1e-6
+    )
 
 
 def test_one_execution_at_a_time(robot, experiment_1):

@@ -37,11 +37,17 @@ def _paths(node, prefix=()):
 
 PATHS = sorted(_paths(reference_dict()), key=str)
 SCALARS = st.one_of(
-    st.none(), st.booleans(), st.integers(-10**20, 10**20), st.floats(allow_nan=True, allow_infinity=True),
+    st.none(),
+    st.booleans(),
+    st.integers(-(10**20), 10**20),
+    st.floats(allow_nan=True, allow_infinity=True),
     st.text(max_size=6),
 )
-VALUES = st.one_of(SCALARS, st.lists(SCALARS, max_size=4),
-                   st.dictionaries(st.one_of(st.integers(-3, 30), st.text(max_size=4)), SCALARS, max_size=3))
+VALUES = st.one_of(
+    SCALARS,
+    st.lists(SCALARS, max_size=4),
+    st.dictionaries(st.one_of(st.integers(-3, 30), st.text(max_size=4)), SCALARS, max_size=3),
+)
 MUTATION = st.tuples(st.sampled_from(("set", "delete", "add")), st.sampled_from(PATHS), VALUES)
 
 
@@ -108,9 +114,12 @@ LINES = ROBOT_FILE.read_text().splitlines()
 
 
 @FUZZ
-@given(line=st.integers(0, len(LINES) - 1), edit=st.sampled_from(("delete", "duplicate", "insert")),
-       text=st.text(alphabet=st.sampled_from(list(":-[]{}#&*!|>'\"%@` ,.1x\t")), max_size=4),
-       column=st.integers(0, 40))
+@given(
+    line=st.integers(0, len(LINES) - 1),
+    edit=st.sampled_from(("delete", "duplicate", "insert")),
+    text=st.text(alphabet=st.sampled_from(list(":-[]{}#&*!|>'\"%@` ,.1x\t")), max_size=4),
+    column=st.integers(0, 40),
+)
 def test_edited_robot_text_loads_or_exits_2(line, edit, text, column):
     lines = list(LINES)
     if edit == "delete":
@@ -128,8 +137,9 @@ def test_edited_robot_text_loads_or_exits_2(line, edit, text, column):
 
 SCENARIOS_FILE = ROBOT_FILE.with_name("scenarios.yaml")
 SCENARIO_DATA = yaml.safe_load(SCENARIOS_FILE.read_text())
-SCENARIO_MUTATION = st.tuples(st.sampled_from(("set", "delete", "add")),
-                              st.sampled_from(sorted(_paths(SCENARIO_DATA), key=str)), VALUES)
+SCENARIO_MUTATION = st.tuples(
+    st.sampled_from(("set", "delete", "add")), st.sampled_from(sorted(_paths(SCENARIO_DATA), key=str)), VALUES
+)
 
 
 @FUZZ
@@ -147,5 +157,6 @@ def test_mutated_scenario_files_load_or_exit_2(mutations):
         except InputError as exc:
             assert exc.field and exc.message and (str(path) in str(exc) or exc.field == "--scenario")
         else:
-            assert all(robot.bounds_min[k] <= scenario.initial_pose.position[k] <= robot.bounds_max[k]
-                       for k in range(3))
+            assert all(
+                robot.bounds_min[k] <= scenario.initial_pose.position[k] <= robot.bounds_max[k] for k in range(3)
+            )

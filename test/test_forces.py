@@ -1,12 +1,11 @@
 """Force distributions (Sec. 3.3) cross-checked against scipy's LP on random cable sets."""
 
 import numpy as np
-import pytest
-from physics_cases import C_INIT, reference_robot
+from physics_cases import C_INIT
 from scipy.optimize import linprog
 
-from cdpr_reconfig_ros.criterion import evaluate_configurations, evaluate_poses
 from cdpr_reconfig_ros.configuration import anchor_arrays
+from cdpr_reconfig_ros.criterion import evaluate_configurations, evaluate_poses
 from cdpr_reconfig_ros.kinematics import cable_geometry, external_wrench
 
 
@@ -15,8 +14,13 @@ def _lp_feasible(robot, cables, position):
     geo = cable_geometry(*anchor_arrays(robot, cables), np.asarray(position)[None], np.eye(3))
     at = geo.structure_matrix[0]
     w = external_wrench(robot.gravity_wrench(), np.eye(3), robot.center_of_mass)[0]
-    res = linprog(np.zeros(len(cables)), A_eq=at, b_eq=-w, bounds=[(robot.force_min, robot.force_max)] * len(cables),
-                  method="highs")
+    res = linprog(
+        np.zeros(len(cables)),
+        A_eq=at,
+        b_eq=-w,
+        bounds=[(robot.force_min, robot.force_max)] * len(cables),
+        method="highs",
+    )
     return res.status == 0, at, w
 
 
@@ -32,17 +36,12 @@ def _random_sets(robot, rng, count, sizes):
     return out
 
 
-@pytest.fixture(scope="module")
-def robot():
-    return reference_robot()
-
-
 def test_nearest_feasible_never_misses_an_lp_solution(robot):
     rng = np.random.default_rng(11)
     sets = _random_sets(robot, rng, 1000, sizes=[6, 7, 8, 9, 10, 12])
     positions = rng.uniform([0.6, 0.6, 0.4], [4.8, 3.4, 3.2], (len(sets), 3))
     lp_feasible = closed_ok = ours_ok = 0
-    for cables, pos in zip(sets, positions):
+    for cables, pos in zip(sets, positions, strict=False):
         ours = evaluate_configurations(robot, [cables], pos)
         closed = evaluate_configurations(robot, [cables], pos, method="closed-form")
         feasible, at, w = _lp_feasible(robot, cables, pos)
@@ -73,7 +72,7 @@ def test_nearest_feasible_is_the_nearest(robot):
         f = ev.tensions[0]
         geo = cable_geometry(*anchor_arrays(robot, cables), pos[None], np.eye(3))
         at = geo.structure_matrix[0]
-        null = np.linalg.svd(at)[2][np.linalg.matrix_rank(at):]  # directions keeping equilibrium
+        null = np.linalg.svd(at)[2][np.linalg.matrix_rank(at) :]  # directions keeping equilibrium
         for _ in range(20):
             d = null.T @ rng.normal(size=null.shape[0]) * 1e-3
             g = f + d

@@ -3,16 +3,11 @@ warm starts, and honest observability with fewer than six cables."""
 
 import numpy as np
 import pytest
-from physics_cases import C_FIN, C_INIT, R_INIT, reference_robot
+from physics_cases import C_FIN, C_INIT, R_INIT
 from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.forward_kinematics import estimate_pose
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return reference_robot()
 
 
 def lengths_at(a, b, position, rotation):
@@ -51,7 +46,7 @@ def test_noisy_lengths_give_the_least_squares_pose(robot):
     jac = -np.hstack([u, np.cross(p, u)])
     dy = np.linalg.lstsq(jac, noise, rcond=None)[0]
     assert np.linalg.norm(est.position - truth - dy[:3]) < 1e-7
-    assert est.rms_residual < np.sqrt(np.mean(noise ** 2))  # fits better than the truth does
+    assert est.rms_residual < np.sqrt(np.mean(noise**2))  # fits better than the truth does
     assert np.linalg.norm(est.position - truth) < 1e-3
 
 

@@ -26,15 +26,19 @@ winch_sim_node:
 
 
 def cli(ros_env, *args, timeout=90):
-    return subprocess.run([CLI, *args], env=ros_env, capture_output=True, text=True, timeout=timeout,
-                          stdin=subprocess.DEVNULL)
+    return subprocess.run(
+        [CLI, *args], env=ros_env, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL
+    )
 
 
 def test_status_request_execute_and_the_cell_controller(ros_process, ros_env, tmp_path):
     params = tmp_path / "nodes.yaml"
     params.write_text(PARAMS)
-    bringup = ros_process([CLI, "bringup", "--params", str(params)], ready="bringup: planner_node and winch_sim_node ready",
-                          timeout_sec=40)
+    bringup = ros_process(
+        [CLI, "bringup", "--params", str(params)],
+        ready="bringup: planner_node and winch_sim_node ready",
+        timeout_sec=40,
+    )
     controller = ros_process([str(BIN / "cell_controller"), "--exit-after-plan"], ready="waiting for a plan")
 
     status = cli(ros_env, "status", "--json", "--timeout", "20")

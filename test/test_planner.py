@@ -7,25 +7,19 @@ import json
 
 import numpy as np
 import pytest
-from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROOT, reference_robot
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROOT
 from scipy.spatial.transform import Rotation, Slerp
 
-from cdpr_reconfig_ros import cli
+from cdpr_reconfig_ros import cli, sequence
 from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.criterion import evaluate_configurations, evaluate_poses
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import plan
 from cdpr_reconfig_ros.scenario import load_scenario
-from cdpr_reconfig_ros import sequence
 from cdpr_reconfig_ros.sequence import StateEvaluator, last_steps, next_states, search, search_many
 from cdpr_reconfig_ros.transition import transition_candidates
 
 SCENARIOS = ROOT / "config" / "scenarios.yaml"
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return reference_robot()
 
 
 def _equilibrium_residual(robot, cables, position, orientation, tensions):
@@ -89,8 +83,15 @@ def _scenario_plan(robot, name, auto_pose, objective=None):
 @pytest.mark.parametrize("objective", ["any", "tension-margin", "eigenvalue-margin"])
 def test_experiment_1_with_the_paper_poses(robot, objective):
     sc, result = _scenario_plan(robot, "experiment_1", False, objective)
-    verify(robot, json.loads(json.dumps(result.to_dict())), sc.initial, sc.final,
-           sc.initial_pose.position, sc.final_pose.position, 12)
+    verify(
+        robot,
+        json.loads(json.dumps(result.to_dict())),
+        sc.initial,
+        sc.final,
+        sc.initial_pose.position,
+        sc.final_pose.position,
+        12,
+    )
     assert len(result.transitions) == 1 and len(result.transitions[0]) == 12
     assert sum(s.action == "move" for s in result.steps) == 1
 
@@ -107,6 +108,7 @@ def test_rotated_reconfiguration_poses(robot):
 def test_margin_objective_is_no_worse_than_any(robot):
     _, fast = _scenario_plan(robot, "experiment_1", False, "any")
     _, best = _scenario_plan(robot, "experiment_1", False, "tension-margin")
+
     def weakest(p):
         return min(s.tension_margin for s in p.steps)
 
@@ -265,9 +267,12 @@ def test_last_step_test_changes_no_search(robot, monkeypatch):
         used = {a for a, _ in start}
         fresh = [c for c in cables if c[0] not in used]
         swap_in = [fresh[i] for i in rng.choice(len(fresh), int(rng.integers(1, 5)), replace=False)]
-        goal = tuple(c for c in start if c not in start[:int(rng.integers(1, 5))]) + tuple(swap_in)
-        if len(used) < n or len({a for a, _ in goal}) < len(goal) or \
-                not evaluate_configurations(robot, [start, goal], pose).minimal_stable.all():
+        goal = tuple(c for c in start if c not in start[: int(rng.integers(1, 5))]) + tuple(swap_in)
+        if (
+            len(used) < n
+            or len({a for a, _ in goal}) < len(goal)
+            or not evaluate_configurations(robot, [start, goal], pose).minimal_stable.all()
+        ):
             continue
         cases.append((pose, start, goal, int(rng.choice([len(goal), len(goal) + 1, max(n, len(goal)) + 2]))))
     decided = found = 0
@@ -291,22 +296,54 @@ def test_last_step_test_changes_no_search(robot, monkeypatch):
 
 
 def test_cli_plan_json_and_bad_input(robot, capsys):
-    rc = cli.main(["plan", "--robot", str(ROOT / "config/copacabana.yaml"), "--scenario", "experiment_1",
-                   "--objective", "any", "--json"])
+    rc = cli.main(
+        [
+            "plan",
+            "--robot",
+            str(ROOT / "config/copacabana.yaml"),
+            "--scenario",
+            "experiment_1",
+            "--objective",
+            "any",
+            "--json",
+        ]
+    )
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out["success"]
     for key in ("success", "message", "max_cables", "initial", "final", "transitions", "planning_time_s", "steps"):
         assert key in out
     for step in out["steps"]:
-        for key in ("action", "cable", "position", "orientation", "configuration", "tensions", "classification",
-                    "min_eigenvalue"):
+        for key in (
+            "action",
+            "cable",
+            "position",
+            "orientation",
+            "configuration",
+            "tensions",
+            "classification",
+            "min_eigenvalue",
+        ):
             assert key in step
     verify(robot, out, C_INIT, C_FIN, R_INIT, R_FIN, 12)
-    rc = cli.main(["plan", "--robot", str(ROOT / "config/copacabana.yaml"), "--initial", "1:1,99:2",
-                   "--final", "1:1", "--initial-position", "1,2,1", "--final-position", "1,2,1"])
+    rc = cli.main(
+        [
+            "plan",
+            "--robot",
+            str(ROOT / "config/copacabana.yaml"),
+            "--initial",
+            "1:1,99:2",
+            "--final",
+            "1:1",
+            "--initial-position",
+            "1,2,1",
+            "--final-position",
+            "1,2,1",
+        ]
+    )
     assert rc == 2 and "--initial" in capsys.readouterr().err
-    rc = cli.main(["plan", "--robot", str(ROOT / "config/copacabana.yaml"), "--scenario", "experiment_2",
-                   "--max-cables", "0"])
+    rc = cli.main(
+        ["plan", "--robot", str(ROOT / "config/copacabana.yaml"), "--scenario", "experiment_2", "--max-cables", "0"]
+    )
     assert rc == 2 and "--max-cables" in capsys.readouterr().err
     rc = cli.main(["plan", "--robot", str(ROOT / "config/copacabana.yaml"), "--scenario", "experiment_2", "--json"])
     out = json.loads(capsys.readouterr().out)
@@ -318,8 +355,9 @@ def test_plans_with_the_exact_criterion_path_have_the_same_bottleneck(robot):
     exact = dataclasses.replace(robot, criterion=dataclasses.replace(robot.criterion, exact=True))
     for name, auto in (("experiment_1", False), ("experiment_2", True)):
         sc = load_scenario(robot, SCENARIOS, name)
-        fast, ref = (plan(r, sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables, auto)
-                     for r in (robot, exact))
+        fast, ref = (
+            plan(r, sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables, auto) for r in (robot, exact)
+        )
         assert fast.success and ref.success
         assert fast.bottleneck == pytest.approx(ref.bottleneck, rel=1e-9, abs=1e-9)
 
@@ -331,6 +369,6 @@ def test_searches_in_lockstep_equal_separate_searches(robot):
     together = search_many([StateEvaluator(robot, p, "tension-margin") for p in poses], C_INIT, tra, 8)
     alone = [search(StateEvaluator(robot, p, "tension-margin"), C_INIT, tra, 8) for p in poses]
     assert {s.found for s in alone} == {True, False}
-    for a, b in zip(together, alone):
+    for a, b in zip(together, alone, strict=False):
         assert (a.found, a.bottleneck, a.blocked, a.explored) == (b.found, b.bottleneck, b.blocked, b.explored)
         assert [s.cables for s in a.states] == [s.cables for s in b.states]

@@ -3,7 +3,6 @@ of experiment 1 executed by the simulation, a second request from where the firs
 bad request's error code, concurrent calls, stale and unstable states, parameters."""
 
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -12,18 +11,15 @@ import pytest
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, reference_robot
 from test_planner import verify
 
-from cdpr_reconfig_ros import configuration as cfg
-
 rclpy = pytest.importorskip("rclpy")
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-
 from cdpr_reconfig_interfaces.msg import CableConnection, ExecutionStatus, ReconfigurationPlan  # noqa: E402
-from cdpr_reconfig_interfaces.srv import InjectFault, PlanReconfiguration  # noqa: E402
+from cdpr_reconfig_interfaces.srv import PlanReconfiguration  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from cdpr_reconfig_ros.execution import ACTIONS  # noqa: E402
 from cdpr_reconfig_ros.criterion import CLASSES  # noqa: E402
+from cdpr_reconfig_ros.execution import ACTIONS  # noqa: E402
 from cdpr_reconfig_ros.nodes import conversions as conv  # noqa: E402
 from cdpr_reconfig_ros.nodes.qos import LATCHED  # noqa: E402
 
@@ -35,9 +31,12 @@ ALL = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=
 
 
 def goal_request(cables, position=None, orientation=(0.0, 0.0, 0.0, 1.0), max_cables=12, auto_pose=False):
-    req = PlanReconfiguration.Request(goal_configuration=[CableConnection(frame_anchor=a, platform_anchor=b)
-                                                          for a, b in cables],
-                                      use_goal_pose=position is not None, max_cables=max_cables, auto_pose=auto_pose)
+    req = PlanReconfiguration.Request(
+        goal_configuration=[CableConnection(frame_anchor=a, platform_anchor=b) for a, b in cables],
+        use_goal_pose=position is not None,
+        max_cables=max_cables,
+        auto_pose=auto_pose,
+    )
     if position is not None:
         p, q = req.goal_pose.position, req.goal_pose.orientation
         p.x, p.y, p.z = (float(v) for v in position)
@@ -70,13 +69,24 @@ class Operator:
 
     def wait_done(self, since: int):
         """The status that ends the first execution started after ``statuses[since]``."""
-        ended = (ExecutionStatus.STATE_DONE, ExecutionStatus.STATE_REFUSED, ExecutionStatus.STATE_FAULT,
-                 ExecutionStatus.STATE_HOLDING)
+        ended = (
+            ExecutionStatus.STATE_DONE,
+            ExecutionStatus.STATE_REFUSED,
+            ExecutionStatus.STATE_FAULT,
+            ExecutionStatus.STATE_HOLDING,
+        )
 
         def end():
-            started = next((i for i in range(since, len(self.statuses))
-                            if self.statuses[i].state == ExecutionStatus.STATE_EXECUTING), None)
+            started = next(
+                (
+                    i
+                    for i in range(since, len(self.statuses))
+                    if self.statuses[i].state == ExecutionStatus.STATE_EXECUTING
+                ),
+                None,
+            )
             return None if started is None else next((s for s in self.statuses[started:] if s.state in ended), None)
+
         self.spin_until(lambda: end() is not None, 60, "the execution to end")
         return end()
 
@@ -95,13 +105,19 @@ def plan_dict(msg: ReconfigurationPlan) -> dict:
         if action == "move":
             samples = int(np.ceil(np.linalg.norm(np.subtract(position, pose)) / 0.01)) + 1
         pose = position
-        steps.append({"action": action, "cable": None if action in ("start", "move") else
-                      [s.cable.frame_anchor, s.cable.platform_anchor], "position": position,
-                      "orientation": [s.pose.orientation.x, s.pose.orientation.y, s.pose.orientation.z,
-                                      s.pose.orientation.w],
-                      "configuration": [list(c) for c in conv.cables_of(s.configuration)],
-                      "tensions": list(s.tensions), "classification": CLASSES[s.classification],
-                      "path_checked": s.path_checked, "path_samples": samples})
+        steps.append(
+            {
+                "action": action,
+                "cable": None if action in ("start", "move") else [s.cable.frame_anchor, s.cable.platform_anchor],
+                "position": position,
+                "orientation": [s.pose.orientation.x, s.pose.orientation.y, s.pose.orientation.z, s.pose.orientation.w],
+                "configuration": [list(c) for c in conv.cables_of(s.configuration)],
+                "tensions": list(s.tensions),
+                "classification": CLASSES[s.classification],
+                "path_checked": s.path_checked,
+                "path_samples": samples,
+            }
+        )
     return {"success": msg.success, "message": msg.message, "steps": steps}
 
 
@@ -180,8 +196,12 @@ BAD_REQUESTS = [
     ("non-unit quaternion", goal_request(C_FIN, R_FIN, (0.0, 0.0, 0.5, 0.5)), "goal_pose.orientation", "unit"),
     ("outside the frame", goal_request(C_FIN, (4.05, 2.0, -1.0)), "goal_pose.position", "frame.bounds"),
     ("max_cables below current", goal_request(C_FIN, R_FIN, max_cables=7), "max_cables", "current"),
-    ("max_cables below goal", goal_request(list(C_FIN[:6]) + [(2, 2), (6, 3), (10, 6)], R_FIN, max_cables=8),
-     "max_cables", "goal"),
+    (
+        "max_cables below goal",
+        goal_request(list(C_FIN[:6]) + [(2, 2), (6, 3), (10, 6)], R_FIN, max_cables=8),
+        "max_cables",
+        "goal",
+    ),
     ("more than the winches", goal_request(C_FIN, R_FIN, max_cables=13), "max_cables", "winches"),
 ]
 

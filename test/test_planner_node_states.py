@@ -3,10 +3,9 @@ unstable state after an injected cable break, a stale state once the simulation 
 
 import time
 
+from cdpr_reconfig_interfaces.srv import InjectFault, PlanReconfiguration
 from physics_cases import C_FIN, R_FIN
 from test_planner_node import PLANNER, SIM, Operator, goal_request
-
-from cdpr_reconfig_interfaces.srv import InjectFault, PlanReconfiguration
 
 R = PlanReconfiguration.Response
 
@@ -30,4 +29,3 @@ def test_not_ready_then_stale_then_not_stable_after_a_cable_break(ros_node, ros_
     stale = op.call(service_caller, goal_request(C_FIN, R_FIN))
     assert stale.error_code == R.ERROR_STALE_STATE and "old" in stale.message
     assert planner.popen.poll() is None  # still serving
-

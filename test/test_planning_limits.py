@@ -11,7 +11,7 @@ import sys
 import time
 
 import pytest
-from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROBOT_FILE, reference_robot
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROBOT_FILE
 
 from cdpr_reconfig_ros import cli
 from cdpr_reconfig_ros.budget import CHUNK, Budget, BudgetExhausted
@@ -25,11 +25,6 @@ CENTRE = (2.7, 2.0, 1.83)
 # state space at one pose is large (bench/bench_budget.py: several seconds on one core).
 BIG_A = ((3, 1), (4, 3), (6, 4), (9, 8), (10, 2), (15, 7), (18, 6), (20, 5))
 BIG_B = ((1, 8), (2, 5), (7, 3), (11, 4), (12, 2), (13, 1), (14, 7), (17, 6))
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return reference_robot()
 
 
 def test_evaluation_limit_ends_the_plan_with_its_progress(robot):
@@ -64,9 +59,22 @@ def test_large_batches_are_charged_in_chunks(robot):
 
 
 def _big_plan_args(*extra: str) -> list[str]:
-    return ["plan", "--robot", str(ROBOT_FILE), "--initial", ",".join(f"{a}:{b}" for a, b in BIG_A),
-            "--final", ",".join(f"{a}:{b}" for a, b in BIG_B), "--initial-position", "2.7,2,1.83",
-            "--final-position", "2.7,2,1.83", "--max-cables", "16", *extra]
+    return [
+        "plan",
+        "--robot",
+        str(ROBOT_FILE),
+        "--initial",
+        ",".join(f"{a}:{b}" for a, b in BIG_A),
+        "--final",
+        ",".join(f"{a}:{b}" for a, b in BIG_B),
+        "--initial-position",
+        "2.7,2,1.83",
+        "--final-position",
+        "2.7,2,1.83",
+        "--max-cables",
+        "16",
+        *extra,
+    ]
 
 
 def test_budget_from_the_command_line(capsys):
@@ -78,8 +86,7 @@ def test_budget_from_the_command_line(capsys):
     assert json.loads(capsys.readouterr().out)["success"]
 
 
-@pytest.mark.parametrize("option, value", [("--budget-s", "nan"), ("--budget-s", "-1"),
-                                           ("--budget-evaluations", "0")])
+@pytest.mark.parametrize("option, value", [("--budget-s", "nan"), ("--budget-s", "-1"), ("--budget-evaluations", "0")])
 def test_bad_budget_options_exit_2(option, value, capsys):
     rc = cli.main(["plan", "--robot", str(ROBOT_FILE), "--scenario", "experiment_1", f"{option}={value}"])
     assert rc == 2 and option in capsys.readouterr().err
@@ -96,10 +103,13 @@ def test_time_budget_stops_a_plan_whose_time_is_up(robot):
 
 def test_ctrl_c_exits_130_with_one_line():
     """Interrupted while it computes a depth-6 workspace hull (40,962 directions, many seconds)."""
-    args = ["workspace", "--robot", str(ROBOT_FILE), "--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
-            "--depth", "6"]
-    proc = subprocess.Popen([sys.executable, "-m", "cdpr_reconfig_ros.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    args = ["workspace", "--robot", str(ROBOT_FILE), "--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8", "--depth", "6"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cdpr_reconfig_ros.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     time.sleep(2.0)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=30)
@@ -107,23 +117,38 @@ def test_ctrl_c_exits_130_with_one_line():
     assert err == "cdpr-reconfig: interrupted\n"
 
 
-@pytest.mark.parametrize("args, field, bound", [
-    (["--final-position=4.05,2,-1"], "--final-position", "below frame.bounds.min z = 0 m"),
-    (["--initial-position=1.35,4.5,1"], "--initial-position", "above frame.bounds.max y = 4 m"),
-])
+@pytest.mark.parametrize(
+    "args, field, bound",
+    [
+        (["--final-position=4.05,2,-1"], "--final-position", "below frame.bounds.min z = 0 m"),
+        (["--initial-position=1.35,4.5,1"], "--initial-position", "above frame.bounds.max y = 4 m"),
+    ],
+)
 def test_plan_poses_outside_the_frame_exit_2(args, field, bound, capsys):
     base = {"--initial-position": "1.35,2,1.83", "--final-position": "4.05,2,1.83"}
     for a in args:
         base.pop(a.split("=")[0])
-    rc = cli.main(["plan", "--robot", str(ROBOT_FILE), "--initial", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
-                   "--final", "8:1,4:2,5:3,7:4,16:5,12:6,13:7,15:8", *[f"{k}={v}" for k, v in base.items()], *args])
+    rc = cli.main(
+        [
+            "plan",
+            "--robot",
+            str(ROBOT_FILE),
+            "--initial",
+            "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
+            "--final",
+            "8:1,4:2,5:3,7:4,16:5,12:6,13:7,15:8",
+            *[f"{k}={v}" for k, v in base.items()],
+            *args,
+        ]
+    )
     err = capsys.readouterr().err
     assert rc == 2 and field in err and bound in err
 
 
 def test_check_pose_outside_the_frame_exits_2(capsys):
-    rc = cli.main(["check", "--robot", str(ROBOT_FILE), "--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
-                   "--position=1.35,2,-3"])
+    rc = cli.main(
+        ["check", "--robot", str(ROBOT_FILE), "--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8", "--position=1.35,2,-3"]
+    )
     assert rc == 2 and "z = -3 m is below frame.bounds.min z = 0 m" in capsys.readouterr().err
 
 

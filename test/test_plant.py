@@ -3,22 +3,27 @@ against analytic cases, finite differences and, independently, the criterion's s
 
 import numpy as np
 import pytest
-from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, point_platform_robot, reference_robot
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, point_platform_robot
 from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.criterion import check
 from cdpr_reconfig_ros.kinematics import cable_geometry, rotation_vector_matrix
-from cdpr_reconfig_ros.plant import (LABILE, LOST, STABLE, UNSTABLE, CableSet, Load, gradient_hessian, potential,
-                                     solve_equilibrium, unstretched_for)
+from cdpr_reconfig_ros.plant import (
+    LABILE,
+    LOST,
+    STABLE,
+    UNSTABLE,
+    CableSet,
+    Load,
+    gradient_hessian,
+    potential,
+    solve_equilibrium,
+    unstretched_for,
+)
 from cdpr_reconfig_ros.stiffness import stiffness_matrix
 
 ROTATED = (0.0, np.sin(np.radians(5)), 0.0, np.cos(np.radians(5)))  # 10 deg pitch
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return reference_robot()
 
 
 def planned(robot, cables, position, orientation=(0, 0, 0, 1)):
@@ -40,8 +45,10 @@ def bounds(robot):
     return robot.bounds_min - 1.0, robot.bounds_max + 1.0
 
 
-@pytest.mark.parametrize("cables,position,orientation", [
-    (C_INIT, R_INIT, (0, 0, 0, 1)), (C_FIN, R_FIN, (0, 0, 0, 1)), (C_INIT, (1.4, 2.1, 1.9), ROTATED)])
+@pytest.mark.parametrize(
+    "cables,position,orientation",
+    [(C_INIT, R_INIT, (0, 0, 0, 1)), (C_FIN, R_FIN, (0, 0, 0, 1)), (C_INIT, (1.4, 2.1, 1.9), ROTATED)],
+)
 def test_planned_state_is_the_equilibrium(robot, cables, position, orientation):
     cs, f, rot = planned(robot, cables, position, orientation)
     start_rot = rotation_vector_matrix(np.array([0.03, -0.02, 0.05])) @ rot
@@ -75,8 +82,12 @@ def test_slack_cable_carries_nothing(robot):
     cs, f, rot = planned(robot, C_INIT, R_INIT)
     extra_a, extra_b = anchor_arrays(robot, [(2, 1)])
     reach = np.linalg.norm(extra_a[0] - np.asarray(R_INIT) - extra_b[0])
-    slack = CableSet(np.vstack([cs.frame_anchors, extra_a]), np.vstack([cs.platform_anchors, extra_b]),
-                     np.append(cs.unstretched, reach + 0.05), robot.axial_stiffness)
+    slack = CableSet(
+        np.vstack([cs.frame_anchors, extra_a]),
+        np.vstack([cs.platform_anchors, extra_b]),
+        np.append(cs.unstretched, reach + 0.05),
+        robot.axial_stiffness,
+    )
     eq = solve_equilibrium(slack, load_of(robot), np.asarray(R_INIT), rot, bounds(robot))
     assert eq.tensions[-1] == 0.0
     np.testing.assert_allclose(eq.tensions[:-1], f, rtol=1e-6)
@@ -118,8 +129,10 @@ def test_gradient_and_hessian_match_finite_differences(robot):
     h, fd_grad, fd_hess = 1e-5, np.zeros(6), np.zeros((6, 6))
     eye = np.eye(6) * h
     for i in range(6):
-        fd_grad[i] = (potential(cs, load, *_chart(position, rotation, eye[i]))
-                      - potential(cs, load, *_chart(position, rotation, -eye[i]))) / (2 * h)
+        fd_grad[i] = (
+            potential(cs, load, *_chart(position, rotation, eye[i]))
+            - potential(cs, load, *_chart(position, rotation, -eye[i]))
+        ) / (2 * h)
         for j in range(6):
             pp = potential(cs, load, *_chart(position, rotation, eye[i] + eye[j]))
             pm = potential(cs, load, *_chart(position, rotation, eye[i] - eye[j]))
@@ -130,8 +143,10 @@ def test_gradient_and_hessian_match_finite_differences(robot):
     assert np.abs(fd_hess - hess).max() <= 1e-4 * np.abs(hess).max()
 
 
-@pytest.mark.parametrize("cables,position,orientation", [
-    (C_INIT, R_INIT, (0, 0, 0, 1)), (C_FIN, R_FIN, (0, 0, 0, 1)), (C_INIT, (1.4, 2.1, 1.9), ROTATED)])
+@pytest.mark.parametrize(
+    "cables,position,orientation",
+    [(C_INIT, R_INIT, (0, 0, 0, 1)), (C_FIN, R_FIN, (0, 0, 0, 1)), (C_INIT, (1.4, 2.1, 1.9), ROTATED)],
+)
 def test_hessian_at_equilibrium_is_the_criterion_stiffness(robot, cables, position, orientation):
     """hess U = K_O + K_G (+ dead load) of the criterion, once K_O's k_i = E A / l_i is replaced by the
     plant's E A / l0_i; without that correction they differ by the cable strain (~3e-4)."""
@@ -140,8 +155,9 @@ def test_hessian_at_equilibrium_is_the_criterion_stiffness(robot, cables, positi
     eq = solve_equilibrium(cs, load, np.asarray(position), rot, bounds(robot))
     _, hess = gradient_hessian(cs, load, eq.position, eq.rotation)
     geo = cable_geometry(cs.frame_anchors, cs.platform_anchors, eq.position[None], eq.rotation)
-    k = stiffness_matrix(geo, eq.tensions[None], robot.axial_stiffness, load.force,
-                         (eq.rotation @ robot.center_of_mass)[None])[0]
+    k = stiffness_matrix(
+        geo, eq.tensions[None], robot.axial_stiffness, load.force, (eq.rotation @ robot.center_of_mass)[None]
+    )[0]
     at = geo.structure_matrix[0]
     dk = robot.axial_stiffness / cs.unstretched - robot.axial_stiffness / geo.lengths[0]
     corrected = k + (at * dk) @ at.T

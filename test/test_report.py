@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from execution_cases import DT, new_cell
 from matplotlib.image import imread
-from execution_cases import DT, experiment_1, new_cell, robot  # noqa: F401 (fixtures)
 from physics_cases import C_FIN, C_INIT
 from recorded_bag import BagWriter, record_run, typestore
 
@@ -116,8 +116,9 @@ def test_the_independent_writers_bag_is_a_ros2_mcap_bag_that_mcap_ros2_decodes(r
     assert len(decoded) == sum(t["message_count"] for t in info["topics_with_message_count"])
     [plan_msg] = [d.decoded_message for d in decoded if d.channel.topic == "/cdpr/reconfiguration_plan"]
     assert len(plan_msg.steps) == len(experiment_1.steps)
-    assert [tuple(c.frame_anchor for c in s.configuration) for s in plan_msg.steps] == \
-        [tuple(c[0] for c in s.configuration) for s in experiment_1.steps]
+    assert [tuple(c.frame_anchor for c in s.configuration) for s in plan_msg.steps] == [
+        tuple(c[0] for c in s.configuration) for s in experiment_1.steps
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -130,15 +131,17 @@ def test_report_of_a_recorded_run_has_a_view_per_step_and_the_step_table(recorde
     payload, out = recorded_report
     steps = experiment_1.steps
     assert len(payload["step_images"]) == len(steps)
-    assert payload["verdict"]["severity"] == "ok" and f"{len(steps) - 1} of {len(steps) - 1} steps" in \
-        payload["verdict"]["text"]
+    assert (
+        payload["verdict"]["severity"] == "ok"
+        and f"{len(steps) - 1} of {len(steps) - 1} steps" in payload["verdict"]["text"]
+    )
     page = page_of(out)
     assert page.images == payload["images"] and set(payload["step_images"]) < set(page.images)
     assert {"tensions.png", "pose_error.png"} < set(page.images)
     for name in page.images:
         assert imread(out / name).shape[0] > 300 and distinct_colours(out / name) > 50, name
     assert len(page.rows) == len(steps)
-    for row, step in zip(page.rows, steps):
+    for row, step in zip(page.rows, steps, strict=False):
         assert row[1] == step.action
         assert row[2] == ("-" if step.cable is None else f"{step.cable[0]}:{step.cable[1]}")
         assert int(row[3]) == len(step.configuration)
@@ -162,8 +165,9 @@ def test_step_ends_are_where_the_steps_finished_in_time(recorded_report, experim
 def test_measured_vs_planned_shows_a_tension_the_cell_did_not_reach(robot, experiment_1, bags):
     steps = list(experiment_1.steps)
     k = 3
-    steps[k] = dataclasses.replace(steps[k], tensions=tuple(f + (25.0 if j == 0 else 0.0)
-                                                            for j, f in enumerate(steps[k].tensions)))
+    steps[k] = dataclasses.replace(
+        steps[k], tensions=tuple(f + (25.0 if j == 0 else 0.0) for j, f in enumerate(steps[k].tensions))
+    )
     bag = record_run(bags / "off", robot, new_cell(robot), experiment_1, published=steps)
     payload = json_report(bag, bags / "off_report")
     diffs = [s["tension_difference"] for s in payload["steps"]]
@@ -183,8 +187,7 @@ def test_report_without_a_plan_says_so_and_shows_the_winch_tensions(robot, exper
 
 def test_report_of_a_refused_execution_says_so(robot, experiment_1, bags):
     wrong = [dataclasses.replace(experiment_1.steps[0], configuration=cfg.canonical(C_FIN))]
-    bag = record_run(bags / "refused", robot, new_cell(robot), experiment_1,
-                     steps=wrong + list(experiment_1.steps[1:]))
+    bag = record_run(bags / "refused", robot, new_cell(robot), experiment_1, steps=wrong + list(experiment_1.steps[1:]))
     out = bags / "refused_report"
     payload = json_report(bag, out)
     page = page_of(out)
@@ -224,7 +227,9 @@ def test_bad_arguments_name_the_argument_without_a_traceback(recorded, bags, tmp
     assert "not a rosbag2 bag" in error(empty, tmp_path / "o4")
     broken = tmp_path / "broken"
     shutil.copytree(recorded, broken)
-    [name] = yaml.safe_load((broken / "metadata.yaml").read_text())["rosbag2_bagfile_information"]["relative_file_paths"]
+    [name] = yaml.safe_load((broken / "metadata.yaml").read_text())["rosbag2_bagfile_information"][
+        "relative_file_paths"
+    ]
     (broken / name).write_bytes(b"not an mcap file at all")
     assert "cannot be read as a ROS 2 MCAP file" in error(broken, tmp_path / "o5")
     bad_robot = BagWriter(typestore(), DT)
@@ -255,8 +260,20 @@ def chromium() -> str:
 
 
 def headless(browser: str, profile: Path, *args) -> subprocess.CompletedProcess:
-    return subprocess.run([browser, "--headless", "--disable-gpu", "--no-sandbox", f"--user-data-dir={profile}",
-                           "--virtual-time-budget=10000", *args], capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [
+            browser,
+            "--headless",
+            "--disable-gpu",
+            "--no-sandbox",
+            f"--user-data-dir={profile}",
+            "--virtual-time-budget=10000",
+            *args,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
 
 
 LOAD_CHECK = """<script>window.addEventListener("load", () => {
@@ -279,8 +296,14 @@ def test_the_page_opens_in_chromium_with_every_image_loaded(recorded_report, tmp
     assert f'data-images="{len(payload["images"])}"' in dom.stdout, dom.stdout[-2000:]
     assert dom.stdout.count('data-loaded="yes"') == len(payload["images"]) and 'data-loaded="no"' not in dom.stdout
     shot = tmp_path / "shot.png"
-    run = headless(browser, tmp_path / "profile", "--hide-scrollbars", "--window-size=1280,1600",
-                   f"--screenshot={shot}", (out / "index.html").as_uri())
+    run = headless(
+        browser,
+        tmp_path / "profile",
+        "--hide-scrollbars",
+        "--window-size=1280,1600",
+        f"--screenshot={shot}",
+        (out / "index.html").as_uri(),
+    )
     assert run.returncode == 0 and shot.exists(), run.stderr
     pixels = imread(shot)[..., :3]
     assert pixels.shape[:2] == (1600, 1280)

@@ -14,8 +14,19 @@ from cdpr_reconfig_ros.configuration import parse_cables, validate
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.robot import load_robot, robot_from_dict
 
-CHECK_KEYS = ("cables", "rank", "rank_extended", "solvable", "tensions", "tensions_feasible", "eigenvalues",
-              "classification", "stable", "minimal_stable", "reason")
+CHECK_KEYS = (
+    "cables",
+    "rank",
+    "rank_extended",
+    "solvable",
+    "tensions",
+    "tensions_feasible",
+    "eigenvalues",
+    "classification",
+    "stable",
+    "minimal_stable",
+    "reason",
+)
 
 
 def _broken(path, value):
@@ -55,8 +66,14 @@ def test_reference_robot_loads_the_documented_values():
 
 @pytest.mark.parametrize(
     "text, message",
-    [("1:1,1:1", "duplicate cable 1:1"), ("21:1", "unknown frame anchor 21"), ("1:9", "unknown platform anchor 9"),
-     ("1-1", "not a pair"), ("a:1", "integers"), ("", "comma-separated")],
+    [
+        ("1:1,1:1", "duplicate cable 1:1"),
+        ("21:1", "unknown frame anchor 21"),
+        ("1:9", "unknown platform anchor 9"),
+        ("1-1", "not a pair"),
+        ("a:1", "integers"),
+        ("", "comma-separated"),
+    ],
 )
 def test_bad_configurations(text, message):
     robot = reference_robot()
@@ -66,8 +83,17 @@ def test_bad_configurations(text, message):
 
 
 def test_check_json_contract(capsys):
-    rc = cli.main(["check", "--robot", str(ROBOT_FILE), "--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
-                   "--position=1.35,2,1.83", "--json"])
+    rc = cli.main(
+        [
+            "check",
+            "--robot",
+            str(ROBOT_FILE),
+            "--cables",
+            "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
+            "--position=1.35,2,1.83",
+            "--json",
+        ]
+    )
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and all(k in out for k in CHECK_KEYS)
     assert out["cables"] == [list(c) for c in C_INIT] and out["classification"] == "stable"
@@ -75,8 +101,17 @@ def test_check_json_contract(capsys):
 
 
 def test_check_table_and_infeasible_answer_exit_zero(capsys):
-    rc = cli.main(["check", "--robot", str(ROBOT_FILE), "--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
-                   "--position", "4.05,2,1.83"])
+    rc = cli.main(
+        [
+            "check",
+            "--robot",
+            str(ROBOT_FILE),
+            "--cables",
+            "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8",
+            "--position",
+            "4.05,2,1.83",
+        ]
+    )
     out = capsys.readouterr().out
     assert rc == 0 and "infeasible" in out and "f_min" in out
 
@@ -108,7 +143,11 @@ def test_bad_robot_file_exits_2(tmp_path, capsys):
 def test_installed_console_script_runs():
     """The console script of setup.py, as a user runs it (exit code and JSON on stdout)."""
     script = Path(sys.executable).with_name("cdpr-reconfig")
-    proc = subprocess.run([str(script), "check", "--robot", str(ROBOT_FILE), "--cables", "1:1",
-                           "--position", "1,2,1", "--json"], capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [str(script), "check", "--robot", str(ROBOT_FILE), "--cables", "1:1", "--position", "1,2,1", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout)["classification"] == "infeasible"

@@ -11,7 +11,9 @@ def test_box_edges_are_the_twelve_edges():
     edges = scene.box_edges(lo, hi)
     lengths = np.sort(np.linalg.norm(edges[:, 1] - edges[:, 0], axis=1))
     np.testing.assert_allclose(lengths, np.repeat([3.66, 4.0, 5.4], 4))
-    assert {tuple(p) for p in edges.reshape(-1, 3)} == {(x, y, z) for x in (0, 5.4) for y in (0, 4.0) for z in (0, 3.66)}
+    assert {tuple(p) for p in edges.reshape(-1, 3)} == {
+        (x, y, z) for x in (0, 5.4) for y in (0, 4.0) for z in (0, 3.66)
+    }
 
 
 def test_tension_colours_run_blue_to_red_and_grey_when_slack():

@@ -17,12 +17,12 @@ from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import DETACH, PlanStep, plan
 
 rclpy = pytest.importorskip("rclpy")
-from rclpy.action import ActionClient  # noqa: E402
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
-
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration  # noqa: E402
 from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchState, WinchStates  # noqa: E402
 from cdpr_reconfig_interfaces.srv import InjectFault  # noqa: E402
+from rclpy.action import ActionClient  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+
 from cdpr_reconfig_ros.nodes import conversions as conv  # noqa: E402
 from cdpr_reconfig_ros.nodes.qos import FEEDBACK  # noqa: E402
 
@@ -57,19 +57,29 @@ class Observer:
         deadline = time.monotonic() + timeout_sec
         while not predicate():
             assert time.monotonic() < deadline, f"timed out waiting for {what}; last status: " + (
-                self.statuses[-1].message if self.statuses else "none")
+                self.statuses[-1].message if self.statuses else "none"
+            )
             self.executor.spin_once(timeout_sec=0.05)
 
     def final_state(self, timeout_sec=60.0):
-        end = {ExecutionStatus.STATE_DONE, ExecutionStatus.STATE_REFUSED, ExecutionStatus.STATE_HOLDING,
-               ExecutionStatus.STATE_FAULT, ExecutionStatus.STATE_IDLE}
-        self.spin_until(lambda: self.statuses and self.statuses[-1].state in end and self.statuses[-1].step_count,
-                        timeout_sec, "the execution to end")
+        end = {
+            ExecutionStatus.STATE_DONE,
+            ExecutionStatus.STATE_REFUSED,
+            ExecutionStatus.STATE_HOLDING,
+            ExecutionStatus.STATE_FAULT,
+            ExecutionStatus.STATE_IDLE,
+        }
+        self.spin_until(
+            lambda: self.statuses and self.statuses[-1].state in end and self.statuses[-1].step_count,
+            timeout_sec,
+            "the execution to end",
+        )
         return self.statuses[-1]
 
     def attached(self):
-        return {(w.connection.frame_anchor, w.connection.platform_anchor) for w in self.states[-1].winches
-                if w.attached}
+        return {
+            (w.connection.frame_anchor, w.connection.platform_anchor) for w in self.states[-1].winches if w.attached
+        }
 
 
 def check_step_reports(reports, steps):
@@ -78,8 +88,8 @@ def check_step_reports(reports, steps):
     for index, configuration, tensions, error in reports:
         step = steps[index]
         assert cfg.as_set(configuration) == cfg.as_set(step.configuration), index
-        planned = dict(zip(step.configuration, step.tensions))
-        for cable, f in zip(configuration, tensions):
+        planned = dict(zip(step.configuration, step.tensions, strict=False))
+        for cable, f in zip(configuration, tensions, strict=False):
             assert abs(f - planned[cable]) <= max(0.01 * planned[cable], 1.0), (index, cable, f, planned[cable])
         assert error < 1e-3, (index, error)
 
@@ -95,13 +105,17 @@ def test_plan_published_before_the_sim_starts_is_executed(ros_node, ros_process,
     for s in obs.statuses:  # the first status after each completed step carries its measured state
         if s.step_count and s.steps_completed and s.steps_completed not in firsts:
             firsts[s.steps_completed] = s
-    reports = [(n - 1, conv.cables_of(s.configuration), list(s.tensions), s.position_error)
-               for n, s in sorted(firsts.items())]
+    reports = [
+        (n - 1, conv.cables_of(s.configuration), list(s.tensions), s.position_error) for n, s in sorted(firsts.items())
+    ]
     check_step_reports(reports, experiment_1.steps)
     obs.spin_until(lambda: obs.states and obs.attached() == set(C_FIN), 10, "winch states at C_fin")
-    tensions = {(w.connection.frame_anchor, w.connection.platform_anchor): w.tension
-                for w in obs.states[-1].winches if w.attached}
-    planned = dict(zip(experiment_1.steps[-1].configuration, experiment_1.steps[-1].tensions))
+    tensions = {
+        (w.connection.frame_anchor, w.connection.platform_anchor): w.tension
+        for w in obs.states[-1].winches
+        if w.attached
+    }
+    planned = dict(zip(experiment_1.steps[-1].configuration, experiment_1.steps[-1].tensions, strict=False))
     assert all(abs(tensions[c] - planned[c]) <= 1e-3 * planned[c] for c in planned)
     assert "plan executed" in final.message
     sim.stop()
@@ -109,8 +123,9 @@ def test_plan_published_before_the_sim_starts_is_executed(ros_node, ros_process,
 
 
 def send_goal(obs, plan_steps_msg, feedback, timeout_sec=60.0):
-    client = ActionClient(obs.node, ExecuteReconfiguration, "/cdpr/execute_reconfiguration",
-                          feedback_sub_qos_profile=FEEDBACK)
+    client = ActionClient(
+        obs.node, ExecuteReconfiguration, "/cdpr/execute_reconfiguration", feedback_sub_qos_profile=FEEDBACK
+    )
     assert client.wait_for_server(timeout_sec=20)
     future = client.send_goal_async(ExecuteReconfiguration.Goal(plan=plan_steps_msg), feedback_callback=feedback)
     obs.spin_until(future.done, 20, "goal acceptance")
@@ -138,16 +153,24 @@ def test_action_executes_with_feedback_per_step_and_rejects_a_second(ros_node, r
     result = wait_result(obs, handle)
     assert result.result.success, result.result.message
     assert set(conv.cables_of(result.result.final_configuration)) == set(C_FIN)
-    assert np.allclose([result.result.final_pose.position.x, result.result.final_pose.position.y,
-                        result.result.final_pose.position.z], R_FIN, atol=1e-6)
+    assert np.allclose(
+        [result.result.final_pose.position.x, result.result.final_pose.position.y, result.result.final_pose.position.z],
+        R_FIN,
+        atol=1e-6,
+    )
     done = [f for f in feedback if f.step_complete]
     reports = [(f.step_index, conv.cables_of(f.configuration), list(f.tensions), f.position_error) for f in done]
     check_step_reports(reports, experiment_1.steps)
 
 
 def test_mismatching_plan_is_refused_naming_both(ros_node, ros_process, experiment_1):
-    start_sim(ros_process, "-p", f"initial_configuration:={cfg.format_cables(C_FIN)}",
-              "-p", f"initial_position:=[{R_FIN[0]}, {R_FIN[1]}, {R_FIN[2]}]")
+    start_sim(
+        ros_process,
+        "-p",
+        f"initial_configuration:={cfg.format_cables(C_FIN)}",
+        "-p",
+        f"initial_position:=[{R_FIN[0]}, {R_FIN[1]}, {R_FIN[2]}]",
+    )
     obs = Observer(ros_node, "mismatch_client")
     _, handle = send_goal(obs, conv.plan_msg(experiment_1, "copacabana", "world"), lambda m: None)
     result = wait_result(obs, handle).result
@@ -183,8 +206,9 @@ def test_cancel_stops_at_a_step_boundary(ros_node, ros_process, experiment_1):
     start_sim(ros_process, "-p", "ramp_time:=0.5")
     obs = Observer(ros_node, "cancel_client")
     feedback = []
-    _, handle = send_goal(obs, conv.plan_msg(experiment_1, "copacabana", "world"),
-                          lambda m: feedback.append(m.feedback))
+    _, handle = send_goal(
+        obs, conv.plan_msg(experiment_1, "copacabana", "world"), lambda m: feedback.append(m.feedback)
+    )
     obs.spin_until(lambda: any(f.step_complete and f.step_index >= 1 for f in feedback), 20, "step 1")
     cancel = handle.cancel_goal_async()
     obs.spin_until(cancel.done, 10, "cancel response")
@@ -195,21 +219,22 @@ def test_cancel_stops_at_a_step_boundary(ros_node, ros_process, experiment_1):
     assert set(conv.cables_of(result.final_configuration)) == set(experiment_1.steps[last].configuration)
 
 
-def test_cable_break_shows_in_states_and_status_and_bad_parameters_are_refused(ros_node, ros_process,
-                                                                               service_caller):
+def test_cable_break_shows_in_states_and_status_and_bad_parameters_are_refused(ros_node, ros_process, service_caller):
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import GetParameters, SetParameters
 
     start_sim(ros_process)
     obs = Observer(ros_node, "fault_client")
     obs.spin_until(lambda: obs.states, 20, "winch states")
-    winch = next(w for w in obs.states[-1].winches
-                 if (w.connection.frame_anchor, w.connection.platform_anchor) == (9, 5))
+    winch = next(
+        w for w in obs.states[-1].winches if (w.connection.frame_anchor, w.connection.platform_anchor) == (9, 5)
+    )
     client = obs.node.create_client(InjectFault, "/cdpr/sim/inject_fault")
     bad = service_caller(obs.executor, client, InjectFault.Request(winch_id=99, fault=1))
     assert not bad.success and "no winch 99" in bad.message
-    reply = service_caller(obs.executor, client,
-                           InjectFault.Request(winch_id=winch.winch_id, fault=InjectFault.Request.FAULT_CABLE_BREAK))
+    reply = service_caller(
+        obs.executor, client, InjectFault.Request(winch_id=winch.winch_id, fault=InjectFault.Request.FAULT_CABLE_BREAK)
+    )
     assert reply.success and "9:5" in reply.message, reply.message
     obs.spin_until(lambda: obs.statuses and obs.statuses[-1].state == ExecutionStatus.STATE_FAULT, 10, "fault")
     obs.spin_until(lambda: (9, 5) not in obs.attached(), 10, "the broken cable gone")
@@ -218,8 +243,9 @@ def test_cable_break_shows_in_states_and_status_and_bad_parameters_are_refused(r
 
     setter = obs.node.create_client(SetParameters, "/winch_sim_node/set_parameters")
     value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0)
-    res = service_caller(obs.executor, setter, SetParameters.Request(
-        parameters=[Parameter(name="ramp_time", value=value)]))
+    res = service_caller(
+        obs.executor, setter, SetParameters.Request(parameters=[Parameter(name="ramp_time", value=value)])
+    )
     assert not res.results[0].successful and "ramp_time" in res.results[0].reason
     getter = obs.node.create_client(GetParameters, "/winch_sim_node/get_parameters")
     got = service_caller(obs.executor, getter, GetParameters.Request(names=["ramp_time"]))

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 import trimesh
-from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROBOT_FILE, reference_robot
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROBOT_FILE
 
 from cdpr_reconfig_ros import cli
 from cdpr_reconfig_ros.configuration import format_cables
@@ -15,11 +15,6 @@ from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.workspace import compute_workspace
 
 ONLY_BOTTOM = ((1, 1), (3, 2), (5, 3), (7, 4))  # top of the platform to the floor: only pulls down
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return reference_robot()
 
 
 @pytest.fixture(scope="module")
@@ -136,9 +131,16 @@ def test_start_search_falls_back_to_the_grid(robot):
 
 @pytest.mark.parametrize(
     "kwargs, field",
-    [({"depth": -1}, "depth"), ({"depth": 7}, "depth"), ({"depth": 2.0}, "depth"), ({"tolerance": 0.0}, "tolerance"),
-     ({"tolerance": float("nan")}, "tolerance"), ({"tolerance": 5.0}, "tolerance"), ({"kind": "labile"}, "kind"),
-     ({"orientation": (0, 0, 0, 2)}, "orientation")],
+    [
+        ({"depth": -1}, "depth"),
+        ({"depth": 7}, "depth"),
+        ({"depth": 2.0}, "depth"),
+        ({"tolerance": 0.0}, "tolerance"),
+        ({"tolerance": float("nan")}, "tolerance"),
+        ({"tolerance": 5.0}, "tolerance"),
+        ({"kind": "labile"}, "kind"),
+        ({"orientation": (0, 0, 0, 2)}, "orientation"),
+    ],
 )
 def test_bad_arguments_name_the_argument(robot, kwargs, field):
     with pytest.raises(InputError) as exc:
@@ -161,8 +163,22 @@ def test_export_rejects_other_formats(w_init, tmp_path):
 
 def test_cli_workspace_json(capsys, tmp_path):
     out = tmp_path / "w_init.stl"
-    code = cli.main(["workspace", "--robot", str(ROBOT_FILE), "--cables", format_cables(C_INIT), "--depth", "1",
-                     "--tolerance", "0.002", "--output", str(out), "--json"])
+    code = cli.main(
+        [
+            "workspace",
+            "--robot",
+            str(ROBOT_FILE),
+            "--cables",
+            format_cables(C_INIT),
+            "--depth",
+            "1",
+            "--tolerance",
+            "0.002",
+            "--output",
+            str(out),
+            "--json",
+        ]
+    )
     assert code == 0
     data = json.loads(capsys.readouterr().out)
     assert data["kind"] == "minimal-stable" and data["directions"] == 42 and data["depth"] == 1
@@ -173,8 +189,21 @@ def test_cli_workspace_json(capsys, tmp_path):
 
 
 def test_cli_workspace_table(capsys):
-    code = cli.main(["workspace", "--robot", str(ROBOT_FILE), "--cables", format_cables(C_FIN), "--depth", "0",
-                     "--kind", "stable", "--start", "4.05,2,1.83"])
+    code = cli.main(
+        [
+            "workspace",
+            "--robot",
+            str(ROBOT_FILE),
+            "--cables",
+            format_cables(C_FIN),
+            "--depth",
+            "0",
+            "--kind",
+            "stable",
+            "--start",
+            "4.05,2,1.83",
+        ]
+    )
     assert code == 0
     text = capsys.readouterr().out
     assert "volume" in text and "stable" in text and "4.05" in text
@@ -182,10 +211,18 @@ def test_cli_workspace_table(capsys):
 
 @pytest.mark.parametrize(
     "extra, name",
-    [(["--depth", "-1"], "--depth"), (["--depth", "7"], "--depth"), (["--depth", "x"], "--depth"),
-     (["--tolerance", "0"], "--tolerance"), (["--tolerance", "abc"], "--tolerance"), (["--kind", "labile"], "--kind"),
-     (["--start", "4.05,2,1.83"], "--start"), (["--start", "1,2"], "--start"), (["--output", "w.obj"], "--output"),
-     (["--orientation", "0,0,0,2"], "--orientation")],
+    [
+        (["--depth", "-1"], "--depth"),
+        (["--depth", "7"], "--depth"),
+        (["--depth", "x"], "--depth"),
+        (["--tolerance", "0"], "--tolerance"),
+        (["--tolerance", "abc"], "--tolerance"),
+        (["--kind", "labile"], "--kind"),
+        (["--start", "4.05,2,1.83"], "--start"),
+        (["--start", "1,2"], "--start"),
+        (["--output", "w.obj"], "--output"),
+        (["--orientation", "0,0,0,2"], "--orientation"),
+    ],
 )
 def test_cli_workspace_bad_input_exits_2(capsys, extra, name):
     argv = ["workspace", "--robot", str(ROBOT_FILE), "--cables", format_cables(C_INIT), "--depth", "0", "--json"]

@@ -53,8 +53,9 @@ class FileStats:
         return self.end_ns - self.start_ns if self.message_count else 0
 
 
-def bag_information(files: list[FileStats], topics: list[TopicInfo], ros_distro: str,
-                    custom_data: dict | None = None) -> dict:
+def bag_information(
+    files: list[FileStats], topics: list[TopicInfo], ros_distro: str, custom_data: dict | None = None
+) -> dict:
     """The ``rosbag2_bagfile_information`` mapping."""
     count = sum(f.message_count for f in files)
     start = min((f.start_ns for f in files if f.message_count), default=NO_START)
@@ -66,15 +67,30 @@ def bag_information(files: list[FileStats], topics: list[TopicInfo], ros_distro:
         "starting_time": {"nanoseconds_since_epoch": start},
         "message_count": count,
         "topics_with_message_count": [
-            {"topic_metadata": {"name": t.name, "type": t.type, "serialization_format": t.serialization_format,
-                                "offered_qos_profiles": [normalise(p) for p in t.offered_qos_profiles],
-                                "type_description_hash": t.type_description_hash},
-             "message_count": t.message_count} for t in topics],
+            {
+                "topic_metadata": {
+                    "name": t.name,
+                    "type": t.type,
+                    "serialization_format": t.serialization_format,
+                    "offered_qos_profiles": [normalise(p) for p in t.offered_qos_profiles],
+                    "type_description_hash": t.type_description_hash,
+                },
+                "message_count": t.message_count,
+            }
+            for t in topics
+        ],
         "compression_format": "",
         "compression_mode": "",
         "relative_file_paths": [f.path for f in files],
-        "files": [{"path": f.path, "starting_time": {"nanoseconds_since_epoch": f.start_ns},
-                   "duration": {"nanoseconds": f.duration_ns}, "message_count": f.message_count} for f in files],
+        "files": [
+            {
+                "path": f.path,
+                "starting_time": {"nanoseconds_since_epoch": f.start_ns},
+                "duration": {"nanoseconds": f.duration_ns},
+                "message_count": f.message_count,
+            }
+            for f in files
+        ],
         "custom_data": custom_data or None,
         "ros_distro": ros_distro,
     }
@@ -124,7 +140,12 @@ def topics_of(information: dict) -> dict[str, TopicInfo]:
     out = {}
     for entry in information.get("topics_with_message_count") or []:
         meta = entry["topic_metadata"]
-        out[meta["name"]] = TopicInfo(meta["name"], meta["type"], parse_profiles(meta.get("offered_qos_profiles", [])),
-                                      meta.get("type_description_hash", ""), meta.get("serialization_format", "cdr"),
-                                      int(entry.get("message_count", 0)))
+        out[meta["name"]] = TopicInfo(
+            meta["name"],
+            meta["type"],
+            parse_profiles(meta.get("offered_qos_profiles", [])),
+            meta.get("type_description_hash", ""),
+            meta.get("serialization_format", "cdr"),
+            int(entry.get("message_count", 0)),
+        )
     return out

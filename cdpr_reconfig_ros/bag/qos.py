@@ -17,18 +17,28 @@ POLICY_NAMES = {
     "history": ("system_default", "keep_last", "keep_all", "unknown"),
     "reliability": ("system_default", "reliable", "best_effort", "unknown", "best_available"),
     "durability": ("system_default", "transient_local", "volatile", "unknown", "best_available"),
-    "liveliness": ("system_default", "automatic", "manual_by_node", "manual_by_topic", "unknown",
-                   "best_available"),
+    "liveliness": ("system_default", "automatic", "manual_by_node", "manual_by_topic", "unknown", "best_available"),
 }
 DURATIONS = ("deadline", "lifespan", "liveliness_lease_duration")
 INFINITE = {"sec": 9223372036, "nsec": 854775807}  # RMW_DURATION_INFINITE
 #: the "infinity" of Foxy's rmw implementations, read as INFINITE (rosbag2 does the same).
-FOXY_INFINITIES = ((0x7FFFFFFFFFFFFFFF // 10**9, 0x7FFFFFFFFFFFFFFF % 10**9), (0x7FFFFFFF, 0xFFFFFFFF),
-                   (0x7FFFFFFF, 0x7FFFFFFF))
+FOXY_INFINITIES = (
+    (0x7FFFFFFFFFFFFFFF // 10**9, 0x7FFFFFFFFFFFFFFF % 10**9),
+    (0x7FFFFFFF, 0xFFFFFFFF),
+    (0x7FFFFFFF, 0x7FFFFFFF),
+)
 #: rosbag2's Rosbag2QoS{}: rclcpp::QoS(10), rmw_qos_profile_default.
-DEFAULT = {"history": "keep_last", "depth": 10, "reliability": "reliable", "durability": "volatile",
-           "deadline": {"sec": 0, "nsec": 0}, "lifespan": {"sec": 0, "nsec": 0}, "liveliness": "system_default",
-           "liveliness_lease_duration": {"sec": 0, "nsec": 0}, "avoid_ros_namespace_conventions": False}
+DEFAULT = {
+    "history": "keep_last",
+    "depth": 10,
+    "reliability": "reliable",
+    "durability": "volatile",
+    "deadline": {"sec": 0, "nsec": 0},
+    "lifespan": {"sec": 0, "nsec": 0},
+    "liveliness": "system_default",
+    "liveliness_lease_duration": {"sec": 0, "nsec": 0},
+    "avoid_ros_namespace_conventions": False,
+}
 COMPATIBILITY_KEYS = ("reliability", "durability", "deadline", "liveliness", "liveliness_lease_duration")
 
 

@@ -17,7 +17,6 @@ from mcap.reader import make_reader
 from . import metadata as meta
 from .qos import parse_profiles
 
-
 REINDEX_HINT = "if its recorder was killed, `cdpr-reconfig reindex DIR` recovers it"
 
 
@@ -79,14 +78,21 @@ class Bag:
                     continue
                 known = recorded.get(channel.topic)
                 try:
-                    profiles = known.offered_qos_profiles if known else \
-                        parse_profiles(channel.metadata.get("offered_qos_profiles", ""))
+                    profiles = (
+                        known.offered_qos_profiles
+                        if known
+                        else parse_profiles(channel.metadata.get("offered_qos_profiles", ""))
+                    )
                 except (ValueError, KeyError, TypeError) as exc:
                     raise BagError(f"{path}: topic {channel.topic}: bad offered_qos_profiles ({exc})") from None
                 self.topics[channel.topic] = meta.TopicInfo(
-                    channel.topic, type_name, profiles,
+                    channel.topic,
+                    type_name,
+                    profiles,
                     channel.metadata.get("topic_type_hash", known.type_description_hash if known else ""),
-                    channel.message_encoding, count)
+                    channel.message_encoding,
+                    count,
+                )
             if stats and stats.message_count:
                 self.message_count += stats.message_count
                 self.start_ns = min(self.start_ns, stats.message_start_time)
@@ -105,10 +111,12 @@ class Bag:
 
     def messages(self, topics: list[str] | None = None, start_ns: int | None = None) -> Iterator[BagMessage]:
         """Messages of ``topics`` (default all) with log time >= ``start_ns``, in log-time order."""
+
         def one_file(path):
             with open(path, "rb") as f:
-                for _, channel, message in make_reader(f).iter_messages(topics=topics, starting_at=start_ns,
-                                                                        log_time_order=True):
+                for _, channel, message in make_reader(f).iter_messages(
+                    topics=topics, starting_at=start_ns, log_time_order=True
+                ):
                     yield BagMessage(channel.topic, message.log_time, message.publish_time, message.data)
 
         yield from heapq.merge(*(one_file(p) for p in self.files), key=lambda m: m.log_time)

@@ -96,9 +96,16 @@ def reindex(directory: str | Path) -> dict:
                 profiles = parse_profiles(channel.metadata.get("offered_qos_profiles", ""))
             except (ValueError, KeyError, TypeError):
                 profiles = []
-            out.add_topic(meta.TopicInfo(channel.topic, schema.name if schema else "", profiles,
-                                         channel.metadata.get("topic_type_hash", ""), channel.message_encoding),
-                          (schema.encoding, schema.data.decode("utf-8", "replace")) if schema else ("", ""))
+            out.add_topic(
+                meta.TopicInfo(
+                    channel.topic,
+                    schema.name if schema else "",
+                    profiles,
+                    channel.metadata.get("topic_type_hash", ""),
+                    channel.message_encoding,
+                ),
+                (schema.encoding, schema.data.decode("utf-8", "replace")) if schema else ("", ""),
+            )
         for message in sorted(got.messages, key=lambda m: m.log_time):
             out.write(got.channels[message.channel_id].topic, message.data, message.log_time, message.publish_time)
         out.stats.path = path.name
@@ -106,6 +113,9 @@ def reindex(directory: str | Path) -> dict:
     info = finalise(directory, [f for f, _, _ in files])
     for _, tmp, path in files:
         tmp.replace(path)
-    return {"files": [str(p) for _, _, p in files], "message_count": info["message_count"],
-            "topics": {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]},
-            "dropped_bytes": dropped}
+    return {
+        "files": [str(p) for _, _, p in files],
+        "message_count": info["message_count"],
+        "topics": {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]},
+        "dropped_bytes": dropped,
+    }

@@ -53,18 +53,25 @@ class McapBagFile:
                     definition = ("ros2msg", full_text(topic.type))
                 except DefinitionNotFound:
                     definition = ("unknown", "")
-            self._schemas[topic.type] = self._mcap.register_schema(topic.type, definition[0],
-                                                                   definition[1].encode("utf-8"))
+            self._schemas[topic.type] = self._mcap.register_schema(
+                topic.type, definition[0], definition[1].encode("utf-8")
+            )
         self._channels[topic.name] = self._mcap.register_channel(
-            topic.name, topic.serialization_format, self._schemas[topic.type],
-            {"offered_qos_profiles": dump_profiles(topic.offered_qos_profiles),
-             "topic_type_hash": topic.type_description_hash})
+            topic.name,
+            topic.serialization_format,
+            self._schemas[topic.type],
+            {
+                "offered_qos_profiles": dump_profiles(topic.offered_qos_profiles),
+                "topic_type_hash": topic.type_description_hash,
+            },
+        )
         self.topics[topic.name] = topic
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int | None = None) -> None:
         """One serialized message; times in ns since the epoch (publish time defaults to log time)."""
-        self._mcap.add_message(self._channels[topic], int(log_time), bytes(data),
-                               int(log_time if publish_time is None else publish_time))
+        self._mcap.add_message(
+            self._channels[topic], int(log_time), bytes(data), int(log_time if publish_time is None else publish_time)
+        )
         self.topics[topic].message_count += 1
         self.stats.add(int(log_time))
         self.flush_if_due()
@@ -95,8 +102,16 @@ def finalise(directory: Path, files: list[McapBagFile], custom_data: dict | None
     topics: dict[str, meta.TopicInfo] = {}
     for f in files:
         for name, topic in f.topics.items():
-            known = topics.setdefault(name, meta.TopicInfo(topic.name, topic.type, topic.offered_qos_profiles,
-                                                          topic.type_description_hash, topic.serialization_format))
+            known = topics.setdefault(
+                name,
+                meta.TopicInfo(
+                    topic.name,
+                    topic.type,
+                    topic.offered_qos_profiles,
+                    topic.type_description_hash,
+                    topic.serialization_format,
+                ),
+            )
             known.message_count += topic.message_count
     info = meta.bag_information([f.stats for f in files], list(topics.values()), ros_distro(), custom_data)
     for f in files:

@@ -32,13 +32,23 @@ def add_parser(sub) -> None:
     p = sub.add_parser("replay", help="republish a bag with its recorded timing and QoS (Ctrl-C stops)")
     p.add_argument("bag", metavar="DIR", help="bag directory")
     p.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
-    p.add_argument("--start", type=float, default=0.0, metavar="S",
-                   help="start S seconds after the bag's first message (default 0)")
+    p.add_argument(
+        "--start",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="start S seconds after the bag's first message (default 0)",
+    )
     p.add_argument("--topics", nargs="+", metavar="TOPIC", help="topics to replay (default: all)")
     p.add_argument("--loop", action="store_true", help="play again from the start until stopped")
     p.add_argument("--clock", action="store_true", help="publish the bag time on /clock (for use_sim_time)")
-    p.add_argument("--delay", type=float, default=1.0, metavar="S",
-                   help="seconds between creating the publishers and the first message (default 1)")
+    p.add_argument(
+        "--delay",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="seconds between creating the publishers and the first message (default 1)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object (what was published) at the end")
     p.set_defaults(handler=run_replay)
 
@@ -90,11 +100,19 @@ def run_record(args):
         finally:
             info = writer.close()
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
-    payload = {"bag": str(out), "message_count": info["message_count"], "topics": counts,
-               "duration_s": info["duration"]["nanoseconds"] / 1e9, "wall_time_s": time.monotonic() - started,
-               "not_recorded": sorted(recorder.skipped)}
-    return payload, _counts_table(f"recorded {info['message_count']} messages on {len(counts)} topics over "
-                                  f"{payload['duration_s']:.1f} s to {out}", counts)
+    payload = {
+        "bag": str(out),
+        "message_count": info["message_count"],
+        "topics": counts,
+        "duration_s": info["duration"]["nanoseconds"] / 1e9,
+        "wall_time_s": time.monotonic() - started,
+        "not_recorded": sorted(recorder.skipped),
+    }
+    return payload, _counts_table(
+        f"recorded {info['message_count']} messages on {len(counts)} topics over "
+        f"{payload['duration_s']:.1f} s to {out}",
+        counts,
+    )
 
 
 def _counts_table(title: str, counts: dict) -> str:
@@ -139,5 +157,6 @@ def run_replay(args):
         except LookupError as exc:  # a message type of the bag that is not installed here
             raise InputError("DIR", str(exc)) from None
     payload = {"bag": args.bag, "message_count": sum(counts.values()), "topics": dict(counts), "stopped": bool(stop)}
-    return payload, _counts_table(f"replayed {payload['message_count']} messages from {args.bag}"
-                                  f"{' (stopped)' if stop else ''}", counts)
+    return payload, _counts_table(
+        f"replayed {payload['message_count']} messages from {args.bag}{' (stopped)' if stop else ''}", counts
+    )

@@ -37,7 +37,9 @@ def add_parser(sub) -> None:
 
 
 def _common(p: argparse.ArgumentParser, timeout: float) -> None:
-    p.add_argument("--timeout", type=float, default=timeout, help=f"seconds to wait for the nodes (default {timeout:g})")
+    p.add_argument(
+        "--timeout", type=float, default=timeout, help=f"seconds to wait for the nodes (default {timeout:g})"
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
 
 
@@ -49,9 +51,9 @@ def _timeout(args) -> float:
 
 def run_request(args):
     from .. import configuration as cfg
+    from ..execution import ACTIONS
     from ..kinematics import Pose
     from ..nodes import operator
-    from ..execution import ACTIONS
     from ..nodes.conversions import cables_of
 
     goal = cfg.parse_cables(args.goal, "--goal")
@@ -65,72 +67,118 @@ def run_request(args):
         pose = Pose.of(parse_vector(args.goal_position, 3, "--goal-position"), q)
     reply = operator.request_plan(goal, pose, args.max_cables, args.auto_pose, _timeout(args))
     code = _code_name(reply.error_code)
-    steps = [{"action": ACTIONS[s.action], "cable": [s.cable.frame_anchor, s.cable.platform_anchor]
-              if s.cable.frame_anchor else None,
-              "position": [s.pose.position.x, s.pose.position.y, s.pose.position.z],
-              "configuration": [list(c) for c in cables_of(s.configuration)], "tensions": list(s.tensions)}
-             for s in reply.plan.steps]
-    payload = {"success": reply.success, "error_code": reply.error_code, "error": code, "message": reply.message,
-               "planning_time_s": reply.plan.planning_time, "steps": steps}
+    steps = [
+        {
+            "action": ACTIONS[s.action],
+            "cable": [s.cable.frame_anchor, s.cable.platform_anchor] if s.cable.frame_anchor else None,
+            "position": [s.pose.position.x, s.pose.position.y, s.pose.position.z],
+            "configuration": [list(c) for c in cables_of(s.configuration)],
+            "tensions": list(s.tensions),
+        }
+        for s in reply.plan.steps
+    ]
+    payload = {
+        "success": reply.success,
+        "error_code": reply.error_code,
+        "error": code,
+        "message": reply.message,
+        "planning_time_s": reply.plan.planning_time,
+        "steps": steps,
+    }
     lines = fields([("answer", f"{code} ({reply.error_code})"), ("message", reply.message)])
     if steps:
         lines.append(f"  #  action  cable   {'position [m]':<23}  m  min tension [N]")
         for i, s in enumerate(steps):
             cable = "-" if s["cable"] is None else f"{s['cable'][0]}:{s['cable'][1]}"
             pos = ", ".join(f"{x:.3f}" for x in s["position"])
-            lines.append(f"{i:3d}  {s['action']:<7} {cable:<7} ({pos})  {len(s['configuration']):2d}  "
-                         f"{min(s['tensions']):.1f}")
+            lines.append(
+                f"{i:3d}  {s['action']:<7} {cable:<7} ({pos})  {len(s['configuration']):2d}  {min(s['tensions']):.1f}"
+            )
     return payload, "\n".join(lines), ANSWERED if reply.success else REFUSED
 
 
 def _code_name(code: int) -> str:
     from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 
-    names = {getattr(PlanReconfiguration.Response, n): n for n in dir(PlanReconfiguration.Response)
-             if n.startswith("ERROR_")}
+    names = {
+        getattr(PlanReconfiguration.Response, n): n for n in dir(PlanReconfiguration.Response) if n.startswith("ERROR_")
+    }
     return names.get(code, f"ERROR_{code}")
 
 
 def run_status(args):
-    from ..nodes import operator
-    from ..nodes.conversions import cables_of
     from ..execution import STATES
+    from ..nodes import operator
     from ..nodes.conversions import name_of
 
     snap = operator.snapshot(_timeout(args))
-    winches = [] if snap.winch_states is None else [
-        {"winch_id": w.winch_id, "attached": w.attached,
-         "connection": [w.connection.frame_anchor, w.connection.platform_anchor] if w.attached else None,
-         "cable_length": w.cable_length, "cable_velocity": w.cable_velocity, "tension": w.tension, "fault": w.fault}
-        for w in snap.winch_states.winches]
+    winches = (
+        []
+        if snap.winch_states is None
+        else [
+            {
+                "winch_id": w.winch_id,
+                "attached": w.attached,
+                "connection": [w.connection.frame_anchor, w.connection.platform_anchor] if w.attached else None,
+                "cable_length": w.cable_length,
+                "cable_velocity": w.cable_velocity,
+                "tension": w.tension,
+                "fault": w.fault,
+            }
+            for w in snap.winch_states.winches
+        ]
+    )
 
     def pose(msg):
         return None if msg is None else [msg.pose.position.x, msg.pose.position.y, msg.pose.position.z]
 
-    status = None if snap.status is None else {
-        "state": name_of(STATES, snap.status.state), "step_index": snap.status.step_index,
-        "step_count": snap.status.step_count, "message": snap.status.message}
-    payload = {"winches": winches, "estimated_position": pose(snap.estimated_pose),
-               "platform_position": pose(snap.platform_pose), "execution": status}
-    lines = fields([
-        ("execution", "-" if status is None else f"{status['state']}, step {status['step_index']} of "
-                                                 f"{max(status['step_count'] - 1, 0)}: {status['message']}"),
-        ("estimated [m]", "- (is planner_node up?)" if snap.estimated_pose is None else vector(pose(snap.estimated_pose), 5)),
-        ("simulated [m]", "-" if snap.platform_pose is None else vector(pose(snap.platform_pose), 5)),
-    ])
+    status = (
+        None
+        if snap.status is None
+        else {
+            "state": name_of(STATES, snap.status.state),
+            "step_index": snap.status.step_index,
+            "step_count": snap.status.step_count,
+            "message": snap.status.message,
+        }
+    )
+    payload = {
+        "winches": winches,
+        "estimated_position": pose(snap.estimated_pose),
+        "platform_position": pose(snap.platform_pose),
+        "execution": status,
+    }
+    lines = fields(
+        [
+            (
+                "execution",
+                "-"
+                if status is None
+                else f"{status['state']}, step {status['step_index']} of "
+                f"{max(status['step_count'] - 1, 0)}: {status['message']}",
+            ),
+            (
+                "estimated [m]",
+                "- (is planner_node up?)" if snap.estimated_pose is None else vector(pose(snap.estimated_pose), 5),
+            ),
+            ("simulated [m]", "-" if snap.platform_pose is None else vector(pose(snap.platform_pose), 5)),
+        ]
+    )
     if winches:
         lines.append(" winch  cable   length [m]  velocity [m/s]  tension [N]  fault")
         for w in winches:
             cable = f"{w['connection'][0]}:{w['connection'][1]}" if w["attached"] else "free"
-            lines.append(f"  {w['winch_id']:>3}   {cable:<7} {w['cable_length']:>10.4f}  {w['cable_velocity']:>14.4f}  "
-                         f"{w['tension']:>11.2f}  {w['fault']}")
+            lines.append(
+                f"  {w['winch_id']:>3}   {cable:<7} {w['cable_length']:>10.4f}  {w['cable_velocity']:>14.4f}  "
+                f"{w['tension']:>11.2f}  {w['fault']}"
+            )
     return payload, "\n".join(lines), ANSWERED
 
 
 def run_execute(args):
     from .. import configuration as cfg
-    from ..nodes import operator
     from ..execution import ACTIONS
+    from ..nodes import operator
     from ..nodes.conversions import cables_of
 
     timeout = _timeout(args)
@@ -141,19 +189,38 @@ def run_execute(args):
 
     def progress(fb):
         if fb.step_complete:
-            worst = max((abs(m - p) for m, p in zip(fb.tensions, fb.planned_tensions)), default=0.0)
+            worst = max((abs(m - p) for m, p in zip(fb.tensions, fb.planned_tensions, strict=False)), default=0.0)
             worst_pose[0], worst_tension[0] = max(worst_pose[0], fb.position_error), max(worst_tension[0], worst)
-            print(f"  step {fb.step_index:>2}/{fb.step_count - 1} {ACTIONS[fb.action]:<7} done: "
-                  f"{len(fb.configuration)} cables, tensions within {worst:.2g} N of plan, pose error "
-                  f"{fb.position_error * 1000:.2g} mm", file=sys.stderr, flush=True)
+            print(
+                f"  step {fb.step_index:>2}/{fb.step_count - 1} {ACTIONS[fb.action]:<7} done: "
+                f"{len(fb.configuration)} cables, tensions within {worst:.2g} N of plan, pose error "
+                f"{fb.position_error * 1000:.2g} mm",
+                file=sys.stderr,
+                flush=True,
+            )
 
     result = operator.execute(plan, timeout, progress)
     final = cfg.format_cables(cfg.canonical(cables_of(result.final_configuration)))
-    payload = {"success": result.success, "message": result.message, "final_configuration":
-               [list(c) for c in cables_of(result.final_configuration)], "failed_step": result.failed_step,
-               "max_position_error": worst_pose[0], "max_tension_error": worst_tension[0]}
-    table = "\n".join(fields([
-        ("success", result.success), ("message", result.message), ("attached", final),
-        ("largest errors", f"pose {worst_pose[0] * 1000:.2g} mm, tension {worst_tension[0]:.2g} N "
-                           "(simulated vs planned, at the end of each step)")]))
+    payload = {
+        "success": result.success,
+        "message": result.message,
+        "final_configuration": [list(c) for c in cables_of(result.final_configuration)],
+        "failed_step": result.failed_step,
+        "max_position_error": worst_pose[0],
+        "max_tension_error": worst_tension[0],
+    }
+    table = "\n".join(
+        fields(
+            [
+                ("success", result.success),
+                ("message", result.message),
+                ("attached", final),
+                (
+                    "largest errors",
+                    f"pose {worst_pose[0] * 1000:.2g} mm, tension {worst_tension[0]:.2g} N "
+                    "(simulated vs planned, at the end of each step)",
+                ),
+            ]
+        )
+    )
     return payload, table, ANSWERED if result.success else REFUSED

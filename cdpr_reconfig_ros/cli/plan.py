@@ -10,16 +10,19 @@ from ..errors import InputError
 from ..numfmt import fixed
 from .common import add_common, fields, parse_orientation, parse_position
 
-JSON_KEYS = ("--json keys: success, message, max_cables, initial, final, initial_position, final_position, "
-             "objective, auto_pose, transitions, bottleneck, states_explored, planning_time_s, steps; each step: "
-             "action (start | attach | detach | move), cable, position, orientation, configuration (after the step), "
-             "tensions (order of configuration), classification, min_eigenvalue, tension_margin, path_checked, "
-             "path_samples. A plan that runs out of its budget has success false and says which setting to raise.")
+JSON_KEYS = (
+    "--json keys: success, message, max_cables, initial, final, initial_position, final_position, "
+    "objective, auto_pose, transitions, bottleneck, states_explored, planning_time_s, steps; each step: "
+    "action (start | attach | detach | move), cable, position, orientation, configuration (after the step), "
+    "tensions (order of configuration), classification, min_eigenvalue, tension_margin, path_checked, "
+    "path_samples. A plan that runs out of its budget has success false and says which setting to raise."
+)
 
 
 def add_parser(sub) -> None:
     p: argparse.ArgumentParser = sub.add_parser(
-        "plan", help="reconfiguration plan from an initial to a final configuration (Sec. 4)", epilog=JSON_KEYS)
+        "plan", help="reconfiguration plan from an initial to a final configuration (Sec. 4)", epilog=JSON_KEYS
+    )
     add_common(p)
     p.add_argument("--scenario", help="scenario name (e.g. experiment_1)")
     p.add_argument("--scenarios", help="scenarios YAML (default: scenarios.yaml beside the robot file)")
@@ -31,24 +34,32 @@ def add_parser(sub) -> None:
     p.add_argument("--final-orientation", help="orientation at y_fin qx,qy,qz,qw (default 0,0,0,1)")
     p.add_argument("--max-cables", type=int, help="m_max, winches available (default: scenario's, else robot's)")
     p.add_argument("--auto-pose", action="store_true", help="choose the reconfiguration poses automatically")
-    p.add_argument("--objective", choices=OBJECTIVES, help="any | tension-margin | eigenvalue-margin (default: robot's)")
-    p.add_argument("--budget-s", type=float,
-                   help="wall-time limit of the search [s] (default: the robot file's planner.budget_s)")
-    p.add_argument("--budget-evaluations", type=int,
-                   help="limit of criterion evaluations (default: the robot file's planner.budget_evaluations)")
+    p.add_argument(
+        "--objective", choices=OBJECTIVES, help="any | tension-margin | eigenvalue-margin (default: robot's)"
+    )
+    p.add_argument(
+        "--budget-s", type=float, help="wall-time limit of the search [s] (default: the robot file's planner.budget_s)"
+    )
+    p.add_argument(
+        "--budget-evaluations",
+        type=int,
+        help="limit of criterion evaluations (default: the robot file's planner.budget_evaluations)",
+    )
     p.set_defaults(handler=run)
 
 
 def format_plan(result) -> str:
     from .. import configuration as cfg
 
-    lines = fields([
-        ("success", result.success),
-        ("message", result.message),
-        ("max cables", f"{result.max_cables}   objective {result.objective}   auto-pose {result.auto_pose}"),
-        ("transitions", '; '.join(cfg.format_cables(t) for t in result.transitions) or '-'),
-        ("planning time", f"{result.planning_time_s:.3f} s, {result.states_explored} states evaluated"),
-    ])
+    lines = fields(
+        [
+            ("success", result.success),
+            ("message", result.message),
+            ("max cables", f"{result.max_cables}   objective {result.objective}   auto-pose {result.auto_pose}"),
+            ("transitions", "; ".join(cfg.format_cables(t) for t in result.transitions) or "-"),
+            ("planning time", f"{result.planning_time_s:.3f} s, {result.states_explored} states evaluated"),
+        ]
+    )
     if result.steps:
         lines.append("  #  action  cable   position [m]             m  class     margin [N]  min eig")
         for i, st in enumerate(result.steps):

@@ -9,16 +9,18 @@ from ..errors import InputError
 from ..numfmt import general
 from .common import add_common, fields, parse_orientation, parse_vector, robot_and_cables, vector
 
-JSON_KEYS = ("--json keys: kind, cables, orientation, volume [m^3], area [m^2], start_point, depth, directions, "
-             "tolerance, rays_on_frame_box, evaluations, time_s, output, hull_check {inside_samples, "
-             "inside_failing, worst_depth [m], face_samples, face_failing, rays_not_star_shaped, measure_zero, "
-             "warning}.")
+JSON_KEYS = (
+    "--json keys: kind, cables, orientation, volume [m^3], area [m^2], start_point, depth, directions, "
+    "tolerance, rays_on_frame_box, evaluations, time_s, output, hull_check {inside_samples, "
+    "inside_failing, worst_depth [m], face_samples, face_failing, rays_not_star_shaped, measure_zero, "
+    "warning}."
+)
 
 
 def add_parser(sub) -> None:
     p: argparse.ArgumentParser = sub.add_parser(
-        "workspace", help="stable or minimal-stable workspace hull of one configuration (Eqs. 16-17)",
-        epilog=JSON_KEYS)
+        "workspace", help="stable or minimal-stable workspace hull of one configuration (Eqs. 16-17)", epilog=JSON_KEYS
+    )
     add_common(p)
     p.add_argument("--cables", required=True, help="configuration a:b,... (frame anchor:platform anchor)")
     p.add_argument("--orientation", help="constant platform orientation qx,qy,qz,qw (default 0,0,0,1)")
@@ -33,28 +35,35 @@ def add_parser(sub) -> None:
 def format_workspace(ws) -> str:
     from .. import configuration as cfg
 
-    lines = fields([
-        ("workspace", f"{ws.kind} (Eq. {16 if ws.kind == 'stable' else 17})"),
-        ("cables", cfg.format_cables(ws.cables)),
-        ("orientation", f"{vector(ws.orientation)} (x, y, z, w)"),
-        ("start [m]", vector(ws.start)),
-        ("volume [m^3]", general(ws.volume)),
-        ("area [m^2]", general(ws.area)),
-        ("directions", f"{len(ws.directions)} (depth {ws.depth}), {int(ws.hit_box.sum())} ending on the frame box"),
-        ("tolerance [m]", general(ws.tolerance)),
-        ("evaluations", f"{ws.evaluations} in {ws.time_s:.3f} s"),
-    ])
+    lines = fields(
+        [
+            ("workspace", f"{ws.kind} (Eq. {16 if ws.kind == 'stable' else 17})"),
+            ("cables", cfg.format_cables(ws.cables)),
+            ("orientation", f"{vector(ws.orientation)} (x, y, z, w)"),
+            ("start [m]", vector(ws.start)),
+            ("volume [m^3]", general(ws.volume)),
+            ("area [m^2]", general(ws.area)),
+            ("directions", f"{len(ws.directions)} (depth {ws.depth}), {int(ws.hit_box.sum())} ending on the frame box"),
+            ("tolerance [m]", general(ws.tolerance)),
+            ("evaluations", f"{ws.evaluations} in {ws.time_s:.3f} s"),
+        ]
+    )
     if ws.output:
         lines += fields([("output", ws.output)])
     return "\n".join(lines)
 
 
 def format_hull_check(hc) -> str:
-    lines = fields([
-        ("hull check", f"{hc.inside_failing} of {hc.inside_samples} inside samples fail (worst "
-                       f"{general(hc.worst_depth, 3)} m deep), {hc.face_failing} of {hc.face_samples} on faces, "
-                       f"{hc.rays_not_star_shaped} rays not star-shaped"),
-    ])
+    lines = fields(
+        [
+            (
+                "hull check",
+                f"{hc.inside_failing} of {hc.inside_samples} inside samples fail (worst "
+                f"{general(hc.worst_depth, 3)} m deep), {hc.face_failing} of {hc.face_samples} on faces, "
+                f"{hc.rays_not_star_shaped} rays not star-shaped",
+            ),
+        ]
+    )
     if hc.warning:
         lines += fields([("warning", hc.warning)])
     return "\n".join(lines)

@@ -42,10 +42,18 @@ class Bringup:
         if not Path(params_file).is_file():
             raise InputError("--params", f"no such parameter file: {params_file}")
         self.echo, self.ready = echo, {name: threading.Event() for name in NODES}
-        self.procs = {name: subprocess.Popen([executable(name), "--ros-args", "--params-file", params_file],
-                                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
-                                             stdin=subprocess.DEVNULL, start_new_session=True)
-                      for name in NODES}
+        self.procs = {
+            name: subprocess.Popen(
+                [executable(name), "--ros-args", "--params-file", params_file],
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+                text=True,
+                bufsize=1,
+                stdin=subprocess.DEVNULL,
+                start_new_session=True,
+            )
+            for name in NODES
+        }
         self.readers = [threading.Thread(target=self._read, args=(n,), daemon=True) for n in NODES]
         for t in self.readers:
             t.start()
@@ -62,8 +70,11 @@ class Bringup:
         for name, event in self.ready.items():
             while not event.wait(0.1):
                 if self.procs[name].poll() is not None:
-                    raise InputError("bringup", f"{name} exited with code {self.procs[name].returncode} "
-                                                "before it was ready (see its output above)")
+                    raise InputError(
+                        "bringup",
+                        f"{name} exited with code {self.procs[name].returncode} "
+                        "before it was ready (see its output above)",
+                    )
                 if time.monotonic() > deadline:
                     raise InputError("bringup", f"{name} not ready within {timeout:g} s")
 

@@ -11,18 +11,21 @@ import argparse
 import sys
 
 import rclpy
+from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-
-from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
 
 from .. import configuration as cfg
 from ..execution import ACTIONS, STATES
 from . import conversions as conv
 from .qos import LATCHED, STATE
 
-ENDED = {ExecutionStatus.STATE_DONE, ExecutionStatus.STATE_REFUSED, ExecutionStatus.STATE_HOLDING,
-         ExecutionStatus.STATE_FAULT}
+ENDED = {
+    ExecutionStatus.STATE_DONE,
+    ExecutionStatus.STATE_REFUSED,
+    ExecutionStatus.STATE_HOLDING,
+    ExecutionStatus.STATE_FAULT,
+}
 
 
 class CellController(Node):
@@ -43,8 +46,11 @@ class CellController(Node):
 
     def _on_plan(self, msg: ReconfigurationPlan):
         self.plan, self.printed = msg, 0
-        print(f"plan: {len(msg.steps)} steps, {cfg.format_cables(conv.cables_of(msg.initial_configuration))} -> "
-              f"{cfg.format_cables(conv.cables_of(msg.final_configuration))}: {msg.message}", flush=True)
+        print(
+            f"plan: {len(msg.steps)} steps, {cfg.format_cables(conv.cables_of(msg.initial_configuration))} -> "
+            f"{cfg.format_cables(conv.cables_of(msg.final_configuration))}: {msg.message}",
+            flush=True,
+        )
 
     def _on_status(self, msg: ExecutionStatus):
         if self.plan is None or not msg.step_count:
@@ -59,12 +65,18 @@ class CellController(Node):
     def _print_step(self, i: int, status: ExecutionStatus):
         step = self.plan.steps[i]
         cable = f" {step.cable.frame_anchor}:{step.cable.platform_anchor}" if step.cable.frame_anchor else ""
-        line = f"step {i:>2}/{len(self.plan.steps) - 1} {conv.name_of(ACTIONS, step.action)}{cable}: " \
-               f"{len(step.configuration)} cables"
+        line = (
+            f"step {i:>2}/{len(self.plan.steps) - 1} {conv.name_of(ACTIONS, step.action)}{cable}: "
+            f"{len(step.configuration)} cables"
+        )
         if i == status.steps_completed - 1:  # the status reports this step's end as measured
-            worst = max((abs(m - p) for m, p in zip(status.tensions, status.planned_tensions)), default=0.0)
-            line += f", tensions within {worst:.3f} N of plan, pose error {status.position_error * 1000:.3f} mm, " \
-                    f"{self.winches} winches attached"
+            worst = max(
+                (abs(m - p) for m, p in zip(status.tensions, status.planned_tensions, strict=False)), default=0.0
+            )
+            line += (
+                f", tensions within {worst:.3f} N of plan, pose error {status.position_error * 1000:.3f} mm, "
+                f"{self.winches} winches attached"
+            )
         print(line, flush=True)
 
 

@@ -6,9 +6,15 @@ from __future__ import annotations
 import math
 
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
-from cdpr_reconfig_interfaces.msg import (CableConnection, ExecutionStatus, ReconfigurationPlan, ReconfigurationStep,
-                                         WinchState)
-from geometry_msgs.msg import Point, Pose as PoseMsg, Quaternion
+from cdpr_reconfig_interfaces.msg import (
+    CableConnection,
+    ExecutionStatus,
+    ReconfigurationPlan,
+    ReconfigurationStep,
+    WinchState,
+)
+from geometry_msgs.msg import Point, Quaternion
+from geometry_msgs.msg import Pose as PoseMsg
 
 from .. import configuration as cfg
 from ..criterion import CLASSES
@@ -80,9 +86,16 @@ def step_of(msg: ReconfigurationStep, index: int) -> PlanStep:
     tensions = tuple(float(f) for f in msg.tensions)
     if not all(math.isfinite(f) for f in tensions):
         raise InputError(f"{field}.tensions", "must be finite")
-    return PlanStep(action, cable if action in ("attach", "detach") else None, pose_of(msg.pose, f"{field}.pose"),
-                    cables_of(msg.configuration), tensions, CLASSES[msg.classification],
-                    float(msg.min_eigenvalue), float("nan"))
+    return PlanStep(
+        action,
+        cable if action in ("attach", "detach") else None,
+        pose_of(msg.pose, f"{field}.pose"),
+        cables_of(msg.configuration),
+        tensions,
+        CLASSES[msg.classification],
+        float(msg.min_eigenvalue),
+        float("nan"),
+    )
 
 
 def steps_of(plan_msg) -> list[PlanStep]:
@@ -92,10 +105,17 @@ def steps_of(plan_msg) -> list[PlanStep]:
 def plan_msg(plan: Plan, robot_name: str, frame_id: str, stamp=None) -> ReconfigurationPlan:
     """A library plan as a message (steps[0] is START; empty steps when the plan failed)."""
     msg = ReconfigurationPlan(
-        success=bool(plan.success), message=plan.message, robot_name=robot_name, max_cables=int(plan.max_cables),
-        initial_configuration=cables_msg(plan.initial), initial_pose=pose_msg(plan.initial_pose),
-        final_configuration=cables_msg(plan.final), final_pose=pose_msg(plan.final_pose),
-        steps=[step_msg(s) for s in plan.steps], planning_time=float(plan.planning_time_s))
+        success=bool(plan.success),
+        message=plan.message,
+        robot_name=robot_name,
+        max_cables=int(plan.max_cables),
+        initial_configuration=cables_msg(plan.initial),
+        initial_pose=pose_msg(plan.initial_pose),
+        final_configuration=cables_msg(plan.final),
+        final_pose=pose_msg(plan.final_pose),
+        steps=[step_msg(s) for s in plan.steps],
+        planning_time=float(plan.planning_time_s),
+    )
     msg.header.frame_id = frame_id
     if stamp is not None:
         msg.header.stamp = stamp
@@ -135,17 +155,30 @@ def status_msg(status: Status) -> ExecutionStatus:
 def status_feedback(status: Status) -> ExecuteReconfiguration.Feedback:
     """Progress feedback of the running step."""
     return ExecuteReconfiguration.Feedback(
-        step_index=max(int(status.step_index), 0), step_count=int(status.step_count),
-        action=ACTIONS.index(status.action), step_complete=False, step_progress=float(status.progress),
-        configuration=cables_msg(status.configuration), tensions=[float(f) for f in status.tensions],
+        step_index=max(int(status.step_index), 0),
+        step_count=int(status.step_count),
+        action=ACTIONS.index(status.action),
+        step_complete=False,
+        step_progress=float(status.progress),
+        configuration=cables_msg(status.configuration),
+        tensions=[float(f) for f in status.tensions],
         planned_tensions=[float(f) for f in status.planned_tensions],
-        position_error=float(status.position_error), orientation_error=float(status.orientation_error))
+        position_error=float(status.position_error),
+        orientation_error=float(status.orientation_error),
+    )
 
 
 def report_feedback(report: StepReport, step_count: int) -> ExecuteReconfiguration.Feedback:
     """Feedback of a finished step, as measured at its end."""
     return ExecuteReconfiguration.Feedback(
-        step_index=int(report.index), step_count=int(step_count), action=ACTIONS.index(report.action),
-        step_complete=True, step_progress=1.0, configuration=cables_msg(report.configuration),
-        tensions=[float(f) for f in report.tensions], planned_tensions=[float(f) for f in report.planned_tensions],
-        position_error=float(report.position_error), orientation_error=float(report.orientation_error))
+        step_index=int(report.index),
+        step_count=int(step_count),
+        action=ACTIONS.index(report.action),
+        step_complete=True,
+        step_progress=1.0,
+        configuration=cables_msg(report.configuration),
+        tensions=[float(f) for f in report.tensions],
+        planned_tensions=[float(f) for f in report.planned_tensions],
+        position_error=float(report.position_error),
+        orientation_error=float(report.orientation_error),
+    )

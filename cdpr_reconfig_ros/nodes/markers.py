@@ -40,12 +40,16 @@ def cell_markers(robot, sim, status, header) -> MarkerArray:
     platform.scale = Vector3(x=float(size[0]), y=float(size[1]), z=float(size[2]))
     cables = _marker("cables", Marker.LINE_LIST, header, 0.015, ANCHOR_COLOUR)
     configuration = [w.connection for w in sim.attached()]
-    for segment, tension in zip(scene.cable_segments(robot, configuration, eq.position, eq.rotation), eq.tensions):
+    for segment, tension in zip(
+        scene.cable_segments(robot, configuration, eq.position, eq.rotation), eq.tensions, strict=False
+    ):
         r, g, b, a = scene.tension_colour(float(tension), robot.force_min, robot.force_max)
         cables.points += [_point(segment[0]), _point(segment[1])]
         cables.colors += [ColorRGBA(r=r, g=g, b=b, a=a)] * 2
     text = _marker("step", Marker.TEXT_VIEW_FACING, header, 0.15, ANCHOR_COLOUR)
     text.pose.position = _point(eq.position + [0.0, 0.0, 0.6])
-    text.text = f"{status.state}: step {max(status.step_index, 0)}/{max(status.step_count - 1, 0)} " \
-                f"{status.action}, {len(configuration)} cables"
+    text.text = (
+        f"{status.state}: step {max(status.step_index, 0)}/{max(status.step_count - 1, 0)} "
+        f"{status.action}, {len(configuration)} cables"
+    )
     return MarkerArray(markers=[frame, anchors, platform, cables, text])

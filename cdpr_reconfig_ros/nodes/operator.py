@@ -12,15 +12,14 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 import rclpy
-from rclpy.action import ActionClient
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.signals import SignalHandlerOptions
-
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
 from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 from geometry_msgs.msg import PoseStamped
+from rclpy.action import ActionClient
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 from ..errors import NoAnswer
 from ..kinematics import Pose
@@ -53,22 +52,28 @@ def spin_until(executor, done: Callable[[], bool], deadline: float, what: str) -
         executor.spin_once(timeout_sec=0.05)
 
 
-def request_plan(goal, goal_pose: Pose | None, max_cables: int, auto_pose: bool,
-                 timeout: float) -> PlanReconfiguration.Response:
+def request_plan(
+    goal, goal_pose: Pose | None, max_cables: int, auto_pose: bool, timeout: float
+) -> PlanReconfiguration.Response:
     """Call /cdpr/plan_reconfiguration; a call unanswered while discovery settles is sent again."""
-    req = PlanReconfiguration.Request(goal_configuration=conv.cables_msg(goal), use_goal_pose=goal_pose is not None,
-                                      max_cables=int(max_cables), auto_pose=bool(auto_pose))
+    req = PlanReconfiguration.Request(
+        goal_configuration=conv.cables_msg(goal),
+        use_goal_pose=goal_pose is not None,
+        max_cables=int(max_cables),
+        auto_pose=bool(auto_pose),
+    )
     if goal_pose is not None:
         req.goal_pose = conv.pose_msg(goal_pose)
     deadline = time.monotonic() + timeout
     with client_node("cdpr_reconfig_request") as (node, executor):
         client = node.create_client(PlanReconfiguration, "/cdpr/plan_reconfiguration")
-        spin_until(executor, client.service_is_ready, deadline, "service /cdpr/plan_reconfiguration (is planner_node up?)")
+        spin_until(
+            executor, client.service_is_ready, deadline, "service /cdpr/plan_reconfiguration (is planner_node up?)"
+        )
         while True:
             future = client.call_async(req)
             try:
-                spin_until(executor, future.done, min(deadline, time.monotonic() + max(2.0, timeout / 3)),
-                           "answer")
+                spin_until(executor, future.done, min(deadline, time.monotonic() + max(2.0, timeout / 3)), "answer")
                 return future.result()
             except NoAnswer:
                 client.remove_pending_request(future)
@@ -91,17 +96,20 @@ def snapshot(timeout: float) -> Snapshot:
     """Wait up to ``timeout`` for one message of each topic (the plan only briefly once the others
     are in: there is none before the first request); raises NoAnswer when nothing came."""
     snap = Snapshot()
-    topics = [(WinchStates, "/cdpr/winch_states", "winch_states", STATE),
-              (PoseStamped, "/cdpr/estimated_pose", "estimated_pose", STATE),
-              (PoseStamped, "/cdpr/platform_pose", "platform_pose", STATE),
-              (ExecutionStatus, "/cdpr/execution_status", "status", LATCHED),
-              (ReconfigurationPlan, "/cdpr/reconfiguration_plan", "plan", LATCHED)]
+    topics = [
+        (WinchStates, "/cdpr/winch_states", "winch_states", STATE),
+        (PoseStamped, "/cdpr/estimated_pose", "estimated_pose", STATE),
+        (PoseStamped, "/cdpr/platform_pose", "platform_pose", STATE),
+        (ExecutionStatus, "/cdpr/execution_status", "status", LATCHED),
+        (ReconfigurationPlan, "/cdpr/reconfiguration_plan", "plan", LATCHED),
+    ]
     with client_node("cdpr_reconfig_status") as (node, executor):
         for msg_type, topic, attr, qos in topics:
             node.create_subscription(msg_type, topic, lambda m, a=attr: setattr(snap, a, m), qos)
 
         def got(attrs):
             return all(getattr(snap, a) is not None for a in attrs)
+
         essential = [t[2] for t in topics[:4]]
         try:
             spin_until(executor, lambda: got(essential), time.monotonic() + timeout, "")
@@ -121,17 +129,24 @@ def latest_plan(timeout: float) -> ReconfigurationPlan:
     return got[-1]
 
 
-def execute(plan: ReconfigurationPlan, timeout: float,
-            on_feedback: Callable[[ExecuteReconfiguration.Feedback], None]) -> ExecuteReconfiguration.Result:
+def execute(
+    plan: ReconfigurationPlan, timeout: float, on_feedback: Callable[[ExecuteReconfiguration.Feedback], None]
+) -> ExecuteReconfiguration.Result:
     """Send the plan to /cdpr/execute_reconfiguration and wait for the result (Ctrl-C cancels)."""
     with client_node("cdpr_reconfig_execute") as (node, executor):
-        client = ActionClient(node, ExecuteReconfiguration, "/cdpr/execute_reconfiguration",
-                              feedback_sub_qos_profile=FEEDBACK)
+        client = ActionClient(
+            node, ExecuteReconfiguration, "/cdpr/execute_reconfiguration", feedback_sub_qos_profile=FEEDBACK
+        )
         deadline = time.monotonic() + timeout
-        spin_until(executor, client.server_is_ready, deadline,
-                   "action server /cdpr/execute_reconfiguration (is winch_sim_node up?)")
-        sent = client.send_goal_async(ExecuteReconfiguration.Goal(plan=plan),
-                                      feedback_callback=lambda m: on_feedback(m.feedback))
+        spin_until(
+            executor,
+            client.server_is_ready,
+            deadline,
+            "action server /cdpr/execute_reconfiguration (is winch_sim_node up?)",
+        )
+        sent = client.send_goal_async(
+            ExecuteReconfiguration.Goal(plan=plan), feedback_callback=lambda m: on_feedback(m.feedback)
+        )
         spin_until(executor, sent.done, deadline, "goal response")
         handle = sent.result()
         if not handle.accepted:

@@ -19,13 +19,12 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.node import Node
-from rclpy.task import Future
-
 from cdpr_reconfig_interfaces.msg import ReconfigurationPlan, WinchStates
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 from geometry_msgs.msg import PoseStamped
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.node import Node
+from rclpy.task import Future
 from std_msgs.msg import String
 
 from .. import configuration as cfg
@@ -44,14 +43,29 @@ Response = PlanReconfiguration.Response
 PARAMETERS = [
     ParamSpec("robot_file", "", "robot model YAML ('' = the installed config/copacabana.yaml)", read_only=True),
     ParamSpec("max_cables", 0, "default m_max for requests with max_cables 0 (0 = the robot file's)", 0, 64),
-    ParamSpec("objective", "", "planner objective: any | tension-margin | eigenvalue-margin ('' = robot file's)",
-              check=lambda v: None if v in ("",) + OBJECTIVES else f"must be '' or one of {', '.join(OBJECTIVES)}"),
+    ParamSpec(
+        "objective",
+        "",
+        "planner objective: any | tension-margin | eigenvalue-margin ('' = robot file's)",
+        check=lambda v: None if v in ("",) + OBJECTIVES else f"must be '' or one of {', '.join(OBJECTIVES)}",
+    ),
     ParamSpec("frame_id", "world", "frame of the published plan and estimated pose (the robot's K0)"),
     ParamSpec("state_timeout", 1.0, "a winch state older than this [s] is stale: requests are refused", 0.01, 3600.0),
-    ParamSpec("planning_budget", 0.0, "wall-time limit of one request's search [s] (0 = the robot file's "
-              "planner.budget_s); an exhausted budget answers ERROR_NO_PLAN saying so", 0.0, 3600.0),
-    ParamSpec("equilibrium_tolerance", FORCE_TOLERANCE,
-              "allowed residual of the measured tensions' wrench at the estimated pose [N, N m per m]", 1e-9, 1e4),
+    ParamSpec(
+        "planning_budget",
+        0.0,
+        "wall-time limit of one request's search [s] (0 = the robot file's "
+        "planner.budget_s); an exhausted budget answers ERROR_NO_PLAN saying so",
+        0.0,
+        3600.0,
+    ),
+    ParamSpec(
+        "equilibrium_tolerance",
+        FORCE_TOLERANCE,
+        "allowed residual of the measured tensions' wrench at the estimated pose [N, N m per m]",
+        1e-9,
+        1e4,
+    ),
 ]
 
 
@@ -67,15 +81,22 @@ class PlannerNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, "/cdpr/estimated_pose", STATE)
         self.plan_pub = self.create_publisher(ReconfigurationPlan, "/cdpr/reconfiguration_plan", LATCHED)
         self.create_publisher(String, "/cdpr/robot_description", LATCHED).publish(String(data=self.robot_yaml))
-        self.create_subscription(WinchStates, "/cdpr/winch_states", self._on_states, STATE,
-                                 callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_subscription(
+            WinchStates, "/cdpr/winch_states", self._on_states, STATE, callback_group=MutuallyExclusiveCallbackGroup()
+        )
         self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="planning")
-        self.create_service(PlanReconfiguration, "/cdpr/plan_reconfiguration", self._on_request,
-                            callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_service(
+            PlanReconfiguration,
+            "/cdpr/plan_reconfiguration",
+            self._on_request,
+            callback_group=MutuallyExclusiveCallbackGroup(),
+        )
         self.requests = 0
         self.states_received = 0  # winch-state messages taken, also while a request is planned
-        self.get_logger().info(f"planner_node ready: robot {self.robot.name} ({path}), objective "
-                               f"{self.params['objective'] or self.robot.planner.objective}")
+        self.get_logger().info(
+            f"planner_node ready: robot {self.robot.name} ({path}), objective "
+            f"{self.params['objective'] or self.robot.planner.objective}"
+        )
 
     def destroy_node(self):
         self.pool.shutdown(wait=False, cancel_futures=True)
@@ -88,8 +109,11 @@ class PlannerNode(Node):
     # -- state --------------------------------------------------------------------------------
     def _on_states(self, msg: WinchStates):
         attached = [w for w in msg.winches if w.attached]
-        state = MeasuredState(conv.cables_of(w.connection for w in attached),
-                              np.array([w.cable_length for w in attached]), np.array([w.tension for w in attached]))
+        state = MeasuredState(
+            conv.cables_of(w.connection for w in attached),
+            np.array([w.cable_length for w in attached]),
+            np.array([w.tension for w in attached]),
+        )
         previous = self.latest
         if previous is not None and previous[2].estimate.converged:
             start = previous[2].estimate.position, previous[2].estimate.rotation
@@ -118,8 +142,9 @@ class PlannerNode(Node):
         response.error_code = getattr(Response, result.code)
         response.message = result.message
         if result.plan is not None:
-            response.plan = conv.plan_msg(result.plan, self.robot.name, self.params["frame_id"],
-                                          self.get_clock().now().to_msg())
+            response.plan = conv.plan_msg(
+                result.plan, self.robot.name, self.params["frame_id"], self.get_clock().now().to_msg()
+            )
         else:
             response.plan.success, response.plan.message = False, result.message
         if result.success:
@@ -131,9 +156,11 @@ class PlannerNode(Node):
         self.requests += 1
         n = self.requests
         goal = conv.cables_of(request.goal_configuration)
-        self.get_logger().info(f"request {n}: goal {cfg.format_cables(goal) or '(empty)'}"
-                               f"{' at the goal pose' if request.use_goal_pose else ' at the current pose'}, "
-                               f"max_cables {request.max_cables}, auto_pose {request.auto_pose}")
+        self.get_logger().info(
+            f"request {n}: goal {cfg.format_cables(goal) or '(empty)'}"
+            f"{' at the goal pose' if request.use_goal_pose else ' at the current pose'}, "
+            f"max_cables {request.max_cables}, auto_pose {request.auto_pose}"
+        )
         t0, states0 = time.perf_counter(), self.states_received
         try:
             result = self._answer(request)
@@ -141,8 +168,10 @@ class PlannerNode(Node):
             self.get_logger().error(f"request {n}: internal error: {exc!r}")
             result = Answer("ERROR_INTERNAL", f"internal planner error: {exc!r}")
         elapsed, states = time.perf_counter() - t0, self.states_received - states0
-        self.get_logger().info(f"request {n}: {result.code} in {elapsed:.3f} s ({states} winch states taken meanwhile, "
-                               f"{states / elapsed:.0f} Hz): {result.message}")
+        self.get_logger().info(
+            f"request {n}: {result.code} in {elapsed:.3f} s ({states} winch states taken meanwhile, "
+            f"{states / elapsed:.0f} Hz): {result.message}"
+        )
         done.set_result(result)
 
     def _answer(self, request) -> Answer:
@@ -151,8 +180,11 @@ class PlannerNode(Node):
             return Answer("ERROR_NOT_READY", "no winch state received on /cdpr/winch_states yet")
         age = time.monotonic() - latest[0]
         if age > self.params["state_timeout"]:
-            return Answer("ERROR_STALE_STATE", f"the last winch state is {age:.2f} s old (state_timeout "
-                                               f"{self.params['state_timeout']:g} s); is the cell publishing?")
+            return Answer(
+                "ERROR_STALE_STATE",
+                f"the last winch state is {age:.2f} s old (state_timeout "
+                f"{self.params['state_timeout']:g} s); is the cell publishing?",
+            )
         req = request_of(request, self.params["max_cables"])
         seconds = self.params["planning_budget"] or None
         budget = Budget.of(self.robot.planner, seconds, seconds_option="parameter planning_budget")
@@ -165,8 +197,13 @@ def request_of(msg, default_max_cables: int) -> Request:
     pose = msg.goal_pose
     p, q = pose.position, pose.orientation
     position, orientation = ((p.x, p.y, p.z), (q.x, q.y, q.z, q.w)) if msg.use_goal_pose else (None, None)
-    return Request(conv.cables_of(msg.goal_configuration), position, orientation,
-                   int(msg.max_cables) or default_max_cables, bool(msg.auto_pose))
+    return Request(
+        conv.cables_of(msg.goal_configuration),
+        position,
+        orientation,
+        int(msg.max_cables) or default_max_cables,
+        bool(msg.auto_pose),
+    )
 
 
 def main(args=None) -> int:

@@ -18,13 +18,17 @@ def profile_dict(qos: QoSProfile) -> dict:
     def duration(d):
         return {"sec": d.nanoseconds // 10**9, "nsec": d.nanoseconds % 10**9}
 
-    return {"history": POLICY_NAMES["history"][int(qos.history)], "depth": int(qos.depth),
-            "reliability": POLICY_NAMES["reliability"][int(qos.reliability)],
-            "durability": POLICY_NAMES["durability"][int(qos.durability)],
-            "deadline": duration(qos.deadline), "lifespan": duration(qos.lifespan),
-            "liveliness": POLICY_NAMES["liveliness"][int(qos.liveliness)],
-            "liveliness_lease_duration": duration(qos.liveliness_lease_duration),
-            "avoid_ros_namespace_conventions": bool(qos.avoid_ros_namespace_conventions)}
+    return {
+        "history": POLICY_NAMES["history"][int(qos.history)],
+        "depth": int(qos.depth),
+        "reliability": POLICY_NAMES["reliability"][int(qos.reliability)],
+        "durability": POLICY_NAMES["durability"][int(qos.durability)],
+        "deadline": duration(qos.deadline),
+        "lifespan": duration(qos.lifespan),
+        "liveliness": POLICY_NAMES["liveliness"][int(qos.liveliness)],
+        "liveliness_lease_duration": duration(qos.liveliness_lease_duration),
+        "avoid_ros_namespace_conventions": bool(qos.avoid_ros_namespace_conventions),
+    }
 
 
 def profile_of(stored: dict) -> QoSProfile:
@@ -45,12 +49,17 @@ def profile_of(stored: dict) -> QoSProfile:
     def duration(key):
         return Duration(nanoseconds=p[key]["sec"] * 10**9 + p[key]["nsec"])
 
-    return QoSProfile(history=policy("history", HistoryPolicy), depth=p["depth"],
-                      reliability=policy("reliability", ReliabilityPolicy),
-                      durability=policy("durability", DurabilityPolicy), deadline=duration("deadline"),
-                      lifespan=duration("lifespan"), liveliness=policy("liveliness", LivelinessPolicy),
-                      liveliness_lease_duration=duration("liveliness_lease_duration"),
-                      avoid_ros_namespace_conventions=p["avoid_ros_namespace_conventions"])
+    return QoSProfile(
+        history=policy("history", HistoryPolicy),
+        depth=p["depth"],
+        reliability=policy("reliability", ReliabilityPolicy),
+        durability=policy("durability", DurabilityPolicy),
+        deadline=duration("deadline"),
+        lifespan=duration("lifespan"),
+        liveliness=policy("liveliness", LivelinessPolicy),
+        liveliness_lease_duration=duration("liveliness_lease_duration"),
+        avoid_ros_namespace_conventions=p["avoid_ros_namespace_conventions"],
+    )
 
 
 def subscription_profile(offered: list[QoSProfile]) -> QoSProfile:
@@ -59,7 +68,12 @@ def subscription_profile(offered: list[QoSProfile]) -> QoSProfile:
     keep last 10."""
     reliable = bool(offered) and all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
     latched = bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
-    return QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+    return QoSProfile(
+        depth=10,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
 #: action feedback (server and clients): one feedback per finished step arrives in bursts.
 FEEDBACK = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)

@@ -70,8 +70,9 @@ class Recorder:
                 continue
             self.writer.add_topic(name, types[0], [profile_dict(i.qos_profile) for i in infos], type_hash_string(infos))
             qos = subscription_profile([i.qos_profile for i in infos])
-            self.subscriptions[name] = self.node.create_subscription(msg_type, name, partial(self._write, name), qos,
-                                                                     raw=True)
+            self.subscriptions[name] = self.node.create_subscription(
+                msg_type, name, partial(self._write, name), qos, raw=True
+            )
             self.echo(f"recording {name} ({types[0]}, {qos.reliability.name.lower()}, {qos.durability.name.lower()})")
 
     def _write(self, topic: str, data: bytes, info) -> None:

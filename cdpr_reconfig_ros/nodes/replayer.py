@@ -49,8 +49,11 @@ def replay(node, bag: Bag, options: ReplayOptions, stopped: Callable[[], bool], 
         qos = profile_of(playback_profile(topic.offered_qos_profiles))
         publishers[name] = node.create_publisher(message_class(topic.type), name, qos)
         echo(f"publishing {name} ({topic.type}, {qos.reliability.name.lower()}, {qos.durability.name.lower()})")
-    clock = node.create_publisher(Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)) \
-        if options.clock else None
+    clock = (
+        node.create_publisher(Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        if options.clock
+        else None
+    )
 
     def publish_clock(bag_ns: int) -> None:
         if clock is not None:
@@ -70,7 +73,7 @@ def replay(node, bag: Bag, options: ReplayOptions, stopped: Callable[[], bool], 
     while not stopped():
         t0 = time.monotonic()
 
-        def bag_now(wall: float) -> int:
+        def bag_now(wall: float, t0: float = t0) -> int:
             return start_ns + int((wall - t0) * options.rate * 1e9)
 
         for m in _with_latched_state(bag, names, start_ns):
@@ -90,8 +93,9 @@ def replay(node, bag: Bag, options: ReplayOptions, stopped: Callable[[], bool], 
 def _with_latched_state(bag: Bag, names: list[str], start_ns: int):
     """The messages from ``start_ns`` on, preceded by the last message before it of each
     transient-local topic (the plan and status a late joiner of the recorded run would have got)."""
-    latched = {n for n in names
-               if playback_profile(bag.topics[n].offered_qos_profiles)["durability"] == "transient_local"}
+    latched = {
+        n for n in names if playback_profile(bag.topics[n].offered_qos_profiles)["durability"] == "transient_local"
+    }
     last = {}
     if start_ns > bag.start_ns and latched:
         for m in bag.messages(sorted(latched)):

@@ -13,14 +13,13 @@ import threading
 import time
 from pathlib import Path
 
-from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.node import Node
-
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
 from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
 from cdpr_reconfig_interfaces.srv import InjectFault
 from geometry_msgs.msg import PoseStamped
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.node import Node
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
@@ -44,20 +43,30 @@ FEEDBACK_PERIOD = 0.2  # s between progress feedbacks of the action
 PARAMETERS = [
     ParamSpec("robot_file", "", "robot model YAML ('' = the installed config/copacabana.yaml)", read_only=True),
     ParamSpec("scenarios_file", "", "scenarios YAML ('' = scenarios.yaml beside the robot file)", read_only=True),
-    ParamSpec("scenario", "experiment_1", "scenario whose initial configuration and pose are the default start state",
-              read_only=True),
+    ParamSpec(
+        "scenario",
+        "experiment_1",
+        "scenario whose initial configuration and pose are the default start state",
+        read_only=True,
+    ),
     ParamSpec("max_cables", 0, "number of winches m_max (0 = the robot file's max_cables)", 0, 64, read_only=True),
     ParamSpec("frame_id", "world", "frame of the published poses and states (the robot's K0)", read_only=True),
     ParamSpec("rate", 50.0, "control and publication rate [Hz]", 1.0, 500.0, read_only=True),
-    ParamSpec("marker_rate", 10.0, "publication rate of /cdpr/markers [Hz] (at most the control rate; 0: off)",
-              0.0, 500.0, read_only=True),
+    ParamSpec(
+        "marker_rate",
+        10.0,
+        "publication rate of /cdpr/markers [Hz] (at most the control rate; 0: off)",
+        0.0,
+        500.0,
+        read_only=True,
+    ),
     ParamSpec("ramp_time", 1.0, "duration of each attach/detach tension ramp [s]", 0.01, 600.0),
     ParamSpec("move_speed", 0.5, "platform speed along a move [m/s]", 0.001, 10.0),
     ParamSpec("move_angular_speed", 0.5, "platform angular speed along a move [rad/s]", 0.001, 10.0),
-    ParamSpec("max_pose_error", 0.005, "hold when the platform is farther than this from the planned pose [m]",
-              1e-6, 1.0),
-    ParamSpec("max_orientation_error", 0.01, "hold beyond this angle from the planned orientation [rad]",
-              1e-6, 3.2),
+    ParamSpec(
+        "max_pose_error", 0.005, "hold when the platform is farther than this from the planned pose [m]", 1e-6, 1.0
+    ),
+    ParamSpec("max_orientation_error", 0.01, "hold beyond this angle from the planned orientation [rad]", 1e-6, 3.2),
     ParamSpec("auto_execute", True, "execute every new plan received on /cdpr/reconfiguration_plan"),
 ]
 
@@ -66,13 +75,26 @@ def start_specs(scenario) -> list[ParamSpec]:
     """The start-state parameters; their defaults are the scenario's initial state."""
     pose = scenario.initial_pose
     return [
-        ParamSpec("initial_configuration", cfg.format_cables(scenario.initial), "start configuration 'a:b,...'",
-                  read_only=True),
-        ParamSpec("initial_position", [float(x) for x in pose.position], "start position [x, y, z] [m], K0",
-                  read_only=True, check=lambda v: None if len(v) == 3 else f"expected 3 numbers, got {list(v)}"),
-        ParamSpec("initial_orientation", [float(x) for x in pose.orientation],
-                  "start orientation quaternion [x, y, z, w]", read_only=True,
-                  check=lambda v: None if len(v) == 4 else f"expected 4 numbers, got {list(v)}"),
+        ParamSpec(
+            "initial_configuration",
+            cfg.format_cables(scenario.initial),
+            "start configuration 'a:b,...'",
+            read_only=True,
+        ),
+        ParamSpec(
+            "initial_position",
+            [float(x) for x in pose.position],
+            "start position [x, y, z] [m], K0",
+            read_only=True,
+            check=lambda v: None if len(v) == 3 else f"expected 3 numbers, got {list(v)}",
+        ),
+        ParamSpec(
+            "initial_orientation",
+            [float(x) for x in pose.orientation],
+            "start orientation quaternion [x, y, z, w]",
+            read_only=True,
+            check=lambda v: None if len(v) == 4 else f"expected 4 numbers, got {list(v)}",
+        ),
     ]
 
 
@@ -95,8 +117,10 @@ class WinchSimNode(Node):
         robot, scenario = load_model(self.params)
         self.params.update(declare(self, start_specs(scenario)))
         cables = cfg.parse_cables(self.params["initial_configuration"], "parameter initial_configuration")
-        pose = Pose(tuple(self.params["initial_position"]),
-                    unit_quaternion(self.params["initial_orientation"], "parameter initial_orientation"))
+        pose = Pose(
+            tuple(self.params["initial_position"]),
+            unit_quaternion(self.params["initial_orientation"], "parameter initial_orientation"),
+        )
         n = self.params["max_cables"] or robot.max_cables
         self.dt = 1.0 / self.params["rate"]
         self.cell = Cell(WinchSimulation.start(robot, n, cables, pose), self._settings(self.params), self.dt)
@@ -110,16 +134,24 @@ class WinchSimNode(Node):
         self._last_status, self._last_status_time = None, 0.0
         self.create_timer(self.dt, self._tick, callback_group=MutuallyExclusiveCallbackGroup())
         services = ReentrantCallbackGroup()
-        self.create_subscription(ReconfigurationPlan, "/cdpr/reconfiguration_plan", self._on_plan, LATCHED,
-                                 callback_group=services)
+        self.create_subscription(
+            ReconfigurationPlan, "/cdpr/reconfiguration_plan", self._on_plan, LATCHED, callback_group=services
+        )
         self.create_service(InjectFault, "/cdpr/sim/inject_fault", self._on_fault, callback_group=services)
-        self.action = ActionServer(self, ExecuteReconfiguration, "/cdpr/execute_reconfiguration", self._execute,
-                                   goal_callback=lambda _: GoalResponse.ACCEPT,
-                                   cancel_callback=lambda _: CancelResponse.ACCEPT, callback_group=services,
-                                   feedback_pub_qos_profile=FEEDBACK)
+        self.action = ActionServer(
+            self,
+            ExecuteReconfiguration,
+            "/cdpr/execute_reconfiguration",
+            self._execute,
+            goal_callback=lambda _: GoalResponse.ACCEPT,
+            cancel_callback=lambda _: CancelResponse.ACCEPT,
+            callback_group=services,
+            feedback_pub_qos_profile=FEEDBACK,
+        )
         self.get_logger().info(
             f"winch_sim_node ready: {n} winches, {cfg.format_cables(cfg.canonical(cables))} at "
-            f"{list(pose.position)} m, {self.params['rate']:g} Hz")
+            f"{list(pose.position)} m, {self.params['rate']:g} Hz"
+        )
 
     # -- parameters -------------------------------------------------------------------------------
     @staticmethod
@@ -160,8 +192,9 @@ class WinchSimNode(Node):
         if key == self._last_status and now - self._last_status_time < STATUS_PERIOD:
             return
         if key != self._last_status:
-            self.get_logger().info(f"[{status.state}] step {status.step_index}/{max(status.step_count - 1, 0)}: "
-                                   f"{status.message}")
+            self.get_logger().info(
+                f"[{status.state}] step {status.step_index}/{max(status.step_count - 1, 0)}: {status.message}"
+            )
         self._last_status, self._last_status_time = key, now
         msg = conv.status_msg(status)
         msg.header.stamp, msg.header.frame_id = stamp, self.params["frame_id"]
@@ -188,8 +221,9 @@ class WinchSimNode(Node):
         if execution is None:
             self.get_logger().warning(f"plan on /cdpr/reconfiguration_plan not executed: {message}")
         else:
-            self.get_logger().info(f"executing plan from /cdpr/reconfiguration_plan ({len(msg.steps)} steps): "
-                                   f"{message}")
+            self.get_logger().info(
+                f"executing plan from /cdpr/reconfiguration_plan ({len(msg.steps)} steps): {message}"
+            )
 
     def _execute(self, goal_handle):
         result = ExecuteReconfiguration.Result(failed_step=-1)
@@ -213,8 +247,14 @@ class WinchSimNode(Node):
             time.sleep(self.dt / 2)
         if state != DONE:
             result.failed_step = int(status.step_index)
-        return self._finish(goal_handle, result, state, execution.message,
-                            cancelled=goal_handle.is_cancel_requested and state != DONE, aborted=state != DONE)
+        return self._finish(
+            goal_handle,
+            result,
+            state,
+            execution.message,
+            cancelled=goal_handle.is_cancel_requested and state != DONE,
+            aborted=state != DONE,
+        )
 
     def _finish(self, goal_handle, result, state, message, cancelled=False, aborted=False):
         with self.lock:

@@ -78,12 +78,14 @@ def read_messages(bag_dir: str | Path, topics: Iterable[str]) -> list[BagMessage
                 profile = reader.get_header().profile
                 if profile != "ros2":
                     raise InputError(ARGUMENT, f"{path}: MCAP profile {profile!r}, expected 'ros2' (a rosbag2 file)")
-                for schema, channel, message, decoded in reader.iter_decoded_messages(topics=topics):
+                for _schema, channel, message, decoded in reader.iter_decoded_messages(topics=topics):
                     topic = channel.topic
                     out.append(BagMessage(topic, message.log_time, decoded))
         except bad as exc:
             where = f" (topic {topic})" if topic else ""
-            raise InputError(ARGUMENT, f"{path}{where} cannot be read as a ROS 2 MCAP file ({exc or type(exc).__name__}); "
-                                       f"{REINDEX_HINT}") from None
+            raise InputError(
+                ARGUMENT,
+                f"{path}{where} cannot be read as a ROS 2 MCAP file ({exc or type(exc).__name__}); {REINDEX_HINT}",
+            ) from None
     out.sort(key=lambda m: m.log_time_ns)
     return out

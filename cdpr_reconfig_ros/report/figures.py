@@ -25,8 +25,8 @@ CMAP = colormaps["viridis"]
 
 def _box_edges(lo: np.ndarray, hi: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
     """The 12 edges of the axis-aligned box [lo, hi] as pairs of corners."""
-    corners = [np.array(c) for c in product(*zip(lo, hi))]
-    return [(a, b) for i, a in enumerate(corners) for b in corners[i + 1:] if np.sum(a != b) == 1]
+    corners = [np.array(c) for c in product(*zip(lo, hi, strict=False))]
+    return [(a, b) for i, a in enumerate(corners) for b in corners[i + 1 :] if np.sum(a != b) == 1]
 
 
 def _save(fig, path: Path) -> None:
@@ -53,28 +53,34 @@ def step_view(robot: RobotModel, plan: RecordedPlan, index: int, norm: Normalize
         ax.plot(*np.transpose([a, b]), color="0.55", linewidth=1.0)
     fa = robot.frame_anchors
     ax.scatter(fa[:, 0], fa[:, 1], fa[:, 2], color="black", s=12, depthshade=False)
-    for anchor_id, p in zip(robot.frame_ids, fa):
+    for anchor_id, p in zip(robot.frame_ids, fa, strict=False):
         ax.text(p[0], p[1], p[2] + 0.08, str(anchor_id), fontsize=7, color="0.25")
     pa_lo, pa_hi = robot.platform_anchors.min(axis=0), robot.platform_anchors.max(axis=0)
     for a, b in _box_edges(pa_lo, pa_hi):
         ax.plot(*np.transpose([step.position + rot @ a, step.position + rot @ b]), color="tab:red", linewidth=1.5)
 
     def ends(cable):
-        return robot.frame_anchor(cable[0]), step.position + rot @ robot.platform_anchors[robot.platform_index(cable[1])]
+        return robot.frame_anchor(cable[0]), step.position + rot @ robot.platform_anchors[
+            robot.platform_index(cable[1])
+        ]
 
-    for cable, f in zip(step.configuration, step.tensions):
+    for cable, f in zip(step.configuration, step.tensions, strict=False):
         width = 3.2 if step.action == "attach" and cable == step.cable else 1.6
         ax.plot(*np.transpose(ends(cable)), color=CMAP(norm(f)), linewidth=width)
     if step.action == "detach":
         ax.plot(*np.transpose(ends(step.cable)), color="0.5", linewidth=1.4, linestyle=":")
     ax.set_box_aspect(tuple(np.maximum(hi - lo, 1e-3)))
-    ax.set(xlabel="x [m]", ylabel="y [m]", zlabel="z [m]", xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]),
-           zlim=(lo[2], hi[2]))
+    ax.set(
+        xlabel="x [m]", ylabel="y [m]", zlabel="z [m]", xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]), zlim=(lo[2], hi[2])
+    )
     ax.view_init(elev=22, azim=-62)
     what = "" if step.cable is None else f" {step.cable[0]}:{step.cable[1]}"
     p = step.position
-    ax.set_title(f"step {index}: {step.action}{what} — {len(step.configuration)} cables, {step.classification}\n"
-                 f"platform at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m", fontsize=10)
+    ax.set_title(
+        f"step {index}: {step.action}{what} — {len(step.configuration)} cables, {step.classification}\n"
+        f"platform at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m",
+        fontsize=10,
+    )
     bar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=CMAP), ax=ax, shrink=0.6, pad=0.08)
     bar.set_label("planned cable tension [N]")
     _save(fig, path)
@@ -95,9 +101,10 @@ def tension_figure(winches: WinchSeries, robot: RobotModel | None, ends: dict[in
     cables = winches.cables()
     cols = 4 if len(cables) > 4 else max(len(cables), 1)
     rows = max(-(-len(cables) // cols), 1)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.1 * rows + 0.6), sharex=True, sharey=True,
-                             squeeze=False)
-    for ax, cable in zip(axes.flat, cables):
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(3.2 * cols, 2.1 * rows + 0.6), sharex=True, sharey=True, squeeze=False
+    )
+    for ax, cable in zip(axes.flat, cables, strict=False):
         _mark_steps(ax, ends)
         ax.plot(winches.times, winches.cable_tension(cable), color="tab:blue", linewidth=1.2)
         if robot is not None:
@@ -105,7 +112,7 @@ def tension_figure(winches: WinchSeries, robot: RobotModel | None, ends: dict[in
                 ax.axhline(f, color="tab:red", linestyle="--", linewidth=0.9)
         ax.set_title(f"cable {cable[0]}:{cable[1]}", fontsize=9)
         ax.tick_params(labelsize=7)
-    for ax in axes.flat[len(cables):]:
+    for ax in axes.flat[len(cables) :]:
         ax.set_axis_off()
     for ax in axes[-1]:
         ax.set_xlabel("time [s]", fontsize=8)
@@ -115,7 +122,6 @@ def tension_figure(winches: WinchSeries, robot: RobotModel | None, ends: dict[in
     fig.suptitle(f"measured cable tensions ({WINCH_TOPIC}){limits}{_ends_label(ends)}", fontsize=10)
     fig.tight_layout()
     _save(fig, path)
-
 
 
 def _rotation_angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -132,8 +138,10 @@ def _estimate_errors(estimated: PoseSeries, truth: PoseSeries) -> tuple[np.ndarr
     stamps, positions = truth.stamps[order], truth.positions[order]
     truth_p = np.column_stack([np.interp(estimated.stamps, stamps, positions[:, k]) for k in range(3)])
     nearest = order[np.clip(np.searchsorted(stamps, estimated.stamps), 0, len(stamps) - 1)]
-    return (np.linalg.norm(estimated.positions - truth_p, axis=1),
-            _rotation_angle(estimated.orientations, truth.orientations[nearest]))
+    return (
+        np.linalg.norm(estimated.positions - truth_p, axis=1),
+        _rotation_angle(estimated.orientations, truth.orientations[nearest]),
+    )
 
 
 def has_pose_errors(run: RecordedRun) -> bool:
@@ -148,10 +156,20 @@ def pose_error_figure(run: RecordedRun, ends: dict[int, StepEnd], path: Path) ->
         _mark_steps(ax, ends)
     if run.statuses:
         t = [s.time for s in run.statuses]
-        top.step(t, [s.position_error * 1e3 for s in run.statuses], where="post", color="tab:blue",
-                 label="simulated vs planned (execution status)")
-        bottom.step(t, [s.orientation_error * 1e3 for s in run.statuses], where="post", color="tab:blue",
-                    label="simulated vs planned (execution status)")
+        top.step(
+            t,
+            [s.position_error * 1e3 for s in run.statuses],
+            where="post",
+            color="tab:blue",
+            label="simulated vs planned (execution status)",
+        )
+        bottom.step(
+            t,
+            [s.orientation_error * 1e3 for s in run.statuses],
+            where="post",
+            color="tab:blue",
+            label="simulated vs planned (execution status)",
+        )
     if run.estimated is not None and run.platform is not None:
         dp, dq = _estimate_errors(run.estimated, run.platform)
         top.plot(run.estimated.times, dp * 1e3, color="tab:orange", label="estimated vs simulated")

@@ -9,8 +9,18 @@ from ..numfmt import general
 from .run import RecordedRun
 from .steps import StepRow, Verdict
 
-COLUMNS = ("step", "action", "cable", "cables", "min tension [N]", "tension margin [N]", "min eigenvalue",
-           "classification", "end [s]", "measured vs planned: largest |diff| [N]")
+COLUMNS = (
+    "step",
+    "action",
+    "cable",
+    "cables",
+    "min tension [N]",
+    "tension margin [N]",
+    "min eigenvalue",
+    "classification",
+    "end [s]",
+    "measured vs planned: largest |diff| [N]",
+)
 TEXT_COLUMNS = (1, 2, 7, 9)  # left-aligned: action, cable, classification, measured vs planned
 
 STYLE = """
@@ -45,9 +55,18 @@ def row_cells(row: StepRow) -> list[str]:
         diff = "not executed"
     else:
         diff = _fmt(row.tension_difference, 4) + ("" if row.configuration_matches else " (other cable set)")
-    return [str(row.index), row.action, cable, str(row.cables), _fmt(row.min_tension), _fmt(row.tension_margin),
-            _fmt(row.min_eigenvalue, 4), row.classification, "-" if row.end_time is None else f"{row.end_time:.2f}",
-            diff]
+    return [
+        str(row.index),
+        row.action,
+        cable,
+        str(row.cables),
+        _fmt(row.min_tension),
+        _fmt(row.tension_margin),
+        _fmt(row.min_eigenvalue, 4),
+        row.classification,
+        "-" if row.end_time is None else f"{row.end_time:.2f}",
+        diff,
+    ]
 
 
 def _table(rows: list[StepRow]) -> str:
@@ -55,27 +74,41 @@ def _table(rows: list[StepRow]) -> str:
     body = []
     for row in rows:
         cells = row_cells(row)
-        body.append("<tr>" + "".join(f'<td class="text">{escape(c)}</td>' if k in TEXT_COLUMNS else f"<td>{escape(c)}</td>"
-                                     for k, c in enumerate(cells)) + "</tr>")
+        body.append(
+            "<tr>"
+            + "".join(
+                f'<td class="text">{escape(c)}</td>' if k in TEXT_COLUMNS else f"<td>{escape(c)}</td>"
+                for k, c in enumerate(cells)
+            )
+            + "</tr>"
+        )
     return f'<table id="steps"><tr>{head}</tr>\n' + "\n".join(body) + "\n</table>"
 
 
 def _figures(figures: list[Figure]) -> str:
-    return "\n".join(f'<figure><img src="{escape(f.file)}" alt="{escape(f.caption)}">'
-                     f"<figcaption>{escape(f.caption)}</figcaption></figure>" for f in figures)
+    return "\n".join(
+        f'<figure><img src="{escape(f.file)}" alt="{escape(f.caption)}">'
+        f"<figcaption>{escape(f.caption)}</figcaption></figure>"
+        for f in figures
+    )
 
 
-def page(run: RecordedRun, verdict: Verdict, rows: list[StepRow], steps: list[Figure], plots: list[Figure],
-         notes: list[str]) -> str:
+def page(
+    run: RecordedRun, verdict: Verdict, rows: list[StepRow], steps: list[Figure], plots: list[Figure], notes: list[str]
+) -> str:
     """The whole index.html."""
     plan = run.plan
     facts = [f"bag: {run.bag}", "topics: " + (", ".join(run.topics) or "none of the report's topics")]
     if run.robot is not None:
         facts.append(f"robot: {run.robot.name}, f_min {run.robot.force_min:g} N, f_max {run.robot.force_max:g} N")
     if plan is not None:
-        facts.append(f"plan: {plan.message}" + (f" ({run.plans} plans recorded; this is the last)" if run.plans > 1 else ""))
+        facts.append(
+            f"plan: {plan.message}" + (f" ({run.plans} plans recorded; this is the last)" if run.plans > 1 else "")
+        )
     parts = [
-        "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">', "<title>Reconfiguration run review</title>",
+        "<!DOCTYPE html>",
+        '<html lang="en"><head><meta charset="utf-8">',
+        "<title>Reconfiguration run review</title>",
         f"<style>{STYLE}</style></head><body>",
         "<h1>Reconfiguration run review</h1>",
         f'<div class="verdict {verdict.severity}" id="verdict">{escape(verdict.text)}</div>',

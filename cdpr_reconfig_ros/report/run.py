@@ -127,32 +127,45 @@ def _name(names: tuple[str, ...], code: int, field: str) -> str:
     return names[code]
 
 
-
 def _step(msg, field: str) -> RecordedStep:
     action = _name(ACTIONS, msg.action, f"{field}.action")
     p, q = msg.pose.position, msg.pose.orientation
-    return RecordedStep(action, _cable(msg.cable) if action in ("attach", "detach") else None,
-                        np.array([p.x, p.y, p.z]), np.array(unit_quaternion((q.x, q.y, q.z, q.w), f"{field}.pose.orientation")),
-                        _cables(msg.configuration),
-                        tuple(float(f) for f in msg.tensions),
-                        _name(CLASSES, msg.classification, f"{field}.classification"), float(msg.min_eigenvalue))
+    return RecordedStep(
+        action,
+        _cable(msg.cable) if action in ("attach", "detach") else None,
+        np.array([p.x, p.y, p.z]),
+        np.array(unit_quaternion((q.x, q.y, q.z, q.w), f"{field}.pose.orientation")),
+        _cables(msg.configuration),
+        tuple(float(f) for f in msg.tensions),
+        _name(CLASSES, msg.classification, f"{field}.classification"),
+        float(msg.min_eigenvalue),
+    )
 
 
 def _plan(m: BagMessage, t0: int) -> RecordedPlan:
     msg = m.message
     steps = tuple(_step(s, f"{PLAN_TOPIC} steps[{i}]") for i, s in enumerate(msg.steps))
-    return RecordedPlan((m.log_time_ns - t0) * 1e-9, bool(msg.success), msg.message, msg.robot_name,
-                        int(msg.max_cables), steps)
+    return RecordedPlan(
+        (m.log_time_ns - t0) * 1e-9, bool(msg.success), msg.message, msg.robot_name, int(msg.max_cables), steps
+    )
 
 
 def _status(m: BagMessage, t0: int) -> StatusSample:
     s = m.message
-    return StatusSample((m.log_time_ns - t0) * 1e-9, _name(STATES, s.state, f"{STATUS_TOPIC} state"), int(s.step_index),
-                        int(s.step_count), int(s.steps_completed),
-                        _name(ACTIONS, s.step_action, f"{STATUS_TOPIC} step_action"), s.message,
-                        _cables(s.configuration), tuple(float(f) for f in s.tensions),
-                        tuple(float(f) for f in s.planned_tensions), float(s.position_error),
-                        float(s.orientation_error))
+    return StatusSample(
+        (m.log_time_ns - t0) * 1e-9,
+        _name(STATES, s.state, f"{STATUS_TOPIC} state"),
+        int(s.step_index),
+        int(s.step_count),
+        int(s.steps_completed),
+        _name(ACTIONS, s.step_action, f"{STATUS_TOPIC} step_action"),
+        s.message,
+        _cables(s.configuration),
+        tuple(float(f) for f in s.tensions),
+        tuple(float(f) for f in s.planned_tensions),
+        float(s.position_error),
+        float(s.orientation_error),
+    )
 
 
 def _winches(msgs: list[BagMessage], t0: int) -> WinchSeries | None:
@@ -177,9 +190,12 @@ def _poses(msgs: list[BagMessage], t0: int) -> PoseSeries | None:
         return None
     poses = [m.message.pose for m in msgs]
     stamps = [m.message.header.stamp.sec * 10**9 + m.message.header.stamp.nanosec for m in msgs]
-    return PoseSeries(np.array([(m.log_time_ns - t0) * 1e-9 for m in msgs]), np.array([(s - t0) * 1e-9 for s in stamps]),
-                      np.array([[p.position.x, p.position.y, p.position.z] for p in poses]),
-                      np.array([[p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w] for p in poses]))
+    return PoseSeries(
+        np.array([(m.log_time_ns - t0) * 1e-9 for m in msgs]),
+        np.array([(s - t0) * 1e-9 for s in stamps]),
+        np.array([[p.position.x, p.position.y, p.position.z] for p in poses]),
+        np.array([[p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w] for p in poses]),
+    )
 
 
 def _robot(text: str) -> RobotModel:

@@ -79,13 +79,27 @@ def step_rows(run: RecordedRun) -> list[StepRow]:
         end = ends.get(i)
         diff = matches = None
         if end is not None:
-            measured = dict(zip(end.configuration, end.tensions))
+            measured = dict(zip(end.configuration, end.tensions, strict=False))
             matches = cfg.as_set(end.configuration) == cfg.as_set(step.configuration)
-            diff = max((abs(measured.get(c, 0.0) - f) for c, f in zip(step.configuration, step.tensions)), default=0.0)
-        rows.append(StepRow(i, step.action, step.cable, len(step.configuration), min(step.tensions, default=0.0),
-                            None if run.robot is None else tension_margin(run.robot, step.tensions),
-                            step.min_eigenvalue, step.classification, None if end is None else end.time, diff,
-                            matches))
+            diff = max(
+                (abs(measured.get(c, 0.0) - f) for c, f in zip(step.configuration, step.tensions, strict=False)),
+                default=0.0,
+            )
+        rows.append(
+            StepRow(
+                i,
+                step.action,
+                step.cable,
+                len(step.configuration),
+                min(step.tensions, default=0.0),
+                None if run.robot is None else tension_margin(run.robot, step.tensions),
+                step.min_eigenvalue,
+                step.classification,
+                None if end is None else end.time,
+                diff,
+                matches,
+            )
+        )
     return rows
 
 
@@ -93,15 +107,19 @@ def verdict(run: RecordedRun) -> Verdict:
     """What happened, for the top of the page."""
     plan = run.plan
     if plan is None:
-        return Verdict(PROBLEM, f"No reconfiguration plan in this bag (nothing on {PLAN_TOPIC}): there are no "
-                                "step views and no step table; the recorded winch tensions and poses are shown.")
+        return Verdict(
+            PROBLEM,
+            f"No reconfiguration plan in this bag (nothing on {PLAN_TOPIC}): there are no "
+            "step views and no step table; the recorded winch tensions and poses are shown.",
+        )
     if not plan.success:
         return Verdict(PROBLEM, f"The planner found no plan: {plan.message}")
     n = len(plan.steps) - 1
     statuses = _plan_statuses(plan, run.statuses)
     if not statuses:
-        return Verdict(WARNING, f"The plan ({n} steps after start) was not executed in this recording "
-                                f"(no {STATUS_TOPIC} for it).")
+        return Verdict(
+            WARNING, f"The plan ({n} steps after start) was not executed in this recording (no {STATUS_TOPIC} for it)."
+        )
     refused = next((s for s in statuses if s.state == "refused"), None)
     last = refused or statuses[-1]
     done = max(last.steps_completed - 1, 0)

@@ -29,8 +29,12 @@ class Report:
 
 
 def _report_files(out: Path) -> list[Path]:
-    return [p for p in out.iterdir() if p.name == INDEX or (p.suffix == ".png" and (
-        p.name.startswith(STEP_PREFIX) or p.name in (TENSIONS_PNG, POSE_ERROR_PNG)))]
+    return [
+        p
+        for p in out.iterdir()
+        if p.name == INDEX
+        or (p.suffix == ".png" and (p.name.startswith(STEP_PREFIX) or p.name in (TENSIONS_PNG, POSE_ERROR_PNG)))
+    ]
 
 
 def prepare_output(out: str | Path, force: bool) -> Path:
@@ -41,8 +45,9 @@ def prepare_output(out: str | Path, force: bool) -> Path:
         raise InputError(OUTPUT, f"{out} exists and is not a directory")
     if out.is_dir() and any(out.iterdir()):
         if not force:
-            raise InputError(OUTPUT, f"{out} is not empty; choose a new directory or pass --force to replace "
-                                     "the report in it")
+            raise InputError(
+                OUTPUT, f"{out} is not empty; choose a new directory or pass --force to replace the report in it"
+            )
         for p in _report_files(out):
             p.unlink()
     try:
@@ -99,5 +104,6 @@ def write_report(bag_dir: str | Path, out: str | Path, force: bool = False, prog
     v = verdict(run)
     index = out / INDEX
     index.write_text(page(run, v, rows, steps, plots, notes), encoding="utf-8")
-    return Report(index, tuple(f.file for f in plots + steps), tuple(f.file for f in steps), v, tuple(rows),
-                  tuple(notes))
+    return Report(
+        index, tuple(f.file for f in plots + steps), tuple(f.file for f in steps), v, tuple(rows), tuple(notes)
+    )
