@@ -1,5 +1,5 @@
 # Execution status of the winch cell; published on /cdpr/execution_status (reliable, transient
-# local, depth 1) by winch_sim_node whenever it changes, at every completed step and at 2 Hz.
+# local, depth 10) by winch_sim_node whenever it changes, at every completed step and at 2 Hz.
 
 # state
 uint8 STATE_IDLE = 0       # no plan being executed (none received yet, or cancelled)
@@ -13,6 +13,7 @@ std_msgs/Header header              # stamp: time of the status; frame_id: the r
 uint8 state                         # one of STATE_*
 int32 step_index                    # index into the plan's steps of the step being (or last) executed; -1: none
 uint32 step_count                   # number of steps of the plan (0: no plan)
+string plan_id                      # ReconfigurationPlan.plan_id of the plan being (or last) executed; '' none
 uint32 steps_completed              # steps of the plan finished so far (START counts as finished)
 uint8 step_action                   # ReconfigurationStep.ACTION_* of step_index
 float64 step_progress               # progress of the current step, 0..1

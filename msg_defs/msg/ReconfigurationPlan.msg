@@ -4,6 +4,7 @@
 # local, depth 1) and returned by the /cdpr/plan_reconfiguration service.
 
 std_msgs/Header header                       # stamp: when the plan was made; frame_id: the robot's global frame K0
+string plan_id                               # unique id of this plan (a cell executes a plan id at most once); '' on failure
 bool success                                 # true if a plan was found (then `steps` is non-empty)
 string message                               # human-readable summary or the reason no plan was found
 string robot_name                            # name of the robot model the plan was made for
