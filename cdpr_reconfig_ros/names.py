@@ -21,9 +21,16 @@ MARKERS = "markers"
 PLAN_RECONFIGURATION = "plan_reconfiguration"
 INJECT_FAULT = "sim/inject_fault"
 EXECUTE_RECONFIGURATION = "execute_reconfiguration"
-# nodes
+# nodes (the two servers, then the short-lived client nodes of the command line)
 PLANNER_NODE = "planner_node"
 WINCH_SIM_NODE = "winch_sim_node"
+CELL_CONTROLLER_NODE = "cell_controller"
+REQUEST_NODE = "cdpr_reconfig_request"
+STATUS_NODE = "cdpr_reconfig_status"
+EXECUTE_NODE = "cdpr_reconfig_execute"
+PLAN_LISTENER_NODE = "cdpr_reconfig_plan"
+RECORDER_NODE = "cdpr_reconfig_recorder"
+REPLAY_NODE = "cdpr_reconfig_replay"
 
 
 def absolute(name: str, namespace: str = NAMESPACE) -> str:
