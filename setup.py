@@ -19,7 +19,7 @@ setup(
     python_requires=">=3.10",
     # Runtime deps; the ROS 2 ones (rclpy, cdpr_reconfig_interfaces, geometry_msgs, std_msgs)
     # come from the ROS prefix (apt or the ros-jazzy-* wheels), see package.xml.
-    install_requires=["numpy", "scipy", "trimesh", "rtree", "PyYAML", "mcap", "mcap-ros2-support"],
+    install_requires=["numpy", "scipy", "trimesh", "rtree", "PyYAML", "mcap", "mcap-ros2-support", "foxglove-sdk"],
     zip_safe=True,
     maintainer="cdpr_reconfig developers",
     maintainer_email="dev@example.com",

@@ -11,6 +11,7 @@ import signal
 import time
 
 from ..errors import InputError
+from . import live
 
 NOT_READY, NODE_EXITED = 4, 5
 
@@ -20,6 +21,14 @@ def add_parser(sub) -> None:
     p.add_argument("--params", help="ROS 2 parameter file of both nodes (default: the installed config/nodes.yaml)")
     p.add_argument("--ready-timeout", type=float, default=30.0, help="seconds to wait for both nodes (default 30)")
     p.add_argument("--json", action="store_true", help="print one JSON object (the nodes' exit codes) at the end")
+    p.add_argument(
+        "--live",
+        nargs="?",
+        type=int,
+        const=live.DEFAULT_PORT,
+        metavar="PORT",
+        help=f"also start `cdpr-reconfig live --port PORT` (Foxglove; PORT default {live.DEFAULT_PORT})",
+    )
     p.set_defaults(handler=run)
 
 
@@ -31,7 +40,9 @@ def run(args):
     from ..nodes.bringup import Bringup, default_params_file
 
     params = args.params or default_params_file()
+    live_port = None if args.live is None else live.check_port(args.live, "--live")
     cell = Bringup(params, echo=lambda line: print(line, flush=True))
+    relay = None if live_port is None else live.start_process(live_port)
     previous = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGTERM, signal.SIGINT)}
     code, why = 0, "stopped on request"
     try:
@@ -48,6 +59,8 @@ def run(args):
         pass
     finally:
         codes = cell.stop()
+        if relay is not None:
+            live.stop_process(relay)
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     table = f"bringup: {why}; exit codes " + ", ".join(f"{n} {c}" for n, c in codes.items())

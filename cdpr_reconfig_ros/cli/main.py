@@ -12,9 +12,9 @@ import sys
 from collections.abc import Callable
 
 from ..errors import InputError, NoAnswer
-from . import bag, bringup, check, operate, plan, report, workspace
+from . import bag, bringup, check, live, operate, plan, report, workspace
 
-COMMAND_MODULES = (check, workspace, plan, operate, bringup, report, bag)
+COMMAND_MODULES = (check, workspace, plan, operate, bringup, report, bag, live)
 
 DESCRIPTION = "Stability-checked cable reconfiguration planning for cable-driven parallel robots."
 

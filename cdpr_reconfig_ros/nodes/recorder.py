@@ -36,24 +36,29 @@ def type_hash_string(infos) -> str:
     return f"RIHS{version:02d}_{value.hex()}"
 
 
+def hidden(name: str) -> bool:
+    """A name part starts with "_", such as an action's /_action/ topics (``ros2 bag record`` skips those)."""
+    return any(part.startswith("_") for part in name.split("/"))
+
+
 def default_topic(name: str) -> bool:
-    """Recorded without ``--topics``: under /cdpr/ and not hidden (no name part starting with "_",
-    such as an action's /_action/ topics; ``ros2 bag record`` skips those too)."""
-    return name.startswith(DEFAULT_PREFIX) and not any(part.startswith("_") for part in name.split("/"))
+    """Recorded without ``--topics``: under /cdpr/ and not :func:`hidden`."""
+    return name.startswith(DEFAULT_PREFIX) and not hidden(name)
 
 
-class Recorder:
-    """Subscribes the wanted topics of ``node``'s graph and writes every message to ``writer``.
-    ``topics`` None records the :func:`default_topic` ones; ``echo`` gets one line per topic recorded."""
+class TopicFollower:
+    """Polls ``node``'s graph (every ``DISCOVERY_PERIOD`` s) and calls :meth:`follow` once for each
+    ``wanted`` topic that has publishers; a topic whose type is not installed (LookupError) is
+    skipped with one ``echo`` line. Subclasses say what following a topic means (record it, relay it)."""
 
-    def __init__(self, node, writer: BagWriter, topics: list[str] | None, echo: Callable[[str], None]):
-        self.node, self.writer, self.echo = node, writer, echo
-        self.wanted = (lambda name: name in topics) if topics else default_topic
+    VERB = "following"
+
+    def __init__(self, node, wanted: Callable[[str], bool], echo: Callable[[str], None]):
+        self.node, self.wanted, self.echo = node, wanted, echo
         self.subscriptions: dict[str, object] = {}
         self.skipped: set[str] = set()
         self.discover()
         node.create_timer(DISCOVERY_PERIOD, self.discover)
-        node.create_timer(FLUSH_CHECK_PERIOD, writer.flush_if_due)
 
     def discover(self) -> None:
         for name, types in self.node.get_topic_names_and_types():
@@ -63,17 +68,33 @@ class Recorder:
             if not infos:
                 continue  # only subscribers so far
             try:
-                msg_type = message_class(types[0])
+                self.subscriptions[name] = self.follow(name, types[0], message_class(types[0]), infos)
             except LookupError as exc:
                 self.skipped.add(name)
-                self.echo(f"not recording {name}: {exc}")
-                continue
-            self.writer.add_topic(name, types[0], [profile_dict(i.qos_profile) for i in infos], type_hash_string(infos))
-            qos = subscription_profile([i.qos_profile for i in infos])
-            self.subscriptions[name] = self.node.create_subscription(
-                msg_type, name, partial(self._write, name), qos, raw=True
-            )
-            self.echo(f"recording {name} ({types[0]}, {qos.reliability.name.lower()}, {qos.durability.name.lower()})")
+                self.echo(f"not {self.VERB} {name}: {exc}")
+
+    def follow(self, name: str, type_name: str, msg_type, infos):
+        """Subscribe ``name`` (raw) and return the subscription; ``infos`` are its publishers'.
+        Raises LookupError when the topic cannot be followed (then it is skipped)."""
+        raise NotImplementedError
+
+
+class Recorder(TopicFollower):
+    """Subscribes the wanted topics of ``node``'s graph and writes every message to ``writer``.
+    ``topics`` None records the :func:`default_topic` ones; ``echo`` gets one line per topic recorded."""
+
+    VERB = "recording"
+
+    def __init__(self, node, writer: BagWriter, topics: list[str] | None, echo: Callable[[str], None]):
+        self.writer = writer
+        super().__init__(node, (lambda name: name in topics) if topics else default_topic, echo)
+        node.create_timer(FLUSH_CHECK_PERIOD, writer.flush_if_due)
+
+    def follow(self, name: str, type_name: str, msg_type, infos):
+        self.writer.add_topic(name, type_name, [profile_dict(i.qos_profile) for i in infos], type_hash_string(infos))
+        qos = subscription_profile([i.qos_profile for i in infos])
+        self.echo(f"recording {name} ({type_name}, {qos.reliability.name.lower()}, {qos.durability.name.lower()})")
+        return self.node.create_subscription(msg_type, name, partial(self._write, name), qos, raw=True)
 
     def _write(self, topic: str, data: bytes, info) -> None:
         """rosbag2's times: log time = when received [ns], publish time = the source timestamp."""

@@ -1,0 +1,247 @@
+"""``cdpr-reconfig live``: the Foxglove WebSocket relay, seen from clients of the Foxglove protocol
+(``foxglove_client.py``). Without ROS: the drop-oldest queue, bytes relayed as given, latched
+messages sent to a late subscriber only. Over DDS, against ``bringup --live``: channels advertised
+with the bags' ``ros2msg`` schemas, WinchStates and MarkerArray decoded during an execution at
+50 Hz while another client reads nothing and a third vanishes, a late client gets the latched
+plan, the layout's paths resolve on the relayed messages; and the bad-input cases (exit 2)."""
+
+import json
+import re
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from foxglove_client import FoxgloveClient
+from physics_cases import C_FIN
+
+from cdpr_reconfig_ros import configuration as cfg
+from cdpr_reconfig_ros import names
+from cdpr_reconfig_ros.live_server import DropOldest, LiveServer
+from cdpr_reconfig_ros.vocabulary import ExecutionState
+
+BIN = Path(sys.executable).parent
+CLI = str(BIN / "cdpr-reconfig")
+LAYOUT = Path(__file__).resolve().parents[1] / "config" / "foxglove_layout.json"
+WINCH_STATES, MARKERS = names.absolute(names.WINCH_STATES), names.absolute(names.MARKERS)
+PLAN, STATUS = names.absolute(names.RECONFIGURATION_PLAN), names.absolute(names.EXECUTION_STATUS)
+ROBOT, LATER = names.absolute(names.ROBOT_DESCRIPTION), names.absolute("live_test_later")
+PARAMS = """\
+planner_node:
+  ros__parameters:
+    state_timeout: 1.0
+winch_sim_node:
+  ros__parameters:
+    auto_execute: false
+    ramp_time: 0.2
+    move_speed: 2.0
+"""
+
+
+def cli(ros_env, *args, timeout=90):
+    return subprocess.run(
+        [CLI, *args], env=ros_env, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL
+    )
+
+
+# ----------------------------------------------------------------------------- no ROS
+def test_the_queue_drops_the_oldest_and_counts_it():
+    q = DropOldest(3)
+    for i in range(5):
+        q.put(i)
+    assert q.dropped == 2 and len(q) == 3
+    assert [q.get(0.1) for _ in range(3)] == [2, 3, 4]
+    started = time.monotonic()
+    assert q.get(0.05) is None and time.monotonic() - started >= 0.04
+
+
+def test_the_server_relays_the_bytes_as_given_and_latched_ones_to_a_late_client_only():
+    server = LiveServer("127.0.0.1", 0)
+    try:
+        url = f"ws://127.0.0.1:{server.port}"
+        server.advertise("/t/plain", "std_msgs/msg/String", "string data\n")
+        server.advertise("/t/latched", "std_msgs/msg/String", "string data\n", latched_depth=2)
+        early = FoxgloveClient(url)
+        early.wait_for(lambda: {"/t/plain", "/t/latched"} <= set(early.topics()), 10, "channels")
+        channel = early.topics()["/t/latched"]
+        assert (channel["encoding"], channel["schemaEncoding"], channel["schemaName"]) == (
+            "cdr",
+            "ros2msg",
+            "std_msgs/msg/String",
+        )
+        early.subscribe("/t/plain", "/t/latched")
+        early.pump(0.3)  # the subscription settles
+        for i in range(3):
+            server.relay("/t/latched", b"latched %d" % i, 1000 + i)
+        server.relay("/t/plain", b"\x00\x01 not re-encoded", 2000)
+        early.wait_for(lambda: len(early.messages) == 4, 10, "4 messages")
+        assert [(m.payload, m.log_time_ns) for m in early.received("/t/plain")] == [(b"\x00\x01 not re-encoded", 2000)]
+
+        late = FoxgloveClient(url)
+        late.wait_for(lambda: "/t/latched" in late.topics(), 10, "the latched channel")
+        late.subscribe("/t/latched", "/t/plain")
+        late.wait_for(lambda: len(late.messages) >= 2, 10, "the latched messages")
+        late.pump(0.5)
+        early.pump(0.5)
+        assert [m.payload for m in late.messages] == [b"latched 1", b"latched 2"]  # the last 2, nothing plain
+        assert len(early.messages) == 4  # the replay went to the late client only
+        stats = server.stats()
+        assert stats.relayed == {"/t/plain": 1, "/t/latched": 3} and stats.dropped == 0 and stats.clients == 2
+        early.close()
+        late.close()
+    finally:
+        server.stop()
+
+
+@pytest.mark.parametrize(
+    "args, field",
+    [
+        (["--port", "70000"], "--port"),
+        (["--port", "-1"], "--port"),
+        (["--host", "cell.example"], "--host"),
+        (["--topics", "cdpr/*"], "--topics"),
+        (["--topics", "/cdpr/[a"], "--topics"),
+        (["--topics", "/cdpr/a b"], "--topics"),
+    ],
+)
+def test_bad_options_are_named_and_exit_2(ros_env, args, field):
+    done = cli(ros_env, "live", *args, timeout=30)
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert f"cdpr-reconfig live: error: {field}:" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_a_port_in_use_is_named_and_exits_2(ros_env):
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        done = cli(ros_env, "live", "--port", str(port), timeout=30)
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert f"--port: cannot listen on 127.0.0.1:{port}" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_a_non_integer_port_exits_2(ros_env):
+    done = cli(ros_env, "live", "--port", "http", timeout=30)
+    assert done.returncode == 2 and "--port: invalid int value" in done.stderr
+
+
+# ----------------------------------------------------------------------------- over DDS
+def _resolve(message, path: str):
+    """A Foxglove message path without its topic (``.winches[3].tension``) on a decoded message."""
+    value = message
+    for name, index in re.findall(r"\.(\w+)(?:\[(\d+)\])?", path):
+        value = getattr(value, name)
+        if index:
+            value = value[int(index)]
+    return value
+
+
+def _layout_paths(layout: dict) -> list[str]:
+    paths = []
+    for config in layout["configById"].values():
+        paths += [p["value"] for p in config.get("paths", [])]
+        paths += [config["topicPath"]] if "topicPath" in config else []
+    return paths
+
+
+def _line(proc, text: str, timeout: float) -> str:
+    """The first line of ``proc`` (read so far or later) containing ``text``."""
+    deadline = time.monotonic() + timeout
+    while not (found := [line for line in proc.lines if text in line]):
+        assert time.monotonic() < deadline, f"no {text!r} within {timeout} s:\n{proc.output()}"
+        time.sleep(0.05)
+    return found[0]
+
+
+def _rate(messages) -> float:
+    """Messages per second by their relay receive times [Hz]."""
+    span = (messages[-1].log_time_ns - messages[0].log_time_ns) / 1e9
+    return (len(messages) - 1) / span
+
+
+def test_a_run_watched_live(ros_process, ros_node, ros_env, tmp_path):
+    from std_msgs.msg import String
+
+    from cdpr_reconfig_ros.nodes.qos import LATCHED
+
+    params = tmp_path / "nodes.yaml"
+    params.write_text(PARAMS)
+    bringup = ros_process(
+        [CLI, "bringup", "--params", str(params), "--live", "0"],
+        ready="bringup: planner_node and winch_sim_node ready",
+        timeout_sec=60,
+    )
+    url = re.search(r"ws://[\d.]+:\d+", _line(bringup, "live: serving ws://", 30))[0]
+
+    watcher = FoxgloveClient(url)
+    assert watcher.subprotocol in ("foxglove.sdk.v1", "foxglove.websocket.v1")
+    watcher.wait_for(lambda: {WINCH_STATES, MARKERS, STATUS, PLAN, ROBOT} <= set(watcher.topics()), 30, "channels")
+    assert not any("/_action/" in t for t in watcher.topics())
+    from cdpr_reconfig_ros.bag.definitions import full_text
+
+    states = watcher.topics()[WINCH_STATES]
+    assert (states["encoding"], states["schemaEncoding"]) == ("cdr", "ros2msg")
+    assert states["schemaName"] == "cdpr_reconfig_interfaces/msg/WinchStates"
+    assert states["schema"] == full_text("cdpr_reconfig_interfaces/msg/WinchStates")  # what a bag embeds
+    watcher.subscribe(WINCH_STATES, MARKERS, STATUS)
+
+    slow = FoxgloveClient(url)  # subscribes, then never reads again
+    slow.wait_for(lambda: {WINCH_STATES, MARKERS} <= set(slow.topics()), 30, "the channels")
+    slow.subscribe(WINCH_STATES, MARKERS)
+    vanished = FoxgloveClient(url)  # subscribes, then its socket is gone without a goodbye
+    vanished.wait_for(lambda: WINCH_STATES in vanished.topics(), 30, "the channels")
+    vanished.subscribe(WINCH_STATES)
+    vanished.pump(0.3)
+    vanished.ws.socket.close()
+
+    goal = cfg.format_cables(C_FIN)
+    answered = cli(ros_env, "request", "--goal", goal, "--goal-position", "4.05,2,1.83", "--max-cables", "12")
+    assert answered.returncode == 0, answered.stdout + answered.stderr
+    node, _ = ros_node("live_test_publisher")  # a topic that appears later is advertised then
+    node.create_publisher(String, LATER, LATCHED).publish(String(data="later"))
+    watcher.wait_for(lambda: LATER in watcher.topics(), 30, "the channel of a topic that appeared later")
+    assert watcher.topics()[LATER]["schemaName"] == "std_msgs/msg/String"
+    started = len(watcher.received(WINCH_STATES))
+    executed = subprocess.Popen(
+        [CLI, "execute", "--json"], env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    watcher.wait_for(lambda: executed.poll() is not None, 120, "the end of the execution")
+    assert executed.returncode == 0, executed.communicate()
+    watcher.pump(1.0)
+
+    during = watcher.received(WINCH_STATES)[started:]
+    assert len(during) > 100 and 45 < _rate(during) < 55, _rate(during)  # 50 Hz with a slow client attached
+    last = watcher.decode(during[-1])
+    assert len(last.winches) == 12
+    attached = {(w.connection.frame_anchor, w.connection.platform_anchor) for w in last.winches if w.attached}
+    assert attached == set(C_FIN) and all(w.tension > 0 for w in last.winches if w.attached)
+    markers = watcher.decode(watcher.received(MARKERS)[-1])
+    cables = next(m for m in markers.markers if m.ns == "cables")
+    assert len(cables.points) == 2 * len(C_FIN) and len(cables.colors) == len(cables.points)
+    assert markers.markers[0].header.frame_id == "world"
+    statuses = [watcher.decode(m) for m in watcher.received(STATUS)]
+    assert ExecutionState.EXECUTING in {s.state for s in statuses} and statuses[-1].state == ExecutionState.DONE
+
+    late = FoxgloveClient(url)  # after the run: gets the latched plan, status and robot description
+    late.wait_for(lambda: {PLAN, STATUS, ROBOT} <= set(late.topics()), 30, "the latched channels")
+    late.subscribe(PLAN, STATUS, ROBOT)
+    late.wait_for(lambda: all(late.received(t) for t in (PLAN, STATUS, ROBOT)), 10, "the latched messages")
+    plan = late.decode(late.received(PLAN)[-1])
+    assert plan.success and len(plan.steps) == 18 and plan.plan_id == statuses[-1].plan_id
+    assert late.decode(late.received(STATUS)[-1]).state == ExecutionState.DONE
+    assert "copacabana" in late.decode(late.received(ROBOT)[-1]).data
+
+    decoded = {WINCH_STATES: last, MARKERS: markers, STATUS: statuses[-1], PLAN: plan}
+    for path in _layout_paths(json.loads(LAYOUT.read_text())):
+        topic, rest = re.match(r"(/[\w/]+)(.*)", path).groups()
+        assert _resolve(decoded[topic], rest) is not None, path
+
+    slow.close()
+    watcher.close()
+    late.close()
+    bringup.popen.send_signal(2)  # Ctrl-C
+    assert bringup.wait(30) == 0, bringup.output()
+    summary = _line(bringup, "live: relayed", 10)
+    assert "; 0 dropped (relay queue full)" in summary, summary
