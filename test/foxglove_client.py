@@ -18,7 +18,7 @@ from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 from websockets.typing import Subprotocol
 
-SUBPROTOCOLS = [Subprotocol("foxglove.sdk.v1"), Subprotocol("foxglove.websocket.v1")]
+SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
 MESSAGE_DATA = 1
 HEADER = struct.Struct("<BIQ")  # opcode, subscription id, log time [ns]
 
@@ -34,10 +34,10 @@ class Message:
 class FoxgloveClient:
     """One connection to ``url``; :meth:`pump` reads what the server sent for up to ``seconds``."""
 
-    def __init__(self, url: str, timeout: float = 10.0):
+    def __init__(self, url: str, timeout: float = 10.0, subprotocols: list[str] = SUBPROTOCOLS):
         self._stack = ExitStack()
         self.ws = self._stack.enter_context(
-            connect(url, subprotocols=SUBPROTOCOLS, open_timeout=timeout, max_size=None)
+            connect(url, subprotocols=[Subprotocol(p) for p in subprotocols], open_timeout=timeout, max_size=None)
         )
         self.server_info: dict | None = None
         self.channels: dict[int, dict] = {}  # channel id -> the advertised channel

@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 from foxglove_client import FoxgloveClient
 from physics_cases import C_FIN
+from websockets.exceptions import InvalidStatus
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros import names
@@ -91,6 +92,8 @@ def test_the_server_relays_the_bytes_as_given_and_latched_ones_to_a_late_client_
         assert stats.relayed == {"/t/plain": 1, "/t/latched": 3} and stats.dropped == 0 and stats.clients == 2
         early.close()
         late.close()
+        with pytest.raises(InvalidStatus):  # the SDK's server speaks foxglove.sdk.v1 only (see README)
+            FoxgloveClient(url, subprotocols=["foxglove.websocket.v1"])
     finally:
         server.stop()
 

@@ -86,7 +86,7 @@ def run(args):
     try:
         with _stop_requested() as stop, client_node("cdpr_reconfig_live") as (node, executor):
             LiveRelay(node, server, pattern, echo=lambda line: print(line, flush=True))
-            if args.host not in (LOOPBACK, "localhost", "::1"):
+            if args.host != "localhost" and not ipaddress.ip_address(args.host).is_loopback:
                 print(f"live: warning: listening on {args.host}, reachable from other machines", flush=True)
             print(
                 f"live: serving {url} (topics {pattern}); in Foxglove open a connection to it and import "
