@@ -130,6 +130,29 @@ def test_a_non_integer_port_exits_2(ros_env):
     assert done.returncode == 2 and "--port: invalid int value" in done.stderr
 
 
+def test_bringup_with_a_bad_live_port_exits_2_before_starting_anything(ros_env):
+    done = cli(ros_env, "bringup", "--live", "70000", timeout=30)
+    assert done.returncode == 2 and "cdpr-reconfig bringup: error: --live:" in done.stderr, done.stderr
+    assert "planner_node" not in done.stdout
+
+
+def _mosaic_leaves(node) -> list[str]:
+    return [node] if isinstance(node, str) else _mosaic_leaves(node["first"]) + _mosaic_leaves(node["second"])
+
+
+def test_the_layout_places_every_panel_once_and_has_the_four_views():
+    layout = json.loads(LAYOUT.read_text())
+    leaves = _mosaic_leaves(layout["layout"])
+    assert sorted(leaves) == sorted(layout["configById"])  # each panel placed exactly once
+    panels = layout["configById"]
+    kinds = {panel_id.split("!")[0] for panel_id in panels}
+    assert {"3D", "Plot", "RawMessages", "Table"} <= kinds
+    assert panels["3D!cdpr_cell"]["topics"][MARKERS]["visible"] and panels["3D!cdpr_cell"]["followTf"] == "world"
+    plotted = [p["value"] for p in panels["Plot!cable_tensions"]["paths"]]
+    assert plotted == [f"{WINCH_STATES}.winches[{i}].tension" for i in range(12)]
+    assert panels["Table!plan_steps"]["topicPath"] == f"{PLAN}.steps"
+
+
 # ----------------------------------------------------------------------------- over DDS
 def _resolve(message, path: str):
     """A Foxglove message path without its topic (``.winches[3].tension``) on a decoded message."""
