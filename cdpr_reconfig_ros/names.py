@@ -31,6 +31,7 @@ EXECUTE_NODE = "cdpr_reconfig_execute"
 PLAN_LISTENER_NODE = "cdpr_reconfig_plan"
 RECORDER_NODE = "cdpr_reconfig_recorder"
 REPLAY_NODE = "cdpr_reconfig_replay"
+LIVE_NODE = "cdpr_reconfig_live"
 
 
 def absolute(name: str, namespace: str = NAMESPACE) -> str:

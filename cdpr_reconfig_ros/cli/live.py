@@ -11,8 +11,10 @@ import ipaddress
 import re
 import subprocess
 
+from .. import names
 from ..errors import InputError
 
+DEFAULT_PATTERN = names.absolute("*")
 LOOPBACK = "127.0.0.1"
 DEFAULT_PORT = 8765
 #: a topic glob: ROS name characters and the glob characters * ? [ ] !
@@ -35,7 +37,7 @@ def add_parser(sub) -> None:
         "--topics",
         default=None,
         metavar="PATTERN",
-        help="glob of the topics to relay, * spans '/' (default /cdpr/*; hidden /_action/ topics never)",
+        help=f"glob of the topics to relay, * spans '/' (default {DEFAULT_PATTERN}; hidden /_action/ topics never)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object (what was relayed) at the end")
     p.set_defaults(handler=run)
@@ -49,8 +51,6 @@ def check_port(port: int, field: str = "--port") -> int:
 
 def check_args(port: int, host: str, topics: str | None) -> str:
     """The validated topic pattern; InputError names the bad option."""
-    from ..nodes.live import DEFAULT_PATTERN
-
     check_port(port)
     if host != "localhost":
         try:
@@ -84,7 +84,7 @@ def run(args):
     server = start_server(args.host, args.port)
     url = f"ws://{args.host}:{server.port}"
     try:
-        with _stop_requested() as stop, client_node("cdpr_reconfig_live") as (node, executor):
+        with _stop_requested() as stop, client_node(names.LIVE_NODE) as (node, executor):
             LiveRelay(node, server, pattern, echo=lambda line: print(line, flush=True))
             if args.host != "localhost" and not ipaddress.ip_address(args.host).is_loopback:
                 print(f"live: warning: listening on {args.host}, reachable from other machines", flush=True)

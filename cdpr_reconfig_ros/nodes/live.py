@@ -21,8 +21,6 @@ from ..live_server import LiveServer
 from .qos import subscription_profile
 from .recorder import TopicFollower, hidden
 
-DEFAULT_PATTERN = "/cdpr/*"
-
 
 def matcher(pattern: str) -> Callable[[str], bool]:
     """Topics matching the glob ``pattern`` (``*`` spans "/"), hidden ones (``/_action/``) excepted."""
