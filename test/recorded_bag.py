@@ -23,6 +23,7 @@ from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, FAULTS
 
 MSG_DIR = Path(sys.prefix) / "share" / "cdpr_reconfig_interfaces" / "msg"
 PKG = "cdpr_reconfig_interfaces/msg/"
+RECORDED_PLAN_ID = "recorded-experiment-1"  # the id a planner would have given the plan
 T0_NS = 1_700_000_000 * 10**9  # the recording's first message
 
 
@@ -76,6 +77,7 @@ class BagWriter:
         Step = self.t(PKG + "ReconfigurationStep")
         msg = self.t(PKG + "ReconfigurationPlan")(
             header=self.header(tick),
+            plan_id=RECORDED_PLAN_ID,
             success=plan.success,
             message=plan.message,
             robot_name="copacabana",
@@ -107,6 +109,7 @@ class BagWriter:
             state=STATES.index(s.state),
             step_index=s.step_index,
             step_count=s.step_count,
+            plan_id=RECORDED_PLAN_ID,
             steps_completed=s.steps_completed,
             step_action=ACTIONS.index(s.action),
             step_progress=float(s.progress),
