@@ -1,9 +1,23 @@
 """Topological in-operation reconfiguration of cable-driven parallel robots.
 
-Pure library modules (numpy/scipy/trimesh, no ROS): :mod:`.robot`, :mod:`.configuration`,
-:mod:`.kinematics`, :mod:`.solvability`, :mod:`.forces`, :mod:`.stiffness`, :mod:`.criterion`.
-Equation numbers refer to Trautwein, Dietrich, Pott, Verl, "Strategy for Topological
-Reconfiguration of Cable-Driven Parallel Robots", ASME J. Mechanisms Robotics (2024).
+Pure library modules (numpy/scipy/trimesh, no ROS):
+
+* model and files: :mod:`.robot`, :mod:`.configuration`, :mod:`.scenario`, :mod:`.yamlfile`,
+  :mod:`.schema`, :mod:`.choices`;
+* the criterion: :mod:`.kinematics`, :mod:`.solvability`, :mod:`.forces`, :mod:`.stiffness`,
+  :mod:`.criterion`; workspaces: :mod:`.workspace`, :mod:`.hull_check`;
+* planning: :mod:`.transition`, :mod:`.sequence`, :mod:`.motion`, :mod:`.budget`, :mod:`.planner`,
+  :mod:`.auto_pose`, :mod:`.plans` (the plan and its steps), :mod:`.request` (a request against the
+  current state);
+* the simulated cell: :mod:`.plant`, :mod:`.winch_sim`, :mod:`.execution` (the state machine),
+  :mod:`.setpoints`, :mod:`.forward_kinematics`, :mod:`.current_state`, :mod:`.scene`;
+* shared words: :mod:`.names` (ROS names), :mod:`.vocabulary` (message codes), :mod:`.errors`,
+  :mod:`.numfmt`;
+* :mod:`.bag` (rosbag2 MCAP) and :mod:`.report` (review of a recorded run).
+
+The ROS 2 edge is :mod:`.nodes`, the command line :mod:`.cli`. Equation numbers refer to
+Trautwein, Dietrich, Pott, Verl, "Strategy for Topological Reconfiguration of Cable-Driven
+Parallel Robots", ASME J. Mechanisms Robotics (2024).
 """
 
 __version__ = "0.1.0"

@@ -29,9 +29,11 @@ from .numfmt import fixed
 from .robot import RobotModel
 from .solvability import solvability
 from .stiffness import eigenvalues, stiffness_matrix
+from .vocabulary import Classification
 
-STABLE, LABILE, UNSTABLE, INFEASIBLE = "stable", "labile", "unstable", "infeasible"
-CLASSES = (STABLE, LABILE, UNSTABLE, INFEASIBLE)  # index = code in BatchEvaluation.code
+STABLE, LABILE, UNSTABLE, INFEASIBLE = (
+    c.label for c in (Classification.STABLE, Classification.LABILE, Classification.UNSTABLE, Classification.INFEASIBLE)
+)
 
 
 @dataclass(frozen=True)
@@ -46,18 +48,18 @@ class BatchEvaluation:
     tensions: np.ndarray  # (N, m) [N]; checked tensions where feasible, closed form otherwise
     tensions_feasible: np.ndarray  # (N,)
     eigenvalues: np.ndarray  # (N, 6) ascending, of sym(K); NaN where infeasible
-    code: np.ndarray  # (N,) index into CLASSES
+    code: np.ndarray  # (N,) Classification value
     force_min: float
     force_max: float
     lp_fallbacks: int
 
     @property
     def minimal_stable(self) -> np.ndarray:
-        return self.code <= 1
+        return self.code <= Classification.LABILE
 
     @property
     def stable(self) -> np.ndarray:
-        return self.code == 0
+        return self.code == Classification.STABLE
 
     @property
     def min_eigenvalue(self) -> np.ndarray:
@@ -118,14 +120,14 @@ def evaluate(
             geo.take(idx), forces.tensions[idx], robot.axial_stiffness, load, rot[idx] @ robot.center_of_mass
         )
         lam[idx] = eigenvalues(k)
-    code = np.full(n, CLASSES.index(INFEASIBLE))
+    code = np.full(n, int(Classification.INFEASIBLE))
     with np.errstate(invalid="ignore"):
         zero_tol = zero_tolerance(lam, settings.eigenvalue_tolerance)
         negative = np.any(lam < -zero_tol[:, None], axis=1)
         zero = np.any(np.abs(lam) <= zero_tol[:, None], axis=1)
-    code[feasible & ~negative & ~zero] = CLASSES.index(STABLE)
-    code[feasible & ~negative & zero] = CLASSES.index(LABILE)
-    code[feasible & negative] = CLASSES.index(UNSTABLE)
+    code[feasible & ~negative & ~zero] = Classification.STABLE
+    code[feasible & ~negative & zero] = Classification.LABILE
+    code[feasible & negative] = Classification.UNSTABLE
     return BatchEvaluation(
         mask=geo.mask,
         rank=solv.rank,
@@ -245,7 +247,7 @@ class PoseCheck:
 def pose_check(batch: BatchEvaluation, i: int, cables, position, orientation, robot: RobotModel) -> PoseCheck:
     """Entry i of a batch as a :class:`PoseCheck` with the reason when it is not stable."""
     m = len(cables)
-    cls = CLASSES[batch.code[i]]
+    cls = Classification(int(batch.code[i])).label
     tensions = batch.tensions[i, :m]
     feasible = bool(batch.tensions_feasible[i])
     lam = batch.eigenvalues[i]

@@ -15,7 +15,8 @@ platform stays put. Safety: before each step the state after it is solved in the
 physics (planned l0, jammed winches as they are) and must be held minimal-stably (Hessian >= 0)
 with tensions in [f_min, f_max] within ``max_pose_error`` of the planned pose, else the step is
 refused and the current state held. During a step the cell holds on a tension-limit violation
-or a pose error above the limits; a lost or unstable platform is a fault.
+or a pose error above the limits; a lost or unstable platform is a fault. The set-points and
+the checks are the functions of :mod:`.setpoints`; :class:`PlanExecution` is the state machine.
 """
 
 from __future__ import annotations
@@ -26,20 +27,38 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from . import configuration as cfg
-from .criterion import evaluate_poses
 from .errors import InputError
 from .kinematics import Pose, quaternion_to_matrix
-from .motion import along
-from .planner import ATTACH, DETACH, MOVE, START, PlanStep
-from .plant import CableSet, solve_equilibrium, unstretched_at
+from .plans import ATTACH, DETACH, MOVE, START, PlanStep
+from .plant import CableSet, solve_equilibrium
+from .setpoints import (
+    Segment,
+    move,
+    off_pose,
+    orientation_error,
+    pose_errors,
+    precheck,
+    ramp,
+    tension_violation,
+    ticks,
+    unstretched,
+)
+from .vocabulary import ExecutionState
 from .winch_sim import CABLE_BREAK, NO_FAULT, WINCH_JAM, WinchSimulation
 
-IDLE, EXECUTING, HOLDING, REFUSED, DONE, FAULT = "idle", "executing", "holding", "refused", "done", "fault"
-STATES = (IDLE, EXECUTING, HOLDING, REFUSED, DONE, FAULT)  # index = ExecutionStatus.STATE_*
-ACTIONS = (START, ATTACH, DETACH, MOVE)  # index = ReconfigurationStep.ACTION_*
+IDLE, EXECUTING, HOLDING, REFUSED, DONE, FAULT = (
+    s.label
+    for s in (
+        ExecutionState.IDLE,
+        ExecutionState.EXECUTING,
+        ExecutionState.HOLDING,
+        ExecutionState.REFUSED,
+        ExecutionState.DONE,
+        ExecutionState.FAULT,
+    )
+)
 
 
 @dataclass(frozen=True)
@@ -85,26 +104,6 @@ class Status:
     orientation_error: float
 
 
-def orientation_error(a: np.ndarray, b: np.ndarray) -> float:
-    """Rotation angle [rad] between two rotation matrices."""
-    return float(math.acos(max(-1.0, min(1.0, (np.trace(a.T @ b) - 1.0) / 2.0))))
-
-
-@dataclass
-class _Segment:
-    """Set-points of one step: per tick j the planned pose and tensions of ``cables``."""
-
-    cables: cfg.Configuration
-    positions: np.ndarray  # (n, 3) m
-    rotations: np.ndarray  # (n, 3, 3)
-    tensions: np.ndarray  # (n, len(cables)) N
-    ramping: cfg.Cable | None  # the attached/detached cable (may be below f_min while ramping)
-    feasible: bool = True  # moves: the library's criterion holds at every sample
-
-    def __len__(self) -> int:
-        return len(self.positions)
-
-
 class PlanExecution:
     """One plan on one :class:`WinchSimulation`; advance with :meth:`tick` every control period."""
 
@@ -114,7 +113,7 @@ class PlanExecution:
         self.index, self.tick_in_step, self.completed = 0, 0, 0
         self.reports: list[StepReport] = []
         self.cancel_requested = False
-        self.segment: _Segment | None = None
+        self.segment: Segment | None = None
         self._planned: dict[cfg.Cable, float] = {}
         why = self._start_mismatch()
         if why:
@@ -131,7 +130,7 @@ class PlanExecution:
                 f"is not the simulated one {cfg.format_cables(have)}"
             )
         dp, dq = self._pose_errors(first.pose)
-        if dp > self.settings.max_pose_error or dq > self.settings.max_orientation_error:
+        if off_pose(self.settings, dp, dq):
             sim_pose = self.sim.pose
             return (
                 f"plan refused: its initial pose {_fmt_pose(first.pose)} is not the simulated pose "
@@ -139,17 +138,15 @@ class PlanExecution:
                 f"max_pose_error {self.settings.max_pose_error * 1000:g} mm)"
             )
         for i, step in enumerate(self.steps[1:], 1):
-            if len(step.tensions) != len(step.configuration) or step.action not in ACTIONS[1:]:
+            if len(step.tensions) != len(step.configuration) or step.action not in (ATTACH, DETACH, MOVE):
                 return (
                     f"plan refused: step {i} is malformed ({step.action}, {len(step.configuration)} cables, "
                     f"{len(step.tensions)} tensions)"
                 )
         return None
 
-    def _pose_errors(self, pose: Pose, eq=None) -> tuple[float, float]:
-        eq = eq or self.sim.equilibrium
-        dp = float(np.linalg.norm(eq.position - np.asarray(pose.position)))
-        return dp, orientation_error(quaternion_to_matrix(pose.orientation), eq.rotation)
+    def _pose_errors(self, pose: Pose) -> tuple[float, float]:
+        return pose_errors(pose, self.sim.equilibrium.position, self.sim.equilibrium.rotation)
 
     def _structure(self, step: PlanStep) -> str | None:
         """Bookkeeping of the step against the simulated set; None when consistent."""
@@ -170,80 +167,30 @@ class PlanExecution:
             return f"no free winch for {cable[0]}:{cable[1]}"
         return None
 
-    def _physics(self, step: PlanStep, segment: _Segment) -> str | None:
-        """Solve the state after the step in the plant; None when it is held as planned."""
+    def _physics(self, step: PlanStep) -> str | None:
+        """Solve the state after the step in the plant (jammed winches as they are); None when it
+        is held as planned (:func:`.setpoints.precheck`)."""
         robot = self.sim.robot
         cables = tuple(map(tuple, step.configuration))
-        rot = quaternion_to_matrix(step.pose.orientation)
-        a, b = cfg.anchor_arrays(robot, cables)
-        l0 = unstretched_at(a, b, step.pose.position, rot, step.tensions, robot.axial_stiffness)
+        l0 = unstretched(robot, cables, step.pose.position, quaternion_to_matrix(step.pose.orientation), step.tensions)
         for i, cable in enumerate(cables):  # a jammed winch cannot follow its set-point
             winch = self.sim.winch_of(cable)
             if winch is not None and winch.fault == WINCH_JAM:
                 l0[i] = winch.unstretched
         eq = solve_equilibrium(
-            CableSet(a, b, l0, robot.axial_stiffness),
+            CableSet(*cfg.anchor_arrays(robot, cables), l0, robot.axial_stiffness),
             self.sim.load(),
             self.sim.equilibrium.position,
             self.sim.equilibrium.rotation,
             self.sim.bounds(),
         )
-        if not eq.held:
-            return f"the state after it is not held: {eq.message if eq.status == 'lost' else eq.status}" + (
-                f" (min eigenvalue {eq.eigenvalues[0]:.4g})" if eq.status != "lost" else ""
-            )
-        bad = self._limit_violation(cables, eq.tensions, None)
-        if bad:
-            return f"the state after it violates a tension limit: {bad}"
-        dp, dq = self._pose_errors(step.pose, eq)
-        if dp > self.settings.max_pose_error or dq > self.settings.max_orientation_error:
-            return (
-                f"the platform would settle {dp * 1000:.2f} mm / {math.degrees(dq):.3f} deg from the planned "
-                f"pose (max_pose_error {self.settings.max_pose_error * 1000:g} mm)"
-            )
-        return None
+        return precheck(robot, step, eq, self.settings)
 
-    def _limit_violation(self, cables, tensions, ramping) -> str | None:
-        robot = self.sim.robot
-        tol = self.settings.tension_tolerance * robot.force_max
-        for cable, f in zip(cables, tensions, strict=False):
-            low = 0.0 if tuple(cable) == ramping else robot.force_min
-            if f < low - tol or f > robot.force_max + tol:
-                limit = f"f_max = {robot.force_max:g} N" if f > robot.force_max else f"f_min = {low:g} N"
-                return f"cable {cable[0]}:{cable[1]} at {f:.2f} N beyond {limit}"
-        return None
-
-    # -- set-points -----------------------------------------------------------------------------
-    def _segment(self, step: PlanStep) -> _Segment:
-        cables = cfg.canonical(step.configuration)
-        planned = dict(zip(map(tuple, step.configuration), step.tensions, strict=False))
-        if step.action == MOVE:
-            return self._move_segment(step, cables)
-        n = max(1, math.ceil(self.settings.ramp_time / self.dt - 1e-9))
-        s = np.arange(1, n + 1) / n
-        both = cfg.canonical(set(cables) | set(self.sim.configuration()))
-        before = np.array([self._planned.get(c, 0.0) for c in both])
-        after = np.array([planned.get(c, 0.0) for c in both])
-        pos = np.tile(np.asarray(step.pose.position, dtype=float), (n, 1))
-        rot = np.tile(quaternion_to_matrix(step.pose.orientation), (n, 1, 1))
-        return _Segment(both, pos, rot, (1 - s)[:, None] * before + s[:, None] * after, tuple(step.cable))
-
-    def _move_segment(self, step: PlanStep, cables) -> _Segment:
-        start = self.steps[self.index - 1].pose  # the planned path starts at the previous step's pose
-        dist = float(np.linalg.norm(np.asarray(step.pose.position) - start.position))
-        angle = orientation_error(quaternion_to_matrix(step.pose.orientation), quaternion_to_matrix(start.orientation))
-        duration = max(dist / self.settings.move_speed, angle / self.settings.move_angular_speed)
-        n = max(1, math.ceil(duration / self.dt - 1e-9))
-        positions, quats = along(start, step.pose, np.arange(1, n + 1) / n)  # the n ticks after start
-        batch = evaluate_poses(self.sim.robot, cables, positions, quats)
-        return _Segment(
-            cables,
-            positions,
-            Rotation.from_quat(quats).as_matrix(),
-            batch.tensions,
-            None,
-            bool(batch.minimal_stable.all()),
-        )
+    def _segment(self, step: PlanStep) -> Segment:
+        if step.action == MOVE:  # the planned path starts at the previous step's pose
+            return move(self.sim.robot, self.steps[self.index - 1].pose, step, self.settings, self.dt)
+        n = ticks(self.settings.ramp_time, self.dt)
+        return ramp(step, self._planned, self.sim.configuration(), n)
 
     # -- the control loop -----------------------------------------------------------------------
     def tick(self) -> None:
@@ -258,17 +205,19 @@ class PlanExecution:
             return
         seg = self.segment
         j = self.tick_in_step
-        a, b = cfg.anchor_arrays(self.sim.robot, seg.cables)
-        l0 = unstretched_at(a, b, seg.positions[j], seg.rotations[j], seg.tensions[j], self.sim.robot.axial_stiffness)
+        l0 = unstretched(self.sim.robot, seg.cables, seg.positions[j], seg.rotations[j], seg.tensions[j])
         eq = self.sim.command({self.sim.winch_of(c).winch_id: x for c, x in zip(seg.cables, l0, strict=False)})
         self.tick_in_step += 1
         if not eq.held:
             self._stop(FAULT, f"step {self.index} ({_describe(step)}): {eq.status} platform: {eq.message}")
             return
-        bad = self._limit_violation(self.sim.configuration(), self.sim.tensions(self.sim.configuration()), seg.ramping)
+        have = self.sim.configuration()
+        bad = tension_violation(
+            self.sim.robot, have, self.sim.tensions(have), seg.ramping, self.settings.tension_tolerance
+        )
         dp = float(np.linalg.norm(eq.position - seg.positions[j]))
         dq = orientation_error(seg.rotations[j], eq.rotation)
-        if bad or dp > self.settings.max_pose_error or dq > self.settings.max_orientation_error:
+        if bad or off_pose(self.settings, dp, dq):
             why = bad or f"platform {dp * 1000:.2f} mm / {math.degrees(dq):.3f} deg from the planned pose"
             self._stop(HOLDING, f"holding in step {self.index} ({_describe(step)}): {why}")
             return
@@ -280,10 +229,7 @@ class PlanExecution:
         segment = None
         if why is None:
             segment = self._segment(step)
-            if not segment.feasible:
-                why = "the library's criterion fails along its path"
-            else:
-                why = self._physics(step, segment)
+            why = "the library's criterion fails along its path" if not segment.feasible else self._physics(step)
         if why:
             self._stop(REFUSED, f"step {self.index} ({_describe(step)}) refused, holding the current state: {why}")
             return False

@@ -16,130 +16,34 @@ search stopped once no bound beats the best route. When none works the path is s
 its midpoint with a further transition configuration there (recursion of Sec. 4.1), up to
 ``max_transition_depth``. ``auto_pose`` instead chooses the reconfiguration poses on a grid around
 the straight path (the paper's future work), adding moves in C_init and C_fin to reach them;
-grid margins are cached per cable set, candidate poses searched in lockstep waves.
+grid margins are cached per cable set, candidate poses searched in lockstep waves (:mod:`.auto_pose`).
 The planner evaluates the criterion in three places only: :func:`.sequence.evaluate_many`
-(cable sets at poses), :meth:`_Planner.path` (moves) and :meth:`_Planner._grid_margins` (the
-auto-pose grid). A failed plan carries no steps, only the reason of the first blocking step.
+(cable sets at poses), :meth:`Planner.path` (moves) and :meth:`.auto_pose.AutoPose._grid_margins`
+(the auto-pose grid). A failed plan carries no steps, only the reason of the first blocking step.
+The plan and its steps are :mod:`.plans`.
 """
 
 from __future__ import annotations
 
 import heapq
-import itertools
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import numpy as np
 
 from . import configuration as cfg
-from .budget import CHUNK, Budget, BudgetExhausted
-from .criterion import CLASSES, evaluate_pairs
+from .auto_pose import AutoPose
+from .budget import Budget, BudgetExhausted
 from .errors import InputError
 from .kinematics import Pose
 from .motion import PathCheck, check_path, midpoint, path_samples
+from .plans import ATTACH, DETACH, MOVE, Move, Plan, Reconfigure, Route, same_pose, steps_of
 from .robot import OBJECTIVES, RobotModel
-from .sequence import StateEvaluator, StateInfo, StepSequence, next_states, search_many
+from .sequence import StateEvaluator, StateInfo, StepSequence, search_many
 from .transition import transition_candidates
 
-START, ATTACH, DETACH, MOVE = "start", "attach", "detach", "move"
-SAME_POSE = 1e-9  # m / quaternion component
 
-
-@dataclass(frozen=True)
-class PlanStep:
-    """One step; ``configuration`` is the set after the step (canonical order) at ``pose``."""
-
-    action: str
-    cable: cfg.Cable | None
-    pose: Pose
-    configuration: cfg.Configuration
-    tensions: tuple[float, ...]  # N, order of ``configuration``; the ones that were checked
-    classification: str
-    min_eigenvalue: float
-    tension_margin: float  # N
-    path_samples: int = 0  # moves: poses checked along the straight path (<= path_spacing apart)
-
-    def to_dict(self) -> dict:
-        return {
-            "action": self.action,
-            "cable": None if self.cable is None else list(self.cable),
-            "position": list(self.pose.position),
-            "orientation": list(self.pose.orientation),
-            "configuration": [list(c) for c in self.configuration],
-            "tensions": list(self.tensions),
-            "classification": self.classification,
-            "min_eigenvalue": self.min_eigenvalue,
-            "tension_margin": self.tension_margin,
-            "path_checked": self.action == MOVE,
-            "path_samples": self.path_samples,
-        }
-
-
-@dataclass(frozen=True)
-class Plan:
-    success: bool
-    message: str
-    max_cables: int
-    initial: cfg.Configuration
-    final: cfg.Configuration
-    initial_pose: Pose
-    final_pose: Pose
-    objective: str
-    auto_pose: bool
-    transitions: tuple[cfg.Configuration, ...] = ()
-    steps: tuple[PlanStep, ...] = ()
-    bottleneck: float | None = None  # weakest margin of the plan (objective's unit)
-    states_explored: int = 0
-    planning_time_s: float = 0.0
-
-    def to_dict(self) -> dict:
-        """The JSON object of ``cdpr-reconfig plan`` (docs/contract.md)."""
-        return {
-            "success": self.success,
-            "message": self.message,
-            "max_cables": self.max_cables,
-            "initial": [list(c) for c in self.initial],
-            "final": [list(c) for c in self.final],
-            "initial_position": list(self.initial_pose.position),
-            "final_position": list(self.final_pose.position),
-            "objective": self.objective,
-            "auto_pose": self.auto_pose,
-            "transitions": [[list(c) for c in t] for t in self.transitions],
-            "bottleneck": self.bottleneck,
-            "states_explored": self.states_explored,
-            "planning_time_s": self.planning_time_s,
-            "steps": [s.to_dict() for s in self.steps],
-        }
-
-
-@dataclass(frozen=True)
-class _Reconfigure:
-    pose: Pose
-    sequence: StepSequence
-
-
-@dataclass(frozen=True)
-class _Move:
-    cables: cfg.Configuration
-    start: Pose
-    end: Pose
-    path: PathCheck
-
-
-@dataclass
-class _Route:
-    legs: list
-    score: float
-    transitions: list = field(default_factory=list)
-
-
-def _same(a: Pose, b: Pose) -> bool:
-    return np.allclose(a.position, b.position, atol=SAME_POSE) and np.allclose(
-        a.orientation, b.orientation, atol=SAME_POSE
-    )
-
-
-class _Planner:
+class Planner:
     """Search state of one planning call: evaluators (one per pose) and path checks are cached."""
 
     def __init__(self, robot: RobotModel, max_cables: int, objective: str, budget: Budget):
@@ -148,8 +52,6 @@ class _Planner:
         self._evaluators: dict[Pose, StateEvaluator] = {}
         self._paths: dict = {}
         self._searches: dict = {}
-        self._grid_cache: dict = {}  # (set, orientation) -> margins (n,) on the auto-pose grid, NaN: not yet
-        self.grid = np.zeros((0, 3))  # auto-pose candidate positions [m]
         self.pose_evaluations = 0  # path samples and auto-pose grid poses
 
     def evaluator(self, pose: Pose) -> StateEvaluator:
@@ -199,13 +101,13 @@ class _Planner:
         )
 
     # -- routes with given reconfiguration poses --------------------------------------------
-    def segment(self, ca, ya: Pose, cb, yb: Pose, depth: int) -> tuple[_Route | None, list[str]]:
+    def segment(self, ca, ya: Pose, cb, yb: Pose, depth: int) -> tuple[Route | None, list[str]]:
         """Best route from (ca, ya) to (cb, yb), or None with the failure reasons."""
-        if _same(ya, yb):
+        if same_pose(ya, yb):
             seq = self.search(ca, cb, ya)
-            return (_Route([_Reconfigure(ya, seq)], seq.bottleneck), []) if seq.found else (None, [seq.blocked])
+            return (Route([Reconfigure(ya, seq)], seq.bottleneck), []) if seq.found else (None, [seq.blocked])
         failures: list[str] = []
-        best: _Route | None = None
+        best: Route | None = None
         tra = self.transitions(ca, cb)
         options = [("final configuration", cfg.canonical(cb)), ("initial configuration", cfg.canonical(ca))]
         options += [(f"transition configuration {i + 1}/{len(tra)} (Eq. 26)", t) for i, t in enumerate(tra)]
@@ -262,7 +164,7 @@ class _Planner:
         ends = min(self.state(ca, ya).margin, self.state(cb, yb).margin)
         return [min(ends, at_a[m].margin, at_b[m].margin) if m in at_a else -np.inf for m in map(frozenset, movings)]
 
-    def _via(self, ca, ya, moving, cb, yb) -> tuple[_Route | None, str | None]:
+    def _via(self, ca, ya, moving, cb, yb) -> tuple[Route | None, str | None]:
         if len(moving) > self.max_cables:
             return None, f"{len(moving)} cables exceed max_cables={self.max_cables}"
         path = self.path(moving, ya, yb)
@@ -275,8 +177,8 @@ class _Planner:
         second = self.search(moving, cb, yb)
         if not second.found:
             return None, f"at the final pose: {second.blocked}"
-        legs = [_Reconfigure(ya, first), _Move(cfg.canonical(moving), ya, yb, path), _Reconfigure(yb, second)]
-        return _Route(legs, min(first.bottleneck, path.bottleneck, second.bottleneck)), None
+        legs = [Reconfigure(ya, first), Move(cfg.canonical(moving), ya, yb, path), Reconfigure(yb, second)]
+        return Route(legs, min(first.bottleneck, path.bottleneck, second.bottleneck)), None
 
     def _split(self, ca, ya, cb, yb, depth, tra, failures):
         mid = midpoint(ya, yb)
@@ -286,195 +188,13 @@ class _Planner:
             left, _ = self.segment(ca, ya, moving, mid, depth - 1)
             right, _ = self.segment(moving, mid, cb, yb, depth - 1) if left else (None, [])
             if left and right:
-                route = _Route(
+                route = Route(
                     left.legs + right.legs,
                     min(left.score, right.score),
                     left.transitions + [moving] + right.transitions,
                 )
                 return route, []
         return None, failures
-
-    # -- automatic reconfiguration poses ------------------------------------------------------
-    def auto(self, ca, ya: Pose, cb, yb: Pose) -> tuple[_Route | None, list[str]]:
-        """Reconfiguration poses chosen on a grid around the straight path (auto-pose); with the
-        same set at both ends the direct move comes first (a detour only when it fails)."""
-        if frozenset(ca) == frozenset(cb):
-            route, _ = self.segment(ca, ya, cb, yb, 0)
-            if route is not None:
-                return route, []
-        self.grid = self._grid(ya, yb)
-        failures = []
-        options = [("final configuration (one reconfiguration pose)", None)]
-        options += [(f"transition configuration {cfg.format_cables(t)}", t) for t in self.transitions(ca, cb)]
-        for label, moving in options:
-            route = self._auto_via(ca, ya, moving, cb, yb)
-            if route is not None:
-                return route, []
-            failures.append(f"no reconfiguration poses found for the {label}")
-        return None, failures
-
-    def _auto_via(self, ca, ya, moving, cb, yb) -> _Route | None:
-        """Best route with reconfiguration poses from the grid; ``moving`` None: one pose for all.
-
-        Pose pairs are tried by their bound from the sequences and the moves in C_a and C_b (all
-        known from choosing the poses), so the move in ``moving`` between them is checked only
-        while a pair can beat the best route (objective "any": in order, the first route wins).
-        """
-        keep, tries = self.settings.auto_pose_keep, self.settings.auto_pose_candidates
-        if moving is None:
-            pairs = [(y, y) for y in self._reconfiguration_poses(ya.orientation, ca, cb, ya, None, keep, tries)]
-        else:
-            firsts = self._reconfiguration_poses(ya.orientation, ca, moving, ya, None, keep, tries)
-            seconds = self._reconfiguration_poses(yb.orientation, moving, cb, None, yb, keep, tries)
-            pairs = [(y1, y2) for y1 in firsts for y2 in seconds]
-        routes = [self._auto_route(ca, ya, moving, cb, yb, y1, y2) for y1, y2 in pairs]
-        order = list(range(len(routes)))
-        if self.objective != "any":
-            order.sort(key=lambda i: -routes[i].score)
-        best = None
-        for i in order:
-            route = routes[i]
-            if best is not None and route.score <= best.score:
-                break
-            if moving is not None:
-                y1, y2 = pairs[i]
-                middle = self.path(moving, y1, y2)
-                if not middle.ok:
-                    continue
-                route.legs[2:2] = [_Move(cfg.canonical(moving), y1, y2, middle)]
-                route.score = min(route.score, middle.bottleneck)
-            if self.objective == "any":
-                return route
-            if best is None or route.score > best.score:
-                best = route
-        return best
-
-    def _auto_route(self, ca, ya, moving, cb, yb, y1, y2) -> _Route:
-        """The route C_a: y_a -> y1, reconfigure to ``moving`` (or C_b), [at y2 to C_b], C_b: y2 -> y_b,
-        without the move y1 -> y2 (added by the caller); its score so far."""
-        lead, tail = self.path(ca, ya, y1), self.path(cb, y2, yb)
-        first = self.search(ca, cb if moving is None else moving, y1)
-        legs = [_Move(cfg.canonical(ca), ya, y1, lead), _Reconfigure(y1, first)]
-        scores = [lead.bottleneck, first.bottleneck, tail.bottleneck]
-        if moving is not None:
-            second = self.search(moving, cb, y2)
-            legs.append(_Reconfigure(y2, second))
-            scores.append(second.bottleneck)
-        legs.append(_Move(cfg.canonical(cb), y2, yb, tail))
-        return _Route(legs, min(scores), [] if moving is None else [cfg.canonical(moving)])
-
-    def _reconfiguration_poses(self, orientation, start, goal, come_from, go_to, keep, tries) -> list[Pose]:
-        """Up to ``keep`` grid poses (best margins of start and goal first, ``tries`` at most) where
-        start -> goal has a sequence and the platform can come from / go to the given pose in
-        start / goal. The searches run in waves in lockstep, the first of ``keep`` poses, each
-        further one twice as large (failing searches are common near symmetric poses); the poses
-        found are the first ones in rank order."""
-        reachable = (
-            y
-            for y in self._ranked(orientation, start, goal, tries)
-            if (come_from is None or self.path(start, come_from, y).ok)
-            and (go_to is None or self.path(goal, y, go_to).ok)
-        )
-        found: list[Pose] = []
-        size = keep
-        while len(found) < keep and (wave := list(itertools.islice(reachable, size))):
-            found += [y for y, seq in zip(wave, self.searches(start, goal, wave, best=True), strict=False) if seq.found]
-            size *= 2
-        return found[:keep]
-
-    def _grid(self, ya: Pose, yb: Pose) -> np.ndarray:
-        """Candidate positions (n, 3) [m]: a lattice within auto_pose_radius of the straight path,
-        inside the frame box, plus both end positions."""
-        s = self.settings
-        p0, p1 = np.asarray(ya.position), np.asarray(yb.position)
-        lo, hi = np.minimum(p0, p1) - s.auto_pose_radius, np.maximum(p0, p1) + s.auto_pose_radius
-        ticks = [np.arange(lo[k], hi[k] + 1e-12, s.auto_pose_spacing) for k in range(3)]
-        pts = np.stack(np.meshgrid(*ticks, indexing="ij"), axis=-1).reshape(-1, 3)
-        d = p1 - p0
-        t = np.clip(((pts - p0) @ d) / max(d @ d, 1e-12), 0.0, 1.0)
-        near = np.linalg.norm(pts - (p0 + t[:, None] * d), axis=1) <= s.auto_pose_radius + 1e-9
-        inside = np.all((pts > self.robot.bounds_min) & (pts < self.robot.bounds_max), axis=1)
-        return np.vstack([p0, p1, pts[near & inside]])
-
-    def _ranked(self, orientation, start, goal, keep: int) -> list[Pose]:
-        """Up to ``keep`` grid poses by the weakest of: the margins of start and goal, and the best
-        first step start -> goal (symmetric poses where every first step fails rank last)."""
-        steps = next_states(
-            frozenset(start), frozenset(goal), self.max_cables, self.settings.one_cable_per_frame_anchor
-        )
-        idx = np.arange(len(self.grid))
-        score = self._grid_margins([start, goal], orientation, idx).min(axis=0)
-        idx, score = idx[score > -np.inf], score[score > -np.inf]  # the workspace intersection
-        if steps and len(idx):
-            score = np.minimum(score, self._grid_margins([k for _, _, k in steps], orientation, idx).max(axis=0))
-        order = [i for i in np.argsort(-score, kind="stable") if score[i] > -np.inf][:keep]
-        return [Pose.of(self.grid[idx[i]], orientation) for i in order]
-
-    def _grid_margins(self, sets, orientation, idx: np.ndarray) -> np.ndarray:
-        """Margins (len(sets), len(idx)) of cable sets at the grid positions ``idx``; every
-        (set, position) is evaluated once per plan, the missing pairs in one criterion call per
-        CHUNK, the budget charged before each."""
-        keys = [(frozenset(c), tuple(orientation)) for c in sets]
-        missing = []
-        for key in dict.fromkeys(keys):
-            known = self._grid_cache.setdefault(key, np.full(len(self.grid), np.nan))
-            missing += [(key, j) for j in idx[np.isnan(known[idx])]]
-        for start in range(0, len(missing), CHUNK):  # chunks: the budget is charged between them
-            part = missing[start : start + CHUNK]
-            self.budget.charge(len(part))
-            unique = list(dict.fromkeys(key for key, _ in part))
-            which = [unique.index(key) for key, _ in part]
-            batch = evaluate_pairs(
-                self.robot, [cfg.canonical(k[0]) for k in unique], which, self.grid[[j for _, j in part]], orientation
-            )
-            self.pose_evaluations += len(part)
-            for (key, j), margin in zip(part, batch.margin(self.objective), strict=False):
-                self._grid_cache[key][j] = margin
-        return np.array([self._grid_cache[key][idx] for key in keys])
-
-
-def _info_step(action, cable, pose: Pose, info: StateInfo, samples: int = 0) -> PlanStep:
-    return PlanStep(
-        action,
-        cable,
-        pose,
-        info.cables,
-        info.tensions,
-        info.classification,
-        info.min_eigenvalue,
-        info.tension_margin,
-        samples,
-    )
-
-
-def _steps(planner: _Planner, initial, initial_pose: Pose, legs: list) -> list[PlanStep]:
-    """Expand a route into steps, each with the tensions for which it was checked."""
-    steps = [_info_step(START, None, initial_pose, planner.state(initial, initial_pose))]
-    for leg in legs:
-        if isinstance(leg, _Move):
-            if _same(leg.start, leg.end):
-                continue
-            b = leg.path.batch  # the move's last sample is its end pose
-            steps.append(
-                PlanStep(
-                    MOVE,
-                    None,
-                    leg.end,
-                    leg.cables,
-                    tuple(float(x) for x in b.tensions[-1]),
-                    CLASSES[b.code[-1]],
-                    float(b.min_eigenvalue[-1]),
-                    float(b.tension_margin[-1]),
-                    leg.path.samples,
-                )
-            )
-            continue
-        states = leg.sequence.states
-        for before, after in zip(states, states[1:], strict=False):
-            added, removed = set(after.cables) - set(before.cables), set(before.cables) - set(after.cables)
-            action, (cable,) = (ATTACH, added) if added else (DETACH, removed)
-            steps.append(_info_step(action, cable, leg.pose, after))
-    return steps
 
 
 def _checked_request(
@@ -519,7 +239,7 @@ def plan(
         robot, initial, final, initial_pose, final_pose, max_cables, objective
     )
     budget = budget or Budget.of(robot.planner)
-    planner = _Planner(robot, m_max, objective, budget)
+    planner = Planner(robot, m_max, objective, budget)
     base = Plan(False, "", m_max, initial, final, initial_pose, final_pose, objective, auto_pose)
 
     def failed(message: str) -> Plan:
@@ -538,7 +258,7 @@ def plan(
     if route is None:
         shown = failures[:3] + ([f"... and {len(failures) - 3} more options fail"] if len(failures) > 3 else [])
         return failed("no stable reconfiguration sequence: " + "; ".join(shown))
-    steps = _steps(planner, initial, initial_pose, route.legs)
+    steps = steps_of(planner.state(initial, initial_pose), initial_pose, route.legs)
     n_cable = sum(s.action in (ATTACH, DETACH) for s in steps)
     n_move = sum(s.action == MOVE for s in steps)
     return replace(
@@ -553,7 +273,7 @@ def plan(
     )
 
 
-def _ends_failure(planner: _Planner, initial, final, initial_pose: Pose, final_pose: Pose) -> str | None:
+def _ends_failure(planner: Planner, initial, final, initial_pose: Pose, final_pose: Pose) -> str | None:
     """Why no plan can start or end (too many cables, an end not minimal-stable), or None."""
     ends = (("initial", initial, initial_pose), ("final", final, final_pose))
     for name, cables, _ in ends:
@@ -566,8 +286,8 @@ def _ends_failure(planner: _Planner, initial, final, initial_pose: Pose, final_p
     return None
 
 
-def _search(planner: _Planner, initial, final, initial_pose: Pose, final_pose: Pose, auto_pose: bool):
+def _search(planner: Planner, initial, final, initial_pose: Pose, final_pose: Pose, auto_pose: bool):
     """(route or None, failure reasons) between two minimal-stable ends."""
     if auto_pose:
-        return planner.auto(initial, initial_pose, final, final_pose)
+        return AutoPose(planner, initial_pose, final_pose).route(initial, final)
     return planner.segment(initial, initial_pose, final, final_pose, planner.settings.max_transition_depth)

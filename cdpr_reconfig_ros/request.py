@@ -26,7 +26,8 @@ from .criterion import check
 from .current_state import StateAssessment
 from .errors import InputError
 from .kinematics import Pose, unit_quaternion
-from .planner import Plan, plan
+from .planner import plan
+from .plans import Plan
 from .robot import RobotModel
 
 ERROR_NONE, ERROR_INVALID_REQUEST, ERROR_GOAL_NOT_STABLE, ERROR_NO_PLAN = (

@@ -32,9 +32,11 @@ import numpy as np
 
 from . import configuration as cfg
 from .budget import CHUNK, Budget
-from .criterion import CLASSES, check, evaluate_pairs
+from .criterion import check, evaluate_pairs
 from .kinematics import Pose
+from .plans import ATTACH, DETACH
 from .robot import RobotModel
+from .vocabulary import Classification
 
 State = frozenset  # of (frame anchor, platform anchor)
 
@@ -102,10 +104,10 @@ def _evaluate_part(evs: list[StateEvaluator], sets: list[State]) -> None:
     )
     margin, lam = batch.margin(evs[0].objective).tolist(), batch.min_eigenvalue.tolist()
     tension_margin = np.where(batch.solvable, batch.tension_margin, -np.inf).tolist()
-    for i, (ev, s, c) in enumerate(zip(evs, sets, configs, strict=False)):
+    for i, (ev, s, c, code) in enumerate(zip(evs, sets, configs, batch.code.tolist(), strict=False)):
         ev.cache[s] = StateInfo(
             cables=c,
-            classification=CLASSES[batch.code[i]],
+            classification=Classification(code).label,
             tensions=tuple(batch.tensions[i, : len(c)].tolist()),
             min_eigenvalue=lam[i],
             tension_margin=tension_margin[i],
@@ -138,9 +140,9 @@ def next_states(state: State, goal: State, max_cables: int, one_per_anchor: bool
         used = {a for a, _ in state}
         for c in sorted(goal - state):
             if not (one_per_anchor and c[0] in used):
-                out.append(("attach", c, state | {c}))
+                out.append((ATTACH, c, state | {c}))
     for c in sorted(state - goal):
-        out.append(("detach", c, state - {c}))
+        out.append((DETACH, c, state - {c}))
     return out
 
 
@@ -234,8 +236,8 @@ def last_steps(start: State, goal: State, max_cables: int, one_per_anchor: bool)
     size = max(max_cables, len(start))
     distinct = one_per_anchor and len({a for a, _ in start}) == len(start)
     out = []
-    for action, c, before in [("attach", c, goal - {c}) for c in sorted(goal - start)] + [
-        ("detach", c, goal | {c}) for c in sorted(start - goal)
+    for action, c, before in [(ATTACH, c, goal - {c}) for c in sorted(goal - start)] + [
+        (DETACH, c, goal | {c}) for c in sorted(start - goal)
     ]:
         if len(before) > size or (distinct and len({a for a, _ in before}) < len(before)):
             continue

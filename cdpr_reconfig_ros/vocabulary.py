@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from enum import IntEnum
 
+from .errors import InputError
+
 
 class Code(IntEnum):
     """An integer message constant with the library's label (its name in lower case)."""
@@ -20,11 +22,21 @@ class Code(IntEnum):
     @classmethod
     def of(cls, label: str) -> Code:
         """The member labelled ``label``; raises ValueError naming the known labels."""
-        try:
-            return cls[label.upper()]
-        except KeyError:
+        member = next((m for m in cls if m.label == label), None)
+        if member is None:
             known = ", ".join(m.label for m in cls)
-            raise ValueError(f"unknown {cls.__name__} {label!r} (one of {known})") from None
+            raise ValueError(f"unknown {cls.__name__} {label!r} (one of {known})")
+        return member
+
+    @classmethod
+    def decode(cls, value: int, field: str) -> str:
+        """The label of the member of value ``value`` read from ``field``; InputError naming the
+        field and the known values otherwise."""
+        try:
+            return cls(value).label
+        except ValueError:
+            known = ", ".join(f"{int(m)} {m.label}" for m in cls)
+            raise InputError(field, f"unknown {cls.__name__} {value!r} (one of {known})") from None
 
     @classmethod
     def labels(cls) -> tuple[str, ...]:
@@ -61,11 +73,16 @@ class ExecutionState(Code):
 
 
 class Fault(Code):
-    """``WinchState.FAULT_*`` (``InjectFault.Request.FAULT_*`` without NONE)."""
+    """``WinchState.FAULT_*`` (``InjectFault.Request.FAULT_*`` without NONE); labelled with hyphens
+    (``"cable-break"``), the wording of the fault messages."""
 
     NONE = 0
     CABLE_BREAK = 1
     WINCH_JAM = 2
+
+    @property
+    def label(self) -> str:
+        return self.name.lower().replace("_", "-")
 
 
 class ErrorCode(Code):

@@ -19,9 +19,9 @@ from .errors import InputError
 from .kinematics import Pose, cables_at, quaternion_to_matrix
 from .plant import CableSet, Equilibrium, Load, solve_equilibrium, unstretched_at
 from .robot import RobotModel
+from .vocabulary import Fault
 
-NO_FAULT, CABLE_BREAK, WINCH_JAM = "none", "cable-break", "winch-jam"
-FAULTS = (NO_FAULT, CABLE_BREAK, WINCH_JAM)  # index = WinchState.FAULT_* code
+NO_FAULT, CABLE_BREAK, WINCH_JAM = (f.label for f in (Fault.NONE, Fault.CABLE_BREAK, Fault.WINCH_JAM))
 LOST_MARGIN = 1.0  # m: the platform is lost when its equilibrium leaves frame.bounds by more
 
 

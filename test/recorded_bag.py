@@ -15,11 +15,11 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros.criterion import CLASSES
-from cdpr_reconfig_ros.execution import ACTIONS, STATES, Cell
+from cdpr_reconfig_ros.execution import Cell
 from cdpr_reconfig_ros.forward_kinematics import estimate_pose
 from cdpr_reconfig_ros.kinematics import quaternion_to_matrix
-from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, FAULTS
+from cdpr_reconfig_ros.vocabulary import Action, Classification, ExecutionState, Fault
+from cdpr_reconfig_ros.winch_sim import CABLE_BREAK
 
 MSG_DIR = Path(sys.prefix) / "share" / "cdpr_reconfig_interfaces" / "msg"
 PKG = "cdpr_reconfig_interfaces/msg/"
@@ -86,12 +86,12 @@ class BagWriter:
             final_pose=self.pose(plan.final_pose.position, plan.final_pose.orientation),
             steps=[
                 Step(
-                    action=ACTIONS.index(s.action),
+                    action=Action.of(s.action),
                     cable=self.cable(s.cable),
                     pose=self.pose(s.pose.position, s.pose.orientation),
                     configuration=self.cables(s.configuration),
                     tensions=np.array(s.tensions, dtype=float),
-                    classification=CLASSES.index(s.classification),
+                    classification=Classification.of(s.classification),
                     min_eigenvalue=float(s.min_eigenvalue),
                     path_checked=s.action == "move",
                 )
@@ -104,11 +104,11 @@ class BagWriter:
     def status(self, tick: int, s) -> None:
         msg = self.t(PKG + "ExecutionStatus")(
             header=self.header(tick),
-            state=STATES.index(s.state),
+            state=ExecutionState.of(s.state),
             step_index=s.step_index,
             step_count=s.step_count,
             steps_completed=s.steps_completed,
-            step_action=ACTIONS.index(s.action),
+            step_action=Action.of(s.action),
             step_progress=float(s.progress),
             message=s.message,
             configuration=self.cables(s.configuration),
@@ -132,7 +132,7 @@ class BagWriter:
                     cable_velocity=float(r.velocity),
                     tension=float(r.tension),
                     unstretched_length=float(r.unstretched),
-                    fault=FAULTS.index(r.fault),
+                    fault=Fault.of(r.fault),
                 )
                 for r in readings
             ],

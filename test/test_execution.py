@@ -12,7 +12,7 @@ from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros.criterion import check
 from cdpr_reconfig_ros.execution import DONE, FAULT, HOLDING, IDLE, REFUSED, ExecutionSettings
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import DETACH, PlanStep
+from cdpr_reconfig_ros.plans import DETACH, PlanStep
 from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM
 
 

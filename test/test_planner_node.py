@@ -18,10 +18,9 @@ from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
-from cdpr_reconfig_ros.criterion import CLASSES  # noqa: E402
-from cdpr_reconfig_ros.execution import ACTIONS  # noqa: E402
 from cdpr_reconfig_ros.nodes import conversions as conv  # noqa: E402
 from cdpr_reconfig_ros.nodes.qos import LATCHED  # noqa: E402
+from cdpr_reconfig_ros.vocabulary import Action, Classification  # noqa: E402
 
 BIN = Path(sys.executable).parent
 SIM = [str(BIN / "winch_sim_node"), "--ros-args", "-p", "ramp_time:=0.2", "-p", "move_speed:=2.0"]  # 10 ticks a ramp
@@ -99,7 +98,7 @@ def plan_dict(msg: ReconfigurationPlan) -> dict:
     """The JSON form of a plan message, for the planner tests' independent verifier."""
     steps, pose = [], None
     for s in msg.steps:
-        action = ACTIONS[s.action]
+        action = Action(s.action).label
         position = [s.pose.position.x, s.pose.position.y, s.pose.position.z]
         samples = 0
         if action == "move":
@@ -113,7 +112,7 @@ def plan_dict(msg: ReconfigurationPlan) -> dict:
                 "orientation": [s.pose.orientation.x, s.pose.orientation.y, s.pose.orientation.z, s.pose.orientation.w],
                 "configuration": [list(c) for c in conv.cables_of(s.configuration)],
                 "tensions": list(s.tensions),
-                "classification": CLASSES[s.classification],
+                "classification": Classification(s.classification).label,
                 "path_checked": s.path_checked,
                 "path_samples": samples,
             }
@@ -180,7 +179,7 @@ def _check_estimates(op, statuses, plan):
         if s.step_count == len(plan.steps):
             ends.setdefault(s.steps_completed, _stamp(s))
     for n in range(2, len(plan.steps) + 1):  # step n - 1 runs between the ends of steps n - 2 and n - 1
-        if ACTIONS[plan.steps[n - 1].action] in ("attach", "detach"):
+        if Action(plan.steps[n - 1].action).label in ("attach", "detach"):
             lo, hi = ends[n - 1], ends[n]
             assert any(lo < k <= hi for k in matched), f"no estimate during step {n - 1}"
 

@@ -51,10 +51,10 @@ def _timeout(args) -> float:
 
 def run_request(args):
     from .. import configuration as cfg
-    from ..execution import ACTIONS
     from ..kinematics import Pose
     from ..nodes import operator
     from ..nodes.conversions import cables_of
+    from ..vocabulary import Action
 
     goal = cfg.parse_cables(args.goal, "--goal")
     if args.goal_orientation and not args.goal_position:
@@ -69,13 +69,13 @@ def run_request(args):
     code = _code_name(reply.error_code)
     steps = [
         {
-            "action": ACTIONS[s.action],
+            "action": Action.decode(s.action, f"plan.steps[{i}].action"),
             "cable": [s.cable.frame_anchor, s.cable.platform_anchor] if s.cable.frame_anchor else None,
             "position": [s.pose.position.x, s.pose.position.y, s.pose.position.z],
             "configuration": [list(c) for c in cables_of(s.configuration)],
             "tensions": list(s.tensions),
         }
-        for s in reply.plan.steps
+        for i, s in enumerate(reply.plan.steps)
     ]
     payload = {
         "success": reply.success,
@@ -107,9 +107,9 @@ def _code_name(code: int) -> str:
 
 
 def run_status(args):
-    from ..execution import STATES
     from ..nodes import operator
     from ..nodes.conversions import name_of
+    from ..vocabulary import ExecutionState
 
     snap = operator.snapshot(_timeout(args))
     winches = (
@@ -136,7 +136,7 @@ def run_status(args):
         None
         if snap.status is None
         else {
-            "state": name_of(STATES, snap.status.state),
+            "state": name_of(ExecutionState, snap.status.state),
             "step_index": snap.status.step_index,
             "step_count": snap.status.step_count,
             "message": snap.status.message,
@@ -177,9 +177,9 @@ def run_status(args):
 
 def run_execute(args):
     from .. import configuration as cfg
-    from ..execution import ACTIONS
     from ..nodes import operator
-    from ..nodes.conversions import cables_of
+    from ..nodes.conversions import cables_of, name_of
+    from ..vocabulary import Action
 
     timeout = _timeout(args)
     plan = operator.latest_plan(min(timeout, 10.0))
@@ -192,7 +192,7 @@ def run_execute(args):
             worst = max((abs(m - p) for m, p in zip(fb.tensions, fb.planned_tensions, strict=False)), default=0.0)
             worst_pose[0], worst_tension[0] = max(worst_pose[0], fb.position_error), max(worst_tension[0], worst)
             print(
-                f"  step {fb.step_index:>2}/{fb.step_count - 1} {ACTIONS[fb.action]:<7} done: "
+                f"  step {fb.step_index:>2}/{fb.step_count - 1} {name_of(Action, fb.action):<7} done: "
                 f"{len(fb.configuration)} cables, tensions within {worst:.2g} N of plan, pose error "
                 f"{fb.position_error * 1000:.2g} mm",
                 file=sys.stderr,

@@ -16,7 +16,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from .. import configuration as cfg
-from ..execution import ACTIONS, STATES
+from ..vocabulary import Action, ExecutionState
 from . import conversions as conv
 from .qos import LATCHED, STATE
 
@@ -59,14 +59,14 @@ class CellController(Node):
             self._print_step(self.printed, msg)
             self.printed += 1
         if msg.state in ENDED:
-            print(f"execution {conv.name_of(STATES, msg.state)}: {msg.message}", flush=True)
+            print(f"execution {conv.name_of(ExecutionState, msg.state)}: {msg.message}", flush=True)
             self.finished = self.exit_after_plan
 
     def _print_step(self, i: int, status: ExecutionStatus):
         step = self.plan.steps[i]
         cable = f" {step.cable.frame_anchor}:{step.cable.platform_anchor}" if step.cable.frame_anchor else ""
         line = (
-            f"step {i:>2}/{len(self.plan.steps) - 1} {conv.name_of(ACTIONS, step.action)}{cable}: "
+            f"step {i:>2}/{len(self.plan.steps) - 1} {conv.name_of(Action, step.action)}{cable}: "
             f"{len(step.configuration)} cables"
         )
         if i == status.steps_completed - 1:  # the status reports this step's end as measured

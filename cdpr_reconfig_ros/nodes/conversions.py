@@ -17,17 +17,20 @@ from geometry_msgs.msg import Point, Quaternion
 from geometry_msgs.msg import Pose as PoseMsg
 
 from .. import configuration as cfg
-from ..criterion import CLASSES
 from ..errors import InputError
-from ..execution import ACTIONS, STATES, Status, StepReport
+from ..execution import Status, StepReport
 from ..kinematics import Pose, unit_quaternion
-from ..planner import Plan, PlanStep
-from ..winch_sim import FAULTS, WinchReading
+from ..plans import ATTACH, DETACH, MOVE, Plan, PlanStep
+from ..vocabulary import Action, Classification, Code, ExecutionState, Fault
+from ..winch_sim import WinchReading
 
 
-def name_of(names: tuple[str, ...], code: int) -> str:
-    """The name of a message constant whose value indexes ``names`` (ACTIONS, STATES, CLASSES)."""
-    return names[code] if 0 <= code < len(names) else f"unknown ({code})"
+def name_of(code_type: type[Code], code: int) -> str:
+    """The label of a message constant for display, ``unknown (code)`` when ``code_type`` has none."""
+    try:
+        return code_type(code).label
+    except ValueError:
+        return f"unknown ({code})"
 
 
 def cable_msg(cable: cfg.Cable | None) -> CableConnection:
@@ -61,38 +64,35 @@ def pose_of(msg: PoseMsg, field: str = "pose") -> Pose:
 
 def step_msg(step: PlanStep) -> ReconfigurationStep:
     return ReconfigurationStep(
-        action=ACTIONS.index(step.action),
+        action=Action.of(step.action),
         cable=cable_msg(step.cable),
         pose=pose_msg(step.pose),
         configuration=cables_msg(step.configuration),
         tensions=[float(f) for f in step.tensions],
-        classification=CLASSES.index(step.classification),
+        classification=Classification.of(step.classification),
         min_eigenvalue=float(step.min_eigenvalue),
-        path_checked=step.action == "move",
+        path_checked=step.action == MOVE,
     )
 
 
 def step_of(msg: ReconfigurationStep, index: int) -> PlanStep:
     """A library plan step from a message; raises InputError naming ``steps[index]``."""
     field = f"steps[{index}]"
-    if msg.action >= len(ACTIONS):
-        raise InputError(f"{field}.action", f"unknown action {msg.action}")
-    if msg.classification >= len(CLASSES):
-        raise InputError(f"{field}.classification", f"unknown classification {msg.classification}")
-    action = ACTIONS[msg.action]
+    action = Action.decode(msg.action, f"{field}.action")
+    classification = Classification.decode(msg.classification, f"{field}.classification")
     cable = (int(msg.cable.frame_anchor), int(msg.cable.platform_anchor))
-    if action in ("attach", "detach") and 0 in cable:
+    if action in (ATTACH, DETACH) and 0 in cable:
         raise InputError(f"{field}.cable", f"an {action} step needs a cable, got {cable[0]}:{cable[1]}")
     tensions = tuple(float(f) for f in msg.tensions)
     if not all(math.isfinite(f) for f in tensions):
         raise InputError(f"{field}.tensions", "must be finite")
     return PlanStep(
         action,
-        cable if action in ("attach", "detach") else None,
+        cable if action in (ATTACH, DETACH) else None,
         pose_of(msg.pose, f"{field}.pose"),
         cables_of(msg.configuration),
         tensions,
-        CLASSES[msg.classification],
+        classification,
         float(msg.min_eigenvalue),
         float("nan"),
     )
@@ -131,17 +131,17 @@ def winch_msg(reading: WinchReading) -> WinchState:
         cable_velocity=float(reading.velocity),
         tension=float(reading.tension),
         unstretched_length=float(reading.unstretched),
-        fault=FAULTS.index(reading.fault),
+        fault=Fault.of(reading.fault),
     )
 
 
 def status_msg(status: Status) -> ExecutionStatus:
     return ExecutionStatus(
-        state=STATES.index(status.state),
+        state=ExecutionState.of(status.state),
         step_index=int(status.step_index),
         step_count=int(status.step_count),
         steps_completed=int(status.steps_completed),
-        step_action=ACTIONS.index(status.action),
+        step_action=Action.of(status.action),
         step_progress=float(status.progress),
         message=status.message,
         configuration=cables_msg(status.configuration),
@@ -157,7 +157,7 @@ def status_feedback(status: Status) -> ExecuteReconfiguration.Feedback:
     return ExecuteReconfiguration.Feedback(
         step_index=max(int(status.step_index), 0),
         step_count=int(status.step_count),
-        action=ACTIONS.index(status.action),
+        action=Action.of(status.action),
         step_complete=False,
         step_progress=float(status.progress),
         configuration=cables_msg(status.configuration),
@@ -173,7 +173,7 @@ def report_feedback(report: StepReport, step_count: int) -> ExecuteReconfigurati
     return ExecuteReconfiguration.Feedback(
         step_index=int(report.index),
         step_count=int(step_count),
-        action=ACTIONS.index(report.action),
+        action=Action.of(report.action),
         step_complete=True,
         step_progress=1.0,
         configuration=cables_msg(report.configuration),

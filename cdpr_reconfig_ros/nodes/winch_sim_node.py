@@ -25,11 +25,12 @@ from visualization_msgs.msg import MarkerArray
 
 from .. import configuration as cfg
 from ..errors import InputError
-from ..execution import DONE, EXECUTING, STATES, Cell, ExecutionSettings
+from ..execution import DONE, EXECUTING, Cell, ExecutionSettings
 from ..kinematics import Pose, unit_quaternion
 from ..robot import load_robot
 from ..scenario import load_scenario
-from ..winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
+from ..vocabulary import ExecutionState, Fault
+from ..winch_sim import WinchSimulation
 from . import conversions as conv
 from .markers import cell_markers
 from .parameters import ParamSpec, declare, default_robot_file
@@ -260,7 +261,7 @@ class WinchSimNode(Node):
         with self.lock:
             result.final_configuration = conv.cables_msg(self.cell.sim.configuration())
             result.final_pose = conv.pose_msg(self.cell.sim.pose)
-        result.final_state = STATES.index(state) if state else ExecutionStatus.STATE_REFUSED
+        result.final_state = ExecutionState.of(state) if state else ExecutionStatus.STATE_REFUSED
         result.success, result.message = state == DONE, message
         if cancelled:
             goal_handle.canceled()
@@ -273,7 +274,7 @@ class WinchSimNode(Node):
 
     # -- faults -----------------------------------------------------------------------------------
     def _on_fault(self, request, response):
-        kinds = {InjectFault.Request.FAULT_CABLE_BREAK: CABLE_BREAK, InjectFault.Request.FAULT_WINCH_JAM: WINCH_JAM}
+        kinds = {f: f.label for f in (Fault.CABLE_BREAK, Fault.WINCH_JAM)}  # InjectFault.Request.FAULT_*
         try:
             if request.fault not in kinds:
                 raise InputError("fault", f"unknown fault {request.fault} (1 = cable break, 2 = winch jam)")

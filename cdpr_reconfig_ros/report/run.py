@@ -13,11 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import configuration as cfg
-from ..criterion import CLASSES
 from ..errors import InputError
-from ..execution import ACTIONS, STATES
 from ..kinematics import unit_quaternion
 from ..robot import RobotModel, robot_from_dict
+from ..vocabulary import Action, Classification, Code, ExecutionState
 from ..yamlfile import parse_yaml
 from .bag import ARGUMENT, BagMessage, read_messages
 
@@ -121,14 +120,15 @@ def _cables(msgs) -> cfg.Configuration:
     return tuple(_cable(c) for c in msgs)
 
 
-def _name(names: tuple[str, ...], code: int, field: str) -> str:
-    if not 0 <= code < len(names):
-        raise InputError(ARGUMENT, f"{field} = {code} is not a known code (0..{len(names) - 1})")
-    return names[code]
+def _name(code_type: type[Code], code: int, field: str) -> str:
+    try:
+        return code_type.decode(code, field)
+    except InputError as exc:
+        raise InputError(ARGUMENT, str(exc)) from None
 
 
 def _step(msg, field: str) -> RecordedStep:
-    action = _name(ACTIONS, msg.action, f"{field}.action")
+    action = _name(Action, msg.action, f"{field}.action")
     p, q = msg.pose.position, msg.pose.orientation
     return RecordedStep(
         action,
@@ -137,7 +137,7 @@ def _step(msg, field: str) -> RecordedStep:
         np.array(unit_quaternion((q.x, q.y, q.z, q.w), f"{field}.pose.orientation")),
         _cables(msg.configuration),
         tuple(float(f) for f in msg.tensions),
-        _name(CLASSES, msg.classification, f"{field}.classification"),
+        _name(Classification, msg.classification, f"{field}.classification"),
         float(msg.min_eigenvalue),
     )
 
@@ -154,11 +154,11 @@ def _status(m: BagMessage, t0: int) -> StatusSample:
     s = m.message
     return StatusSample(
         (m.log_time_ns - t0) * 1e-9,
-        _name(STATES, s.state, f"{STATUS_TOPIC} state"),
+        _name(ExecutionState, s.state, f"{STATUS_TOPIC} state"),
         int(s.step_index),
         int(s.step_count),
         int(s.steps_completed),
-        _name(ACTIONS, s.step_action, f"{STATUS_TOPIC} step_action"),
+        _name(Action, s.step_action, f"{STATUS_TOPIC} step_action"),
         s.message,
         _cables(s.configuration),
         tuple(float(f) for f in s.tensions),

@@ -1,0 +1,136 @@
+"""Set-points and checks of one plan step on the simulated cell (pure functions, arrays in and out).
+
+A :class:`Segment` holds per control tick the planned pose and the tensions of its cables; the
+winches follow l0 = E*A l* / (E*A + f) with l* the lengths at that pose (:func:`unstretched`).
+:func:`ramp` builds an attach/detach (tensions linear from the previous step's plan to this one's
+at a fixed pose), :func:`move` a straight path with the library's force distribution at each tick.
+The checks word what is wrong, or return None: :func:`tension_violation` (limits),
+:func:`off_pose` (pose error) and :func:`precheck` (the solved state after a step).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from . import configuration as cfg
+from .criterion import evaluate_poses
+from .kinematics import Pose, quaternion_to_matrix
+from .motion import along
+from .plans import PlanStep
+from .plant import Equilibrium, unstretched_at
+from .robot import RobotModel
+
+if TYPE_CHECKING:
+    from .execution import ExecutionSettings
+
+
+@dataclass
+class Segment:
+    """Set-points of one step: per tick j the planned pose and tensions of ``cables``."""
+
+    cables: cfg.Configuration
+    positions: np.ndarray  # (n, 3) m
+    rotations: np.ndarray  # (n, 3, 3)
+    tensions: np.ndarray  # (n, len(cables)) N
+    ramping: cfg.Cable | None  # the attached/detached cable (may be below f_min while ramping)
+    feasible: bool = True  # moves: the library's criterion holds at every sample
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+
+def orientation_error(a: np.ndarray, b: np.ndarray) -> float:
+    """Rotation angle [rad] between two rotation matrices."""
+    return float(math.acos(max(-1.0, min(1.0, (np.trace(a.T @ b) - 1.0) / 2.0))))
+
+
+def pose_errors(pose: Pose, position: np.ndarray, rotation: np.ndarray) -> tuple[float, float]:
+    """Distance [m] and angle [rad] of (position, rotation matrix) from ``pose``."""
+    dp = float(np.linalg.norm(np.asarray(position) - np.asarray(pose.position)))
+    return dp, orientation_error(quaternion_to_matrix(pose.orientation), rotation)
+
+
+def off_pose(settings: ExecutionSettings, dp: float, dq: float) -> bool:
+    """Is a pose error of dp [m], dq [rad] beyond max_pose_error or max_orientation_error?"""
+    return dp > settings.max_pose_error or dq > settings.max_orientation_error
+
+
+def ticks(duration: float, dt: float) -> int:
+    """Control periods of ``dt`` [s] that a step of ``duration`` [s] takes (at least one)."""
+    return max(1, math.ceil(duration / dt - 1e-9))
+
+
+def unstretched(robot: RobotModel, cables, position, rotation: np.ndarray, tensions) -> np.ndarray:
+    """l0 [m] per cable of ``cables`` that pulls ``tensions`` [N] at the pose (position [m], rotation matrix)."""
+    a, b = cfg.anchor_arrays(robot, cables)
+    return unstretched_at(a, b, position, rotation, tensions, robot.axial_stiffness)
+
+
+def ramp(step: PlanStep, before: dict, attached: cfg.Configuration, n: int) -> Segment:
+    """An attach/detach over ``n`` ticks at the step's pose: the tensions of the ``attached`` cables
+    and the step's go linearly from ``before`` (cable -> N, the previous step's plan; 0 N when
+    missing) to the step's planned ones (0 N for the detached cable)."""
+    planned = dict(zip(map(tuple, step.configuration), step.tensions, strict=False))
+    s = np.arange(1, n + 1) / n
+    both = cfg.canonical(set(cfg.canonical(step.configuration)) | set(attached))
+    start = np.array([before.get(c, 0.0) for c in both])
+    end = np.array([planned.get(c, 0.0) for c in both])
+    pos = np.tile(np.asarray(step.pose.position, dtype=float), (n, 1))
+    rot = np.tile(quaternion_to_matrix(step.pose.orientation), (n, 1, 1))
+    return Segment(both, pos, rot, (1 - s)[:, None] * start + s[:, None] * end, tuple(step.cable))
+
+
+def move(robot: RobotModel, start: Pose, step: PlanStep, settings: ExecutionSettings, dt: float) -> Segment:
+    """A move start -> the step's pose at move_speed / move_angular_speed, one set-point per tick of
+    ``dt`` [s] after ``start``, tensions from the library's force distribution at each."""
+    cables = cfg.canonical(step.configuration)
+    dist = float(np.linalg.norm(np.asarray(step.pose.position) - start.position))
+    angle = orientation_error(quaternion_to_matrix(step.pose.orientation), quaternion_to_matrix(start.orientation))
+    n = ticks(max(dist / settings.move_speed, angle / settings.move_angular_speed), dt)
+    positions, quats = along(start, step.pose, np.arange(1, n + 1) / n)
+    batch = evaluate_poses(robot, cables, positions, quats)
+    return Segment(
+        cables,
+        positions,
+        Rotation.from_quat(quats).as_matrix(),
+        batch.tensions,
+        None,
+        bool(batch.minimal_stable.all()),
+    )
+
+
+def tension_violation(robot: RobotModel, cables, tensions, ramping, tolerance: float) -> str | None:
+    """The first cable whose tension [N] is outside [f_min, f_max] (the ``ramping`` cable: [0, f_max])
+    by more than ``tolerance`` * f_max, worded; None when all are within."""
+    tol = tolerance * robot.force_max
+    for cable, f in zip(cables, tensions, strict=False):
+        low = 0.0 if tuple(cable) == ramping else robot.force_min
+        if f < low - tol or f > robot.force_max + tol:
+            limit = f"f_max = {robot.force_max:g} N" if f > robot.force_max else f"f_min = {low:g} N"
+            return f"cable {cable[0]}:{cable[1]} at {f:.2f} N beyond {limit}"
+    return None
+
+
+def precheck(robot: RobotModel, step: PlanStep, eq: Equilibrium, settings: ExecutionSettings) -> str | None:
+    """Why ``eq``, the plant's solution of the state after ``step``, is not held as planned (unstable
+    or lost, a tension beyond its limits, the platform off the planned pose); None when it is."""
+    if not eq.held:
+        return f"the state after it is not held: {eq.message if eq.status == 'lost' else eq.status}" + (
+            f" (min eigenvalue {eq.eigenvalues[0]:.4g})" if eq.status != "lost" else ""
+        )
+    cables = tuple(map(tuple, step.configuration))
+    bad = tension_violation(robot, cables, eq.tensions, None, settings.tension_tolerance)
+    if bad:
+        return f"the state after it violates a tension limit: {bad}"
+    dp, dq = pose_errors(step.pose, eq.position, eq.rotation)
+    if off_pose(settings, dp, dq):
+        return (
+            f"the platform would settle {dp * 1000:.2f} mm / {math.degrees(dq):.3f} deg from the planned "
+            f"pose (max_pose_error {settings.max_pose_error * 1000:g} mm)"
+        )
+    return None
