@@ -44,7 +44,9 @@ from .transition import transition_candidates
 
 
 class Planner:
-    """Search state of one planning call: evaluators (one per pose) and path checks are cached."""
+    """Search state of one planning call: evaluators (one per pose), path checks and searches are
+    cached; ``pose_evaluations`` counts the path samples and the auto-pose grid poses
+    (:class:`.auto_pose.AutoPose` adds those)."""
 
     def __init__(self, robot: RobotModel, max_cables: int, objective: str, budget: Budget):
         self.robot, self.max_cables, self.objective, self.budget = robot, max_cables, objective, budget

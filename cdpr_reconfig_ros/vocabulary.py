@@ -2,7 +2,8 @@
 
 The library speaks in lower-case labels (``"attach"``, ``"stable"``, ``"holding"``: the JSON and
 table vocabulary); a message carries the integer. ``Code.of(label)`` encodes, ``Code(value).label``
-decodes; ``test_vocabulary.py`` checks every value against the generated interfaces.
+decodes, ``Code.decode(value, field)`` too for a value read from a message (an unknown one is an
+InputError naming the field); ``test_vocabulary.py`` checks every value against the generated interfaces.
 """
 
 from __future__ import annotations
