@@ -23,17 +23,38 @@ from .forward_kinematics import PoseEstimate, estimate_pose
 from .kinematics import cable_geometry, external_wrench
 from .robot import RobotModel
 from .stiffness import eigenvalues, stiffness_matrix
+from .vocabulary import Fault
 
 FORCE_TOLERANCE = 2.0  # N (and N m per m of moment): default equilibrium residual allowed
 
 
 @dataclass(frozen=True)
+class WinchFault:
+    """A winch reporting a fault, with the connection it has (or had, when the cable broke)."""
+
+    winch_id: int
+    fault: Fault
+    connection: cfg.Cable | None
+    attached: bool
+
+    def describe(self) -> str:
+        where = f"{self.connection[0]}:{self.connection[1]}" if self.connection else "no known connection"
+        if not self.attached:
+            where += ", detached"
+        if self.fault == Fault.WINCH_JAM:
+            return f"winch {self.winch_id} ({where}) is jammed: its drum cannot pay cable in or out"
+        return f"winch {self.winch_id} ({where}) has a broken cable"
+
+
+@dataclass(frozen=True)
 class MeasuredState:
-    """Attached cables (order of the readings), their measured lengths [m] and tensions [N]."""
+    """Attached cables (order of the readings), their measured lengths [m] and tensions [N], and
+    the winches reporting a fault."""
 
     cables: cfg.Configuration
     lengths: np.ndarray
     tensions: np.ndarray
+    faults: tuple[WinchFault, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -46,6 +67,7 @@ class StateAssessment:
     residual_moment: float  # N m
     eigenvalues: np.ndarray  # (6,) with the measured tensions
     reason: str | None
+    faults: tuple[WinchFault, ...] = ()
 
     @property
     def minimal_stable(self) -> bool:
@@ -63,7 +85,7 @@ def assess(
     cables = tuple(state.cables)
     if not cables:
         empty = estimate_pose(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), position, rotation)
-        return StateAssessment(cables, empty, np.inf, np.inf, np.full(6, np.nan), "no cable is attached")
+        return StateAssessment(cables, empty, np.inf, np.inf, np.full(6, np.nan), "no cable is attached", state.faults)
     a, b = cfg.anchor_arrays(robot, cables)
     est = estimate_pose(a, b, state.lengths, position, rotation)
     geo = cable_geometry(a, b, est.position[None], est.rotation)
@@ -77,7 +99,7 @@ def assess(
     lam = eigenvalues(k)[0]
     res_f, res_m = float(np.linalg.norm(wrench[:3])), float(np.linalg.norm(wrench[3:]))
     reason = _reason(robot, cables, est, f, res_f, res_m, lam, force_tolerance)
-    return StateAssessment(cables, est, res_f, res_m, lam, reason)
+    return StateAssessment(cables, est, res_f, res_m, lam, reason, state.faults)
 
 
 def _reason(robot, cables, est, f, res_f, res_m, lam, tol) -> str | None:

@@ -2,18 +2,23 @@
 
 The planner node's whole answer, without ROS: a request (goal configuration, optional goal pose,
 m_max, auto-pose) is checked in this order, and the first failure is the answer, named by an
-error code of ``PlanReconfiguration.srv``:
+error code of ``PlanReconfiguration.srv`` (:class:`.vocabulary.ErrorCode`):
 
-1. ERROR_STATE_NOT_STABLE: the current state, as measured, is not minimal-stable (see
+1. ERROR_WINCH_FAULT naming the winch, its fault and its connection: a winch reports a broken
+   cable or a jammed drum (no plan is made through a faulted cell);
+2. ERROR_STATE_NOT_STABLE: the current state, as measured, is not minimal-stable (see
    :mod:`.current_state`);
-2. ERROR_INVALID_REQUEST naming the field: empty goal, unknown anchor id, duplicate connection,
+3. ERROR_INVALID_REQUEST naming the field: empty goal, unknown anchor id, duplicate connection,
    a frame anchor used twice (when ``planner.one_cable_per_frame_anchor``), a non-finite goal
    position, a non-unit quaternion, a goal position outside ``frame.bounds``, max_cables smaller
    than the current or the goal set or more than the winches there are;
-3. ERROR_GOAL_NOT_STABLE: the goal configuration is not minimal-stable at the goal pose;
-4. ERROR_NO_PLAN with the planner's blocking step, or the planning budget's account when it ran
+4. ERROR_GOAL_NOT_STABLE: the goal configuration is not minimal-stable at the goal pose;
+5. ERROR_NO_PLAN with the planner's blocking step, or the planning budget's account when it ran
    out (the message names the setting to raise); otherwise ERROR_NONE and the plan from the
    current configuration at the estimated pose.
+
+:class:`Admission` is the planner's request queue: one request is planned at a time, at most
+``depth`` wait, any further one is answered ERROR_BUSY at once with the queue length.
 """
 
 from __future__ import annotations
@@ -28,14 +33,7 @@ from .errors import InputError
 from .kinematics import Pose, unit_quaternion
 from .planner import Plan, plan
 from .robot import RobotModel
-
-ERROR_NONE, ERROR_INVALID_REQUEST, ERROR_GOAL_NOT_STABLE, ERROR_NO_PLAN = (
-    "ERROR_NONE",
-    "ERROR_INVALID_REQUEST",
-    "ERROR_GOAL_NOT_STABLE",
-    "ERROR_NO_PLAN",
-)
-ERROR_STATE_NOT_STABLE = "ERROR_STATE_NOT_STABLE"
+from .vocabulary import ErrorCode
 
 
 @dataclass(frozen=True)
@@ -52,15 +50,39 @@ class Request:
 
 @dataclass(frozen=True)
 class Answer:
-    """The service's answer: an error code name, a message, and the plan when one was made."""
+    """The service's answer: an error code, a message, and the plan when one was made."""
 
-    code: str
+    code: ErrorCode
     message: str
     plan: Plan | None = None
 
     @property
     def success(self) -> bool:
-        return self.code == ERROR_NONE
+        return self.code == ErrorCode.NONE
+
+
+class Admission:
+    """The request queue of one planner: ``enter`` admits a request (None) while fewer than
+    ``depth`` wait besides the one being planned, else returns the ERROR_BUSY answer; every
+    admitted request calls ``leave`` once answered. Used from one thread (the node's executor)."""
+
+    def __init__(self, depth: int):
+        self.depth = depth
+        self.pending = 0  # admitted and not yet answered: the one being planned and those waiting
+
+    def enter(self) -> Answer | None:
+        waiting = max(self.pending - 1, 0)
+        if self.pending > self.depth:
+            return Answer(
+                ErrorCode.BUSY,
+                f"the planner is busy: 1 request is being planned and {waiting} wait "
+                f"(queue_depth {self.depth}); call again later",
+            )
+        self.pending += 1
+        return None
+
+    def leave(self) -> None:
+        self.pending -= 1
 
 
 def current_pose(assessment: StateAssessment) -> Pose:
@@ -101,9 +123,12 @@ def answer(
     budget: Budget | None = None,
 ) -> Answer:
     """Check the current state and the request, then plan (see the module doc for the order)."""
+    if assessment.faults:
+        faults = "; ".join(f.describe() for f in assessment.faults)
+        return Answer(ErrorCode.WINCH_FAULT, f"{faults}: no plan is made through a faulted winch; repair it first")
     if not assessment.minimal_stable:
         return Answer(
-            ERROR_STATE_NOT_STABLE,
+            ErrorCode.STATE_NOT_STABLE,
             f"the current state {cfg.format_cables(assessment.cables)} is not "
             f"minimal-stable as measured: {assessment.reason}",
         )
@@ -111,18 +136,18 @@ def answer(
     try:
         goal, goal_pose, m_max = validate(robot, request, assessment.cables, here, n_winches)
     except InputError as exc:
-        return Answer(ERROR_INVALID_REQUEST, str(exc))
+        return Answer(ErrorCode.INVALID_REQUEST, str(exc))
     at_goal = check(robot, goal, goal_pose.position, goal_pose.orientation)
     if not at_goal.minimal_stable:
         return Answer(
-            ERROR_GOAL_NOT_STABLE,
+            ErrorCode.GOAL_NOT_STABLE,
             f"the goal configuration {cfg.format_cables(goal)} is not "
             f"minimal-stable at the goal pose: {at_goal.reason}",
         )
     try:
         result = plan(robot, assessment.cables, goal, here, goal_pose, m_max, request.auto_pose, objective, budget)
     except InputError as exc:  # the current state breaks a planner rule (e.g. a frame anchor used twice)
-        return Answer(ERROR_INVALID_REQUEST, f"cannot plan from the current state: {exc}")
+        return Answer(ErrorCode.INVALID_REQUEST, f"cannot plan from the current state: {exc}")
     if not result.success:
-        return Answer(ERROR_NO_PLAN, result.message, result)
-    return Answer(ERROR_NONE, result.message, result)
+        return Answer(ErrorCode.NO_PLAN, result.message, result)
+    return Answer(ErrorCode.NONE, result.message, result)

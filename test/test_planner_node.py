@@ -246,9 +246,9 @@ def test_bad_parameter_is_refused_and_kept(cell, ros_node, service_caller):
     from rcl_interfaces.srv import GetParameters, SetParameters
 
     node, executor = ros_node("params_client")
-    setter = node.create_client(SetParameters, "/planner_node/set_parameters")
+    setter = node.create_client(SetParameters, "/cdpr/planner_node/set_parameters")
     bad = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="fastest")
     res = service_caller(executor, setter, SetParameters.Request(parameters=[Parameter(name="objective", value=bad)]))
     assert not res.results[0].successful and "objective" in res.results[0].reason
-    getter = node.create_client(GetParameters, "/planner_node/get_parameters")
+    getter = node.create_client(GetParameters, "/cdpr/planner_node/get_parameters")
     assert service_caller(executor, getter, GetParameters.Request(names=["objective"])).values[0].string_value == ""

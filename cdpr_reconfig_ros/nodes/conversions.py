@@ -102,9 +102,10 @@ def steps_of(plan_msg) -> list[PlanStep]:
     return [step_of(s, i) for i, s in enumerate(plan_msg.steps)]
 
 
-def plan_msg(plan: Plan, robot_name: str, frame_id: str, stamp=None) -> ReconfigurationPlan:
+def plan_msg(plan: Plan, robot_name: str, frame_id: str, stamp=None, plan_id: str = "") -> ReconfigurationPlan:
     """A library plan as a message (steps[0] is START; empty steps when the plan failed)."""
     msg = ReconfigurationPlan(
+        plan_id=plan_id,
         success=bool(plan.success),
         message=plan.message,
         robot_name=robot_name,

@@ -1,0 +1,262 @@
+"""planner_node under bad input, over real DDS (the node in its own process, hand-made winch states
+from a test publisher): every malformed state is rejected naming the field while the node keeps
+serving, no estimated pose is non-finite or out of frame, a replay or a second publisher is
+refused, a jammed winch is never planned through, 50 concurrent calls from 5 clients are all
+answered while the state intake rate is kept, and SIGTERM during a long search exits 0 at once."""
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+from physics_cases import C_FIN, C_INIT, R_FIN, reference_robot
+from test_planner_node import PLANNER, goal_request
+from test_state_input import changed, readings
+
+rclpy = pytest.importorskip("rclpy")
+from cdpr_reconfig_interfaces.msg import CableConnection, WinchState, WinchStates  # noqa: E402
+from cdpr_reconfig_interfaces.srv import PlanReconfiguration  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+
+from cdpr_reconfig_ros import names  # noqa: E402
+from cdpr_reconfig_ros.nodes.qos import STATE  # noqa: E402
+from cdpr_reconfig_ros.vocabulary import ErrorCode, Fault  # noqa: E402
+
+RATE = 20.0  # Hz of the test's winch states
+QUEUE_DEPTH = 8
+
+
+def states_msg(r, seq=0) -> WinchStates:
+    """A WinchStates message of ``readings``; ``seq`` goes into the stamp's seconds."""
+    msg = WinchStates()
+    msg.header.frame_id = "world"
+    msg.header.stamp.sec = int(seq)
+    msg.winches = [
+        WinchState(
+            winch_id=int(i),
+            attached=bool(att),
+            connection=CableConnection(frame_anchor=int(c[0]), platform_anchor=int(c[1])),
+            cable_length=float(length),
+            tension=float(t),
+            fault=int(f),
+        )
+        for i, att, c, length, t, f in zip(
+            *(r[k] for k in ("ids", "attached", "connections", "lengths", "tensions", "faults")), strict=True
+        )
+    ]
+    return msg
+
+
+class Cell:
+    """A publisher of hand-made winch states at RATE on its own thread (node ``name``)."""
+
+    def __init__(self, ros_node, name, r):
+        self.node, _ = ros_node(name)
+        self.pub = self.node.create_publisher(WinchStates, names.absolute(names.WINCH_STATES), STATE)
+        self.readings, self.seq, self.published = r, 0, []  # published: (seq, monotonic time)
+        self.running = True
+        self.thread = threading.Thread(target=self._loop, daemon=True)
+        self.thread.start()
+
+    def _loop(self):
+        while self.running:
+            self.seq += 1
+            self.pub.publish(states_msg(self.readings, self.seq))
+            self.published.append((self.seq, time.monotonic()))
+            time.sleep(1.0 / RATE)
+
+    def stop(self):
+        self.running = False
+        self.thread.join(timeout=5)
+        self.node.destroy_publisher(self.pub)
+
+
+class Client:
+    """A client node of the planning service that records every estimated pose it sees."""
+
+    def __init__(self, ros_node, name):
+        self.node, self.executor = ros_node(name)
+        self.client = self.node.create_client(PlanReconfiguration, names.absolute(names.PLAN_RECONFIGURATION))
+        self.estimated = []  # (stamp seconds, position, monotonic receipt time)
+        self.node.create_subscription(PoseStamped, names.absolute(names.ESTIMATED_POSE), self._on_pose, 1000)
+
+    def _on_pose(self, msg):
+        p = msg.pose.position
+        self.estimated.append((msg.header.stamp.sec, (p.x, p.y, p.z), time.monotonic()))
+
+    def call(self, service_caller, request, timeout=30.0):
+        return service_caller(self.executor, self.client, request, call_timeout_sec=timeout, attempts=2)
+
+    def until(self, service_caller, request, code, timeout=30.0):
+        """Call until the answer has ``code`` (the states in flight settle); the last answer."""
+        deadline = time.monotonic() + timeout
+        while True:
+            reply = self.call(service_caller, request)
+            if reply.error_code == code or time.monotonic() > deadline:
+                return reply
+            self.executor.spin_once(timeout_sec=0.1)
+
+
+@pytest.fixture(scope="module")
+def planner():
+    from conftest import RosProcess
+
+    proc = RosProcess(PLANNER + ["--ros-args", "-p", "state_timeout:=2.0", "-p", f"queue_depth:={QUEUE_DEPTH}"])
+    try:
+        proc.wait_for_line("planner_node ready", 30)
+        yield proc
+    finally:
+        proc.stop()
+
+
+HERE = goal_request(C_INIT)  # the current set at the current pose: a cheap good request
+
+
+def bad_cases(robot):
+    good = readings(robot)
+    zero = {**good, "lengths": [0.0] * len(good["lengths"])}
+    huge = {**good, "lengths": [1e6 if a else 0.0 for a in good["attached"]]}
+    return [
+        ("nan tension", changed(good, "tensions", 2, math.nan), "winches[2].tension: must be finite"),
+        ("inf length", changed(good, "lengths", 3, math.inf), "winches[3].cable_length: must be finite"),
+        ("unknown frame anchor", changed(good, "connections", 1, (99, 2)), "winches[1].connection: unknown frame"),
+        ("unknown platform anchor", changed(good, "connections", 1, (3, 9)), "winches[1].connection: unknown platform"),
+        ("0:0 attached", changed(good, "connections", 4, (0, 0)), "winches[4].connection: an attached winch needs"),
+        ("duplicate ids", changed(good, "ids", 6, 2), "winches[6].winch_id: 2 is listed twice"),
+        ("all lengths zero", zero, "winches[0].cable_length: 0 m is impossible"),
+        ("huge lengths", huge, "winches[0].cable_length: 1e+06 m is impossible"),
+        ("lengths no pose fits", changed(good, "lengths", 0, good["lengths"][0] + 0.1), "no pose fits"),
+    ]
+
+
+def test_every_bad_state_is_rejected_naming_the_field_and_the_node_keeps_serving(planner, ros_node, service_caller):
+    robot = reference_robot()
+    good = readings(robot)
+    cell = Cell(ros_node, "adversarial_cell", good)
+    op = Client(ros_node, "adversarial_operator")
+    try:
+        first = op.until(service_caller, HERE, ErrorCode.NONE)
+        assert first.success and first.plan.plan_id and first.plan.header.stamp.sec > 0, first.message
+        for label, bad, words in bad_cases(robot):
+            cell.readings = bad
+            reply = op.until(service_caller, HERE, ErrorCode.INVALID_STATE)
+            assert reply.error_code == ErrorCode.INVALID_STATE and not reply.success, (label, reply.message)
+            assert words in reply.message and reply.plan.plan_id == "", (label, reply.message)
+            assert planner.popen.poll() is None, (label, planner.output())
+            cell.readings = good
+            back = op.until(service_caller, HERE, ErrorCode.NONE)
+            assert back.success, (label, back.message)
+        jammed = changed(good, "faults", 4, int(Fault.WINCH_JAM))
+        cell.readings = jammed
+        reply = op.until(service_caller, goal_request(C_FIN, R_FIN), ErrorCode.WINCH_FAULT)
+        assert reply.error_code == ErrorCode.WINCH_FAULT and "winch 5 (9:5) is jammed" in reply.message, reply.message
+        cell.readings = good
+        assert op.until(service_caller, goal_request(C_FIN, R_FIN), ErrorCode.NONE).success
+    finally:
+        cell.stop()
+    lo, hi = robot.bounds_min - 0.1, robot.bounds_max + 0.1
+    assert op.estimated
+    for _, p, _ in op.estimated:
+        assert np.all(np.isfinite(p)) and np.all(p >= lo) and np.all(p <= hi), p
+    assert "Traceback" not in planner.output()
+    rejected = [line for line in planner.lines if "winch state rejected" in line]
+    assert len(rejected) <= 2 * (len(bad_cases(robot)) + 1), "one throttled line per kind of rejection"
+
+
+def test_a_replay_or_a_second_publisher_is_refused(planner, ros_node, service_caller):
+    robot = reference_robot()
+    op = Client(ros_node, "replay_operator")
+    for publishers, words in (
+        ([names.REPLAY_NODE], f"a replay ({names.REPLAY_NODE}) publishes /cdpr/winch_states"),
+        (["cell_a", "cell_b"], "2 publishers (/cell_a, /cell_b) on /cdpr/winch_states"),
+    ):
+        cells = [Cell(ros_node, name, readings(robot)) for name in publishers]
+        try:
+            reply = op.until(service_caller, HERE, ErrorCode.INVALID_STATE)
+            assert reply.error_code == ErrorCode.INVALID_STATE and words in reply.message, reply.message
+        finally:
+            for c in cells:
+                c.stop()
+    cell = Cell(ros_node, "live_cell", readings(robot))
+    try:
+        assert op.until(service_caller, HERE, ErrorCode.NONE, timeout=40).success
+    finally:
+        cell.stop()
+
+
+def test_fifty_concurrent_calls_from_five_clients_are_all_answered(planner, ros_node, service_caller):
+    robot = reference_robot()
+    cell = Cell(ros_node, "load_cell", readings(robot))
+    clients = [Client(ros_node, f"load_client_{k}") for k in range(5)]
+    try:
+        for c in clients:  # discovery settled: each client has had one answer
+            assert c.until(service_caller, HERE, ErrorCode.NONE).success
+        request = goal_request(C_FIN, R_FIN, auto_pose=True)  # about 0.15 s of planning each
+        t0 = time.monotonic()
+        futures = [(c, c.client.call_async(request), time.monotonic()) for c in clients for _ in range(10)]
+        answered = {}
+        deadline = t0 + 120.0
+        while len(answered) < len(futures) and time.monotonic() < deadline:
+            for c in clients:
+                c.executor.spin_once(timeout_sec=0.01)
+            for i, (_, f, _) in enumerate(futures):
+                if f.done() and i not in answered:
+                    answered[i] = (f.result(), time.monotonic() - t0)
+        t1 = time.monotonic()
+    finally:
+        cell.stop()
+    assert len(answered) == 50, f"{len(answered)} of 50 calls answered"
+    codes = [r.error_code for r, _ in answered.values()]
+    assert set(codes) <= {ErrorCode.NONE, ErrorCode.BUSY}, codes
+    busy = [r for r, _ in answered.values() if r.error_code == ErrorCode.BUSY]
+    assert all(f"wait (queue_depth {QUEUE_DEPTH})" in r.message for r in busy)
+    assert codes.count(ErrorCode.NONE) >= QUEUE_DEPTH + 1
+    assert len({r.plan.plan_id for r, _ in answered.values() if r.success}) == codes.count(ErrorCode.NONE)
+    window = [s for s, t in cell.published if t0 <= t <= t1]
+    seen = {s for s, _, _ in clients[0].estimated}
+    kept = sum(s in seen for s in window) / len(window)
+    times = sorted(t for _, t in answered.values())
+    print(
+        f"\nload: 50 calls answered ({codes.count(ErrorCode.NONE)} plans, {len(busy)} ERROR_BUSY) in "
+        f"{t1 - t0:.2f} s, last answer at {times[-1]:.2f} s, median {times[len(times) // 2]:.2f} s; "
+        f"{kept:.0%} of {len(window)} winch states ({RATE:g} Hz) estimated meanwhile"
+    )
+    assert kept >= 0.9, f"only {kept:.0%} of the winch states published during the load were taken"
+
+
+# Two minimal-stable 10-cable sets at the frame centre whose difference is 18 cables on 18 frame
+# anchors (bench/bench_budget.py's seeded draw): planning between them takes about 46 s.
+LONG_FROM = ((4, 4), (5, 3), (6, 8), (7, 2), (8, 6), (9, 2), (10, 1), (14, 5), (15, 7), (18, 1))
+LONG_TO = ((2, 2), (3, 1), (10, 1), (11, 3), (12, 6), (13, 5), (16, 2), (17, 8), (19, 7), (20, 4))
+CENTRE = (2.7, 2.0, 1.83)
+
+
+def test_sigterm_during_a_long_search_exits_0_within_seconds(ros_node, ros_process):
+    robot = reference_robot()
+    proc = ros_process(PLANNER + ["--ros-args", "-p", "planning_budget:=120.0"], ready="planner_node ready")
+    r = readings(robot, LONG_FROM, CENTRE)
+    for key, pad in (("ids", None), ("attached", False), ("connections", (0, 0)), ("lengths", 0.0), ("tensions", 0.0)):
+        r[key] = list(range(1, 21)) if key == "ids" else r[key] + [pad] * 8
+    r["faults"] = [0] * 20
+    cell = Cell(ros_node, "long_cell", r)
+    op = Client(ros_node, "long_operator")
+    try:
+        deadline = time.monotonic() + 30
+        while not op.estimated:
+            assert time.monotonic() < deadline, proc.output()
+            op.executor.spin_once(timeout_sec=0.1)
+        op.client.call_async(goal_request(LONG_TO, CENTRE, max_cables=20))
+        proc.wait_for_line(lambda line: "request 1: goal" in line, 30)
+        for _ in range(20):  # well into the search
+            op.executor.spin_once(timeout_sec=0.05)
+        assert proc.popen.poll() is None
+        t0 = time.monotonic()
+        proc.popen.terminate()
+        rc = proc.wait(15)
+        took = time.monotonic() - t0
+    finally:
+        cell.stop()
+    print(f"\nSIGTERM while planning: exit {rc} after {took:.2f} s")
+    assert rc == 0 and took < 5.0, (rc, took, proc.output())
+    assert "Traceback" not in proc.output()
