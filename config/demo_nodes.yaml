@@ -1,6 +1,6 @@
 # Parameters of `make demo`'s ROS part: the simulation waits for `cdpr-reconfig execute` (the
 # action, with per-step progress) instead of executing every published plan, and ramps faster.
-planner_node:
+/**/planner_node:  # any namespace (the node runs in /cdpr)
   ros__parameters:
     state_timeout: 1.0
 winch_sim_node:

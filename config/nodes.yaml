@@ -1,7 +1,7 @@
 # ROS 2 parameter file of the two nodes (ros2 launch cdpr_reconfig_ros reconfiguration.launch.py,
 # or cdpr-reconfig bringup [--params FILE]). Every parameter is listed with its default; see the
 # README's tables for units and meaning. An empty robot_file means the installed copacabana.yaml.
-planner_node:
+/**/planner_node:  # any namespace (the node runs in /cdpr)
   ros__parameters:
     robot_file: ""
     max_cables: 0              # default m_max of requests with max_cables 0 (0: the robot file's)
@@ -10,6 +10,8 @@ planner_node:
     state_timeout: 1.0         # s: an older winch state is stale
     planning_budget: 0.0       # s per request (0: the robot file's planner.budget_s)
     equilibrium_tolerance: 2.0 # N (and N m per m): residual of the measured tensions' wrench
+    length_residual_tolerance: 0.005  # m rms: a winch state no pose fits better is rejected
+    queue_depth: 8             # requests waiting while one is planned; more: ERROR_BUSY
 winch_sim_node:
   ros__parameters:
     robot_file: ""

@@ -22,9 +22,14 @@ SPECS = {
 }
 
 
+def by_node(data: dict) -> dict:
+    """The sections by node name (a key ``/**/planner_node`` matches the node in any namespace)."""
+    return {key.rsplit("/", 1)[-1]: section for key, section in data.items()}
+
+
 @pytest.mark.parametrize("name", ["nodes.yaml", "demo_nodes.yaml"])
 def test_parameter_files_name_declared_parameters(name):
-    data = yaml.safe_load((ROOT / "config" / name).read_text())
+    data = by_node(yaml.safe_load((ROOT / "config" / name).read_text()))
     assert set(data) == set(SPECS)
     for node, section in data.items():
         declared = {s.name: s for s in SPECS[node]}
@@ -36,7 +41,7 @@ def test_parameter_files_name_declared_parameters(name):
 
 
 def test_nodes_yaml_lists_every_settable_parameter_with_its_default():
-    data = yaml.safe_load((ROOT / "config" / "nodes.yaml").read_text())
+    data = by_node(yaml.safe_load((ROOT / "config" / "nodes.yaml").read_text()))
     for node, specs in (("planner_node", PLANNER), ("winch_sim_node", SIM)):
         assert data[node]["ros__parameters"] == {s.name: s.default for s in specs}
 

@@ -15,12 +15,12 @@ from test_planner_node import PLANNER, goal_request
 from test_state_input import changed, readings
 
 rclpy = pytest.importorskip("rclpy")
-from cdpr_reconfig_interfaces.msg import CableConnection, WinchState, WinchStates  # noqa: E402
+from cdpr_reconfig_interfaces.msg import CableConnection, ReconfigurationPlan, WinchState, WinchStates  # noqa: E402
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 
 from cdpr_reconfig_ros import names  # noqa: E402
-from cdpr_reconfig_ros.nodes.qos import STATE  # noqa: E402
+from cdpr_reconfig_ros.nodes.qos import LATCHED, SERVICE, STATE  # noqa: E402
 from cdpr_reconfig_ros.vocabulary import ErrorCode, Fault  # noqa: E402
 
 RATE = 20.0  # Hz of the test's winch states
@@ -73,11 +73,15 @@ class Cell:
 
 
 class Client:
-    """A client node of the planning service that records every estimated pose it sees."""
+    """A client node of the planning service that records every estimated pose it sees. Its QoS is
+    the server's (depth 1000): every client's reply reader receives the replies to all clients and
+    rclpy's default depth of 10 drops some when more than 10 calls are in flight."""
 
     def __init__(self, ros_node, name):
         self.node, self.executor = ros_node(name)
-        self.client = self.node.create_client(PlanReconfiguration, names.absolute(names.PLAN_RECONFIGURATION))
+        self.client = self.node.create_client(
+            PlanReconfiguration, names.absolute(names.PLAN_RECONFIGURATION), qos_profile=SERVICE
+        )
         self.estimated = []  # (stamp seconds, position, monotonic receipt time)
         self.node.create_subscription(PoseStamped, names.absolute(names.ESTIMATED_POSE), self._on_pose, 1000)
 
@@ -88,12 +92,13 @@ class Client:
     def call(self, service_caller, request, timeout=30.0):
         return service_caller(self.executor, self.client, request, call_timeout_sec=timeout, attempts=2)
 
-    def until(self, service_caller, request, code, timeout=30.0):
-        """Call until the answer has ``code`` (the states in flight settle); the last answer."""
+    def until(self, service_caller, request, code, words="", timeout=30.0):
+        """Call until the answer has ``code`` and ``words`` (the states in flight and the graph
+        settle); the last answer."""
         deadline = time.monotonic() + timeout
         while True:
             reply = self.call(service_caller, request)
-            if reply.error_code == code or time.monotonic() > deadline:
+            if (reply.error_code == code and words in reply.message) or time.monotonic() > deadline:
                 return reply
             self.executor.spin_once(timeout_sec=0.1)
 
@@ -140,7 +145,7 @@ def test_every_bad_state_is_rejected_naming_the_field_and_the_node_keeps_serving
         assert first.success and first.plan.plan_id and first.plan.header.stamp.sec > 0, first.message
         for label, bad, words in bad_cases(robot):
             cell.readings = bad
-            reply = op.until(service_caller, HERE, ErrorCode.INVALID_STATE)
+            reply = op.until(service_caller, HERE, ErrorCode.INVALID_STATE, words)
             assert reply.error_code == ErrorCode.INVALID_STATE and not reply.success, (label, reply.message)
             assert words in reply.message and reply.plan.plan_id == "", (label, reply.message)
             assert planner.popen.poll() is None, (label, planner.output())
@@ -149,7 +154,7 @@ def test_every_bad_state_is_rejected_naming_the_field_and_the_node_keeps_serving
             assert back.success, (label, back.message)
         jammed = changed(good, "faults", 4, int(Fault.WINCH_JAM))
         cell.readings = jammed
-        reply = op.until(service_caller, goal_request(C_FIN, R_FIN), ErrorCode.WINCH_FAULT)
+        reply = op.until(service_caller, goal_request(C_FIN, R_FIN), ErrorCode.WINCH_FAULT, "winch 5")
         assert reply.error_code == ErrorCode.WINCH_FAULT and "winch 5 (9:5) is jammed" in reply.message, reply.message
         cell.readings = good
         assert op.until(service_caller, goal_request(C_FIN, R_FIN), ErrorCode.NONE).success
@@ -168,19 +173,19 @@ def test_a_replay_or_a_second_publisher_is_refused(planner, ros_node, service_ca
     robot = reference_robot()
     op = Client(ros_node, "replay_operator")
     for publishers, words in (
-        ([names.REPLAY_NODE], f"a replay ({names.REPLAY_NODE}) publishes /cdpr/winch_states"),
-        (["cell_a", "cell_b"], "2 publishers (/cell_a, /cell_b) on /cdpr/winch_states"),
+        ([names.REPLAY_NODE], f"/cdpr/winch_states: a replay ({names.REPLAY_NODE}) publishes it"),
+        (["cell_a", "cell_b"], "/cdpr/winch_states: 2 publishers (/cell_a, /cell_b)"),
     ):
         cells = [Cell(ros_node, name, readings(robot)) for name in publishers]
         try:
-            reply = op.until(service_caller, HERE, ErrorCode.INVALID_STATE)
+            reply = op.until(service_caller, HERE, ErrorCode.INVALID_STATE, words)
             assert reply.error_code == ErrorCode.INVALID_STATE and words in reply.message, reply.message
         finally:
             for c in cells:
                 c.stop()
     cell = Cell(ros_node, "live_cell", readings(robot))
     try:
-        assert op.until(service_caller, HERE, ErrorCode.NONE, timeout=40).success
+        assert op.until(service_caller, HERE, ErrorCode.NONE, timeout=40.0).success
     finally:
         cell.stop()
 
@@ -206,7 +211,8 @@ def test_fifty_concurrent_calls_from_five_clients_are_all_answered(planner, ros_
         t1 = time.monotonic()
     finally:
         cell.stop()
-    assert len(answered) == 50, f"{len(answered)} of 50 calls answered"
+    got = [r.error_code for r, _ in answered.values()]
+    assert len(answered) == 50, f"{len(answered)} of 50 calls answered: {got}\n" + "\n".join(planner.lines[-40:])
     codes = [r.error_code for r, _ in answered.values()]
     assert set(codes) <= {ErrorCode.NONE, ErrorCode.BUSY}, codes
     busy = [r for r, _ in answered.values() if r.error_code == ErrorCode.BUSY]
@@ -223,6 +229,30 @@ def test_fifty_concurrent_calls_from_five_clients_are_all_answered(planner, ros_
         f"{kept:.0%} of {len(window)} winch states ({RATE:g} Hz) estimated meanwhile"
     )
     assert kept >= 0.9, f"only {kept:.0%} of the winch states published during the load were taken"
+
+
+def test_a_plan_whose_client_is_gone_is_not_published(planner, ros_node, service_caller):
+    robot = reference_robot()
+    cell = Cell(ros_node, "gone_cell", readings(robot))
+    watcher, watching = ros_node("gone_watcher")
+    plans = []
+    watcher.create_subscription(ReconfigurationPlan, names.absolute(names.RECONFIGURATION_PLAN), plans.append, LATCHED)
+    op = Client(ros_node, "gone_client")
+    try:
+        last = op.until(service_caller, HERE, ErrorCode.NONE)
+        deadline = time.monotonic() + 20
+        while not (plans and plans[-1].plan_id == last.plan.plan_id):
+            assert time.monotonic() < deadline, "the latched plan"
+            watching.spin_once(timeout_sec=0.05)
+        op.client.call_async(goal_request(C_FIN, R_FIN, auto_pose=True))  # sent at once; planned for 0.2-1 s
+        op.executor.spin_once(timeout_sec=0.05)
+        op.node.destroy_client(op.client)
+        planner.wait_for_line("not published: its client is gone", 30)
+        for _ in range(20):
+            watching.spin_once(timeout_sec=0.05)
+    finally:
+        cell.stop()
+    assert plans[-1].plan_id == last.plan.plan_id, "a plan nobody waits for was published"
 
 
 # Two minimal-stable 10-cable sets at the frame centre whose difference is 18 cables on 18 frame

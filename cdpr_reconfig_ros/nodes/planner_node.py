@@ -33,7 +33,7 @@ import numpy as np
 from cdpr_reconfig_interfaces.msg import ReconfigurationPlan, WinchStates
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 from geometry_msgs.msg import PoseStamped
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.task import Future
 from std_msgs.msg import String
@@ -121,7 +121,7 @@ class PlannerNode(Node):
         self.connections: dict[int, cfg.Cable] = {}  # winch id -> connection in the last good state
         self.callback_errors = 0
         self._logged: dict[str, tuple[float, int]] = {}  # rejection kind -> (last logged, suppressed since)
-        self._publishers: tuple[float, str | None] = (-np.inf, None)  # (checked at, problem)
+        self._publisher_check: tuple[float, str | None] = (-np.inf, None)  # (checked at, problem)
         self.admission = Admission(self.params["queue_depth"])
         self.running: Budget | None = None  # the budget of the search in progress
         self.stopping = threading.Event()
@@ -137,10 +137,11 @@ class PlannerNode(Node):
             names.PLAN_RECONFIGURATION,
             self._on_request,
             qos_profile=SERVICE,
-            callback_group=MutuallyExclusiveCallbackGroup(),
+            callback_group=ReentrantCallbackGroup(),  # a request is taken (admitted or refused) while others wait
         )
         self.context.on_shutdown(self._stop_planning)
-        self.requests = 0
+        self.requests = 0  # requests planned
+        self.calls = 0  # calls taken (planned or refused busy)
         self.states_received = 0  # winch-state messages accepted, also while a request is planned
         self.get_logger().info(
             f"planner_node ready: robot {self.robot.name} ({path}), objective "
@@ -229,7 +230,7 @@ class PlannerNode(Node):
     def _publisher_problem(self, now: float) -> str | None:
         """Why the winch states cannot be the live cell's (a replay, several publishers), or None;
         the graph is asked at most every PUBLISHER_CHECK_PERIOD."""
-        checked, problem = self._publishers
+        checked, problem = self._publisher_check
         if now - checked < PUBLISHER_CHECK_PERIOD:
             return problem
         topic = self.states_sub.topic_name
@@ -237,12 +238,12 @@ class PlannerNode(Node):
             {(p.node_namespace.rstrip("/") + "/" + p.node_name) for p in self.get_publishers_info_by_topic(topic)}
         )
         if any(n.rsplit("/", 1)[1] == names.REPLAY_NODE for n in nodes):
-            problem = f"a replay ({names.REPLAY_NODE}) publishes {topic}: the planner refuses replayed states"
+            problem = f"a replay ({names.REPLAY_NODE}) publishes it; the planner refuses replayed states"
         elif len(nodes) > 1:
-            problem = f"{len(nodes)} publishers ({', '.join(nodes)}) on {topic}: the planner takes one cell's states"
+            problem = f"{len(nodes)} publishers ({', '.join(nodes)}); the planner takes the states of one cell only"
         else:
             problem = None
-        self._publishers = (now, problem)
+        self._publisher_check = (now, problem)
         return problem
 
     def _reject(self, now: float, field: str, reason: str) -> None:
@@ -281,8 +282,10 @@ class PlannerNode(Node):
         return response
 
     async def _queued(self, request) -> Answer:
+        self.calls += 1
         busy = self.admission.enter()
         if busy is not None:
+            self.get_logger().info(f"call {self.calls} refused: {busy.message}", throttle_duration_sec=LOG_PERIOD)
             return busy
         try:
             done = Future(executor=self.executor)
