@@ -142,6 +142,7 @@ def test_every_bad_state_is_rejected_naming_the_field_and_the_node_keeps_serving
     op = Client(ros_node, "adversarial_operator")
     try:
         first = op.until(service_caller, HERE, ErrorCode.NONE)
+        t0, logged0 = time.monotonic(), len(rejection_lines(planner))
         assert first.success and first.plan.plan_id and first.plan.header.stamp.sec > 0, first.message
         for label, bad, words in bad_cases(robot):
             cell.readings = bad
@@ -165,8 +166,13 @@ def test_every_bad_state_is_rejected_naming_the_field_and_the_node_keeps_serving
     for _, p, _ in op.estimated:
         assert np.all(np.isfinite(p)) and np.all(p >= lo) and np.all(p <= hi), p
     assert "Traceback" not in planner.output()
-    rejected = [line for line in planner.lines if "winch state rejected" in line]
-    assert len(rejected) <= 2 * (len(bad_cases(robot)) + 1), "one throttled line per kind of rejection"
+    kinds = 5  # winches[].tension, .cable_length, .connection, .winch_id, and the pose fit's winches[].cable_length
+    lines = len(rejection_lines(planner)) - logged0
+    assert 0 < lines <= (kinds + 1) * ((time.monotonic() - t0) / 5.0 + 1), "one line per kind every 5 s"
+
+
+def rejection_lines(planner):
+    return [line for line in planner.lines if "winch state rejected" in line]
 
 
 def test_a_replay_or_a_second_publisher_is_refused(planner, ros_node, service_caller):
