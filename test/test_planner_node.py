@@ -1,6 +1,6 @@
 """planner_node over real DDS with winch_sim_node, each in its own process: the service round trip
 of experiment 1 executed by the simulation, a second request from where the first left, every
-bad request's error code, concurrent calls, stale and unstable states, parameters."""
+bad request's error code, concurrent calls, parameters, a namespace remap."""
 
 import sys
 import time
@@ -252,3 +252,18 @@ def test_bad_parameter_is_refused_and_kept(cell, ros_node, service_caller):
     assert not res.results[0].successful and "objective" in res.results[0].reason
     getter = node.create_client(GetParameters, "/cdpr/planner_node/get_parameters")
     assert service_caller(executor, getter, GetParameters.Request(names=["objective"])).values[0].string_value == ""
+
+
+def test_a_namespace_remap_moves_every_endpoint(ros_node, ros_process):
+    ros_process(PLANNER + ["--ros-args", "-r", "__ns:=/other"], ready="planner_node ready")
+    node, executor = ros_node("namespace_probe")
+    topics = {"/other/estimated_pose", "/other/reconfiguration_plan", "/other/robot_description", "/other/winch_states"}
+    deadline = time.monotonic() + 20
+    while True:
+        seen = {n for n, _ in node.get_topic_names_and_types()} | {n for n, _ in node.get_service_names_and_types()}
+        if topics | {"/other/plan_reconfiguration"} <= seen and ("planner_node", "/other") in set(
+            node.get_node_names_and_namespaces()
+        ):
+            break
+        assert time.monotonic() < deadline, sorted(seen)
+        executor.spin_once(timeout_sec=0.1)
