@@ -65,7 +65,7 @@ def measured_state(
         for name, value in (("cable_length", lengths[i]), ("tension", tensions[i])):
             if not np.isfinite(value):
                 raise InputError(f"{field}.{name}", f"must be finite, got {value}")
-        if faults[i] not in Fault._value2member_map_:
+        if faults[i] not in set(Fault):
             raise InputError(f"{field}.fault", f"unknown fault code {faults[i]} (known: {_codes(Fault)})")
         cable = tuple(int(x) for x in connections[i])
         if attached[i]:
