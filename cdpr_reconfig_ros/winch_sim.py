@@ -4,7 +4,8 @@ m_max winches, each free or attached to a connection (frame anchor : platform an
 unstretched length l0 [m]. The platform pose is always the static equilibrium of
 :mod:`.plant` for the attached cables, re-solved (warm-started) after every change; pose and
 tensions come out of that physics only. Faults: a broken cable leaves its connection and
-carries nothing; a jammed winch keeps its l0 whatever it is commanded.
+carries nothing; a jammed winch keeps its l0 whatever it is commanded. A winch keeps the code of
+its cable break (a jam on it is refused).
 """
 
 from __future__ import annotations
@@ -156,6 +157,8 @@ class WinchSimulation:
             raise InputError("fault", f"unknown fault {fault!r}")
         if fault == CABLE_BREAK and winch.connection is None:
             raise InputError("winch_id", f"winch {winch_id} has no attached cable to break")
+        if fault == WINCH_JAM and winch.fault == CABLE_BREAK:
+            raise InputError("winch_id", f"winch {winch_id} has a broken cable; a jam would hide that fault")
         winch.fault = fault
         if fault == CABLE_BREAK:
             winch.connection, winch.unstretched = None, 0.0

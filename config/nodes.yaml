@@ -1,7 +1,8 @@
 # ROS 2 parameter file of the two nodes (ros2 launch cdpr_reconfig_ros reconfiguration.launch.py,
 # or cdpr-reconfig bringup [--params FILE]). Every parameter is listed with its default; see the
 # README's tables for units and meaning. An empty robot_file means the installed copacabana.yaml.
-planner_node:
+# The nodes run in the namespace /cdpr: "/**/NAME" matches the node in any namespace.
+/**/planner_node:
   ros__parameters:
     robot_file: ""
     max_cables: 0              # default m_max of requests with max_cables 0 (0: the robot file's)
@@ -10,7 +11,7 @@ planner_node:
     state_timeout: 1.0         # s: an older winch state is stale
     planning_budget: 0.0       # s per request (0: the robot file's planner.budget_s)
     equilibrium_tolerance: 2.0 # N (and N m per m): residual of the measured tensions' wrench
-winch_sim_node:
+/**/winch_sim_node:
   ros__parameters:
     robot_file: ""
     scenarios_file: ""
@@ -24,4 +25,7 @@ winch_sim_node:
     move_angular_speed: 0.5    # rad/s
     max_pose_error: 0.005      # m
     max_orientation_error: 0.01  # rad
-    auto_execute: true
+    auto_execute: true         # execute a plan from /cdpr/reconfiguration_plan once: it needs a plan_id not
+                               # taken before and a header.stamp after this node started, unless ...
+    execute_latched_on_start: false  # ... true: also the latched plan of an earlier run
+    single_instance_wait: 1.5  # s: exit 2 if another /cdpr/winch_sim_node runs in the domain (0: off)

@@ -1,7 +1,8 @@
 """The bring-up files agree with the nodes: every parameter in config/nodes.yaml and
-config/demo_nodes.yaml is one the node declares (with a value of the declared type), and the launch
-file starts both console scripts with that parameter file (``launch`` has no wheel here, so the
-file is checked as Python source)."""
+config/demo_nodes.yaml is one the node declares (with a value of the declared type), under a key
+that matches the node in any namespace (``/**/NAME``), and the launch file starts both console
+scripts with that parameter file in the /cdpr namespace (``launch`` has no wheel here, so the file
+is checked as Python source)."""
 
 import ast
 from pathlib import Path
@@ -22,9 +23,16 @@ SPECS = {
 }
 
 
+def by_node(name: str) -> dict:
+    """A parameter file's sections by node name; every key must be ``/**/NAME`` (any namespace)."""
+    data = yaml.safe_load((ROOT / "config" / name).read_text())
+    assert all(key.startswith("/**/") for key in data), f"{name}: {list(data)} do not match the namespaced nodes"
+    return {key.removeprefix("/**/"): section for key, section in data.items()}
+
+
 @pytest.mark.parametrize("name", ["nodes.yaml", "demo_nodes.yaml"])
 def test_parameter_files_name_declared_parameters(name):
-    data = yaml.safe_load((ROOT / "config" / name).read_text())
+    data = by_node(name)
     assert set(data) == set(SPECS)
     for node, section in data.items():
         declared = {s.name: s for s in SPECS[node]}
@@ -36,7 +44,7 @@ def test_parameter_files_name_declared_parameters(name):
 
 
 def test_nodes_yaml_lists_every_settable_parameter_with_its_default():
-    data = yaml.safe_load((ROOT / "config" / "nodes.yaml").read_text())
+    data = by_node("nodes.yaml")
     for node, specs in (("planner_node", PLANNER), ("winch_sim_node", SIM)):
         assert data[node]["ros__parameters"] == {s.name: s.default for s in specs}
 
@@ -48,5 +56,7 @@ def test_launch_file_starts_both_nodes_with_the_parameter_file():
     executables = {kw.value.value for c in nodes for kw in c.keywords if kw.arg == "executable"}
     assert executables == {"planner_node", "winch_sim_node"}
     assert all(any(kw.arg == "parameters" for kw in c.keywords) for c in nodes)
+    assert all(any(kw.arg == "namespace" for kw in c.keywords) for c in nodes)
+    assert "default_value=names.NAMESPACE" in source
     assert '"nodes.yaml"' in source and "generate_launch_description" in source
     assert Path(ROOT / "config" / "nodes.yaml").is_file()

@@ -17,7 +17,7 @@ PARAMS = """\
 planner_node:
   ros__parameters:
     state_timeout: 1.0
-winch_sim_node:
+/**/winch_sim_node:
   ros__parameters:
     auto_execute: false
     ramp_time: 0.05

@@ -1,6 +1,6 @@
 """winch_sim_node over real DDS, in its own process: plans from the topic and the action are
 executed with the planned poses and tensions, unsafe or mismatching plans are refused, cancel,
-faults and parameters."""
+faults and parameters (motion only when asked: ``test_cell_motion.py``)."""
 
 import shutil
 import sys
@@ -94,13 +94,21 @@ def check_step_reports(reports, steps):
         assert error < 1e-3, (index, error)
 
 
-def test_plan_published_before_the_sim_starts_is_executed(ros_node, ros_process, experiment_1):
+def plan_with_id(plan, plan_id, node):
+    """The plan message as planner_node publishes it: stamped now, with its id."""
+    msg = conv.plan_msg(plan, "copacabana", "world", node.get_clock().now().to_msg())
+    msg.plan_id = plan_id
+    return msg
+
+
+def test_plan_published_before_the_sim_starts_is_executed_when_asked(ros_node, ros_process, experiment_1):
     obs = Observer(ros_node, "plan_publisher")
     pub = obs.node.create_publisher(ReconfigurationPlan, "/cdpr/reconfiguration_plan", LATCHED)
-    pub.publish(conv.plan_msg(experiment_1, "copacabana", "world"))
-    sim = start_sim(ros_process)
+    pub.publish(plan_with_id(experiment_1, "latched-1", obs.node))
+    sim = start_sim(ros_process, "-p", "execute_latched_on_start:=true")
     final = obs.final_state()
     assert final.state == ExecutionStatus.STATE_DONE, final.message
+    assert final.plan_id == "latched-1"
     firsts = {}
     for s in obs.statuses:  # the first status after each completed step carries its measured state
         if s.step_count and s.steps_completed and s.steps_completed not in firsts:
@@ -144,10 +152,10 @@ def test_action_executes_with_feedback_per_step_and_rejects_a_second(ros_node, r
     start_sim(ros_process)
     obs = Observer(ros_node, "action_client")
     feedback = []
-    goal = conv.plan_msg(experiment_1, "copacabana", "world")
+    goal = plan_with_id(experiment_1, "action-1", obs.node)
     _, handle = send_goal(obs, goal, lambda m: feedback.append(m.feedback))
     obs.spin_until(lambda: feedback, 20, "first feedback")
-    _, second = send_goal(obs, goal, lambda m: None)
+    _, second = send_goal(obs, plan_with_id(experiment_1, "action-2", obs.node), lambda m: None)
     rejected = wait_result(obs, second, 20)
     assert not rejected.result.success and "another plan is executing" in rejected.result.message
     result = wait_result(obs, handle)
@@ -240,14 +248,22 @@ def test_cable_break_shows_in_states_and_status_and_bad_parameters_are_refused(r
     obs.spin_until(lambda: (9, 5) not in obs.attached(), 10, "the broken cable gone")
     broken = next(w for w in obs.states[-1].winches if w.winch_id == winch.winch_id)
     assert broken.fault == WinchState.FAULT_CABLE_BREAK and broken.tension == 0.0 and not broken.attached
+    jam = service_caller(
+        obs.executor, client, InjectFault.Request(winch_id=winch.winch_id, fault=InjectFault.Request.FAULT_WINCH_JAM)
+    )
+    assert not jam.success and "broken cable" in jam.message, jam.message
+    seen = len(obs.states)
+    obs.spin_until(lambda: len(obs.states) > seen + 5, 10, "winch states after the refused jam")
+    broken = next(w for w in obs.states[-1].winches if w.winch_id == winch.winch_id)
+    assert broken.fault == WinchState.FAULT_CABLE_BREAK  # the break code stays
 
-    setter = obs.node.create_client(SetParameters, "/winch_sim_node/set_parameters")
+    setter = obs.node.create_client(SetParameters, "/cdpr/winch_sim_node/set_parameters")
     value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0)
     res = service_caller(
         obs.executor, setter, SetParameters.Request(parameters=[Parameter(name="ramp_time", value=value)])
     )
     assert not res.results[0].successful and "ramp_time" in res.results[0].reason
-    getter = obs.node.create_client(GetParameters, "/winch_sim_node/get_parameters")
+    getter = obs.node.create_client(GetParameters, "/cdpr/winch_sim_node/get_parameters")
     got = service_caller(obs.executor, getter, GetParameters.Request(names=["ramp_time"]))
     assert got.values[0].double_value == 0.05
 

@@ -3,18 +3,27 @@ mcap``, ``ros2 bag reindex``, ``ros2 bag play`` without a ROS 2 installation).
 
 ``record`` and ``replay`` stop on Ctrl-C or SIGTERM (exit 0, the bag finalised); exit 2 bad
 input (an existing output directory, a missing or unreadable bag, a bad rate, offset or topic).
+``replay`` never drives a live cell unasked: it exits 3 when nodes of this package (planner_node,
+winch_sim_node, a plan service or execute action server) are on the graph where it would publish,
+unless ``--force``; ``--namespace NS`` publishes everything under NS instead.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import signal
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from .. import names
 from ..errors import InputError
+from .operate import REFUSED
+
+LIVE_NODES_WAIT = 2.0  # s: how long replay looks for live nodes on the graph before it publishes
+NAMESPACE = re.compile(r"(/[A-Za-z][A-Za-z0-9_]*)+")
 
 
 def add_parser(sub) -> None:
@@ -48,6 +57,16 @@ def add_parser(sub) -> None:
         default=1.0,
         metavar="S",
         help="seconds between creating the publishers and the first message (default 1)",
+    )
+    p.add_argument(
+        "--namespace",
+        metavar="NS",
+        help="publish under namespace NS (/cdpr/x as NS/x, /clock as NS/clock), e.g. to review next to a live cell",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="replay even when live planner_node / winch_sim_node are on the graph where it publishes",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object (what was published) at the end")
     p.set_defaults(handler=run_replay)
@@ -140,6 +159,8 @@ def run_replay(args):
         raise InputError("--rate", f"must be a finite number > 0, got {args.rate!r}")
     if not (math.isfinite(args.delay) and args.delay >= 0):
         raise InputError("--delay", f"must be a finite number >= 0, got {args.delay!r}")
+    if args.namespace is not None and not NAMESPACE.fullmatch(args.namespace):
+        raise InputError("--namespace", f"must be an absolute ROS namespace such as /review, got {args.namespace!r}")
     bag = _open_bag(args.bag, "DIR")
     length_s = max(bag.end_ns - bag.start_ns, 0) / 1e9
     if not (math.isfinite(args.start) and 0 <= args.start <= length_s):
@@ -147,16 +168,31 @@ def run_replay(args):
     unknown = [t for t in args.topics or [] if t not in bag.topics]
     if unknown:
         raise InputError("--topics", f"{unknown[0]!r} is not in the bag (it has {', '.join(sorted(bag.topics))})")
+    from ..nodes.graph import live_cell_nodes
     from ..nodes.operator import client_node
     from ..nodes.replayer import ReplayOptions, replay
 
-    options = ReplayOptions(args.rate, args.start, args.topics, args.loop, args.clock, args.delay)
-    with _stop_requested() as stop, client_node("cdpr_reconfig_replay") as (node, _):
+    options = ReplayOptions(args.rate, args.start, args.topics, args.loop, args.clock, args.delay, args.namespace)
+    payload = {"bag": args.bag, "message_count": 0, "topics": {}, "stopped": False}
+    with _stop_requested() as stop, client_node(names.REPLAY_NODE) as (node, _):
+        payload["live_nodes"] = live = live_cell_nodes(node, args.namespace, LIVE_NODES_WAIT)
+        where = f"in {args.namespace}" if args.namespace else "on the graph"
+        if live and not args.force:
+            return (
+                payload,
+                (
+                    f"replay: refused: live nodes of this package {where} would take the replay as live: "
+                    f"{', '.join(live)} (--namespace NS publishes elsewhere, --force replays anyway)"
+                ),
+                REFUSED,
+            )
+        if live:
+            print(f"replay: --force: publishing although {', '.join(live)} run {where}", flush=True)
         try:
             counts = replay(node, bag, options, lambda: bool(stop), echo=lambda line: print(line, flush=True))
         except LookupError as exc:  # a message type of the bag that is not installed here
             raise InputError("DIR", str(exc)) from None
-    payload = {"bag": args.bag, "message_count": sum(counts.values()), "topics": dict(counts), "stopped": bool(stop)}
+    payload.update(message_count=sum(counts.values()), topics=dict(counts), stopped=bool(stop))
     return payload, _counts_table(
         f"replayed {payload['message_count']} messages from {args.bag}{' (stopped)' if stop else ''}", counts
     )

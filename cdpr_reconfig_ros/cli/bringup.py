@@ -2,7 +2,9 @@
 
 The launch file's job where ``launch`` has no wheel: both nodes as child processes with
 ``--params-file``, a line when both are ready, Ctrl-C or SIGTERM stops both cleanly. Exit codes:
-0 stopped on request, 2 bad input, 4 a node was not ready in time, 5 a node exited on its own.
+0 stopped on request, 2 bad input, 4 a node was not ready in time, 5 a node exited on its own
+(also before it was ready, e.g. because the same node already runs in the domain: a second
+bring-up).
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ def run(args):
         try:
             cell.wait_ready(args.ready_timeout)
         except InputError as exc:
-            code, why = NOT_READY, str(exc)
+            code, why = NODE_EXITED if cell.failed() else NOT_READY, str(exc)
         else:
             print(f"bringup: planner_node and winch_sim_node ready ({params}); Ctrl-C stops both", flush=True)
             while (name := cell.failed()) is None:

@@ -1,6 +1,8 @@
 """Start ``planner_node`` and ``winch_sim_node`` as child processes with one ROS 2 parameter file
 (what ``ros2 launch cdpr_reconfig_ros reconfiguration.launch.py`` does where ``launch`` exists),
-report when both are ready, and stop both on Ctrl-C or SIGTERM."""
+report when both are ready, and stop both on Ctrl-C or SIGTERM. Each node refuses to start while
+another of its name runs in the domain, so a second bring-up fails (the node's line says why)
+and leaves the first untouched."""
 
 from __future__ import annotations
 
@@ -13,9 +15,10 @@ import threading
 import time
 from pathlib import Path
 
+from .. import names
 from ..errors import InputError
 
-NODES = ("planner_node", "winch_sim_node")
+NODES = (names.PLANNER_NODE, names.WINCH_SIM_NODE)
 READY = "ready"  # both nodes log "<name> ready: ..." once they serve
 
 
@@ -42,6 +45,7 @@ class Bringup:
         if not Path(params_file).is_file():
             raise InputError("--params", f"no such parameter file: {params_file}")
         self.echo, self.ready = echo, {name: threading.Event() for name in NODES}
+        self.last_line = dict.fromkeys(NODES, "")
         self.procs = {
             name: subprocess.Popen(
                 [executable(name), "--ros-args", "--params-file", params_file],
@@ -63,20 +67,26 @@ class Bringup:
             line = line.rstrip("\n")
             if f"{name} {READY}" in line:
                 self.ready[name].set()
+            if line.strip():
+                self.last_line[name] = line.strip()
             self.echo(f"[{name}] {line}")
 
     def wait_ready(self, timeout: float) -> None:
+        """Wait until both nodes are ready; raises InputError when one exits first (with its last
+        line, e.g. why it refused to start) or ``timeout`` [s] passes."""
         deadline = time.monotonic() + timeout
-        for name, event in self.ready.items():
-            while not event.wait(0.1):
-                if self.procs[name].poll() is not None:
-                    raise InputError(
-                        "bringup",
-                        f"{name} exited with code {self.procs[name].returncode} "
-                        "before it was ready (see its output above)",
-                    )
-                if time.monotonic() > deadline:
-                    raise InputError("bringup", f"{name} not ready within {timeout:g} s")
+        while not all(event.is_set() for event in self.ready.values()):
+            name = self.failed()
+            if name is not None:
+                raise InputError(
+                    "bringup",
+                    f"{name} exited with code {self.procs[name].returncode} before it was ready: "
+                    f"{self.last_line[name] or '(no output)'}",
+                )
+            if time.monotonic() > deadline:
+                late = [n for n, event in self.ready.items() if not event.is_set()]
+                raise InputError("bringup", f"{', '.join(late)} not ready within {timeout:g} s")
+            time.sleep(0.1)
 
     def failed(self) -> str | None:
         """The node that exited, if any."""
@@ -93,6 +103,7 @@ class Bringup:
             try:
                 codes[name] = p.wait(timeout=timeout)
             except subprocess.TimeoutExpired:
+                self.echo(f"bringup: {name} did not stop within {timeout:g} s of SIGTERM; killed")
                 p.kill()
                 codes[name] = p.wait()
         for t in self.readers:

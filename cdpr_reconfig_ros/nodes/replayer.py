@@ -4,7 +4,9 @@ Each topic is published with its recorded QoS (rosbag2's ``adapt_offer_to_record
 the recorded reliability and durability, keep last 10), so a transient-local topic such as the
 plan reaches subscribers that join later. Messages keep their recorded spacing (log times),
 scaled by ``rate``; with ``clock`` the bag time is published on /clock (rosgraph_msgs/Clock,
-best effort, at ``CLOCK_HZ`` and before each message) for nodes with ``use_sim_time``.
+best effort, at ``CLOCK_HZ`` and before each message) for nodes with ``use_sim_time``. With a
+``namespace`` every topic (and /clock) is published under it instead: /cdpr/x as NS/x, any other
+/y as NS/y, so a replay can be reviewed next to a live cell without reaching it.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from .. import names
 from ..bag.qos import playback_profile
 from ..bag.reader import Bag
 from .message_types import message_class
@@ -27,7 +30,8 @@ ACK_TIMEOUT = 2.0  # s to wait at the end until reliable subscribers acknowledge
 class ReplayOptions:
     """rate: playback speed factor (> 0); start_s: offset from the bag's first message [s];
     topics: None for all; loop: play again until stopped; clock: publish /clock; delay_s: wait
-    after creating the publishers, so that running subscribers discover them [s]."""
+    after creating the publishers, so that running subscribers discover them [s]; namespace: publish
+    under this namespace instead of the recorded names (None: as recorded)."""
 
     rate: float = 1.0
     start_s: float = 0.0
@@ -35,6 +39,15 @@ class ReplayOptions:
     loop: bool = False
     clock: bool = False
     delay_s: float = 1.0
+    namespace: str | None = None
+
+
+def published_name(topic: str, namespace: str | None) -> str:
+    """The name a recorded topic is replayed on: itself, or under ``namespace`` (/cdpr/x as NS/x, /y as NS/y)."""
+    if namespace is None:
+        return topic
+    prefix = names.NAMESPACE + "/"
+    return names.absolute(topic[len(prefix) :] if topic.startswith(prefix) else topic.lstrip("/"), namespace)
 
 
 def replay(node, bag: Bag, options: ReplayOptions, stopped: Callable[[], bool], echo: Callable[[str], None]) -> Counter:
@@ -47,10 +60,15 @@ def replay(node, bag: Bag, options: ReplayOptions, stopped: Callable[[], bool], 
     for name in names:
         topic = bag.topics[name]
         qos = profile_of(playback_profile(topic.offered_qos_profiles))
-        publishers[name] = node.create_publisher(message_class(topic.type), name, qos)
-        echo(f"publishing {name} ({topic.type}, {qos.reliability.name.lower()}, {qos.durability.name.lower()})")
+        target = published_name(name, options.namespace)
+        publishers[name] = node.create_publisher(message_class(topic.type), target, qos)
+        renamed = f" as {target}" if target != name else ""
+        echo(
+            f"publishing {name}{renamed} ({topic.type}, {qos.reliability.name.lower()}, {qos.durability.name.lower()})"
+        )
+    clock_topic = published_name("/clock", options.namespace)
     clock = (
-        node.create_publisher(Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        node.create_publisher(Clock, clock_topic, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
         if options.clock
         else None
     )

@@ -1,9 +1,14 @@
 """``winch_sim_node``: the simulated winch cell (physics in :mod:`..plant`, control in :mod:`..execution`).
 
-Subscribes /cdpr/reconfiguration_plan (reliable, transient local) and executes each new plan when
-``auto_execute``; serves the action /cdpr/execute_reconfiguration and the service
-/cdpr/sim/inject_fault; publishes /cdpr/winch_states and /cdpr/platform_pose every control tick
-and /cdpr/execution_status (transient local) on every change and at 2 Hz.
+In the /cdpr namespace (``names.NAMESPACE``; relative names from :mod:`..names`). Subscribes
+reconfiguration_plan (reliable, transient local) and, when ``auto_execute``, executes a plan only
+when asked: it has a ``plan_id`` this cell has not taken before and was made after the node
+started (unless ``execute_latched_on_start``). Serves the action execute_reconfiguration (any
+plan whose id it has not taken) and the service sim/inject_fault; publishes winch_states and
+platform_pose every control tick and execution_status (transient local, with the plan's id) on
+every change and at 2 Hz. Refuses to start while another node of its name runs in the domain,
+and refuses plans while one appears later. Every callback is guarded: an exception is logged and
+counted, never the end of the node.
 """
 
 from __future__ import annotations
@@ -11,6 +16,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from collections import Counter
 from pathlib import Path
 
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
@@ -24,13 +30,16 @@ from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
 from .. import configuration as cfg
+from .. import names
 from ..errors import InputError
 from ..execution import DONE, EXECUTING, STATES, Cell, ExecutionSettings
 from ..kinematics import Pose, unit_quaternion
 from ..robot import load_robot
 from ..scenario import load_scenario
+from ..vocabulary import Fault
 from ..winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
 from . import conversions as conv
+from . import graph
 from .markers import cell_markers
 from .parameters import ParamSpec, declare, default_robot_file
 from .qos import FEEDBACK, LATCHED, STATE, STATUS
@@ -38,6 +47,8 @@ from .spin import run
 
 STATUS_PERIOD = 0.5  # s between status publications when nothing changes
 FEEDBACK_PERIOD = 0.2  # s between progress feedbacks of the action
+GRAPH_PERIOD = 1.0  # s between checks of the graph for a second node of this name
+ERROR_LOG_PERIOD = 5.0  # s: a callback that keeps failing is logged at most this often
 
 
 PARAMETERS = [
@@ -67,7 +78,28 @@ PARAMETERS = [
         "max_pose_error", 0.005, "hold when the platform is farther than this from the planned pose [m]", 1e-6, 1.0
     ),
     ParamSpec("max_orientation_error", 0.01, "hold beyond this angle from the planned orientation [rad]", 1e-6, 3.2),
-    ParamSpec("auto_execute", True, "execute every new plan received on /cdpr/reconfiguration_plan"),
+    ParamSpec(
+        "auto_execute",
+        True,
+        "execute plans received on /cdpr/reconfiguration_plan: only a plan with a plan_id this node has not "
+        "taken before and a header.stamp after the node started (see execute_latched_on_start)",
+    ),
+    ParamSpec(
+        "execute_latched_on_start",
+        False,
+        "with auto_execute, also execute a plan on /cdpr/reconfiguration_plan stamped before this node "
+        "started (the latched plan of an earlier run)",
+        read_only=True,
+    ),
+    ParamSpec(
+        "single_instance_wait",
+        1.5,
+        "at start, wait this long for another node of this name in the domain and exit 2 if there is one; "
+        "later, refuse plans while one is there [s] (0: off)",
+        0.0,
+        60.0,
+        read_only=True,
+    ),
 ]
 
 
@@ -109,11 +141,44 @@ def load_model(params: dict):
     return robot, load_scenario(robot, scen_file, params["scenario"])
 
 
+def plan_steps(robot, msg: ReconfigurationPlan) -> list:
+    """The library steps of a plan message, checked against the robot; raises InputError naming the field."""
+    steps = conv.steps_of(msg)
+    if not msg.success or not steps:
+        raise InputError("plan", f"not a successful plan ({msg.message or 'no steps'})")
+    for i, step in enumerate(steps):
+        field = f"steps[{i}]"
+        cfg.validate(robot, step.configuration, f"{field}.configuration")
+        if step.cable is not None:
+            cfg.validate(robot, (step.cable,), f"{field}.cable")
+        if len(step.tensions) != len(step.configuration):
+            raise InputError(f"{field}.tensions", f"{len(step.tensions)} tensions for {len(step.configuration)} cables")
+        robot.require_inside(step.pose.position, f"{field}.pose.position")
+    return steps
+
+
+def stamp_ns(stamp) -> int:
+    """A builtin_interfaces/Time in ns."""
+    return int(stamp.sec) * 10**9 + int(stamp.nanosec)
+
+
 class WinchSimNode(Node):
     def __init__(self):
-        super().__init__("winch_sim_node")
+        super().__init__(names.WINCH_SIM_NODE, namespace=names.NAMESPACE)
+        self.started_ns = self.get_clock().now().nanoseconds  # plans stamped before are not auto-executed
         self.lock = threading.RLock()
-        self.params = declare(self, PARAMETERS, self._apply_settings)
+        self.errors: Counter = Counter()  # callback name -> exceptions caught
+        self._error_logged: dict[str, float] = {}
+        self.params = declare(self, PARAMETERS, self._guarded("parameters", self._apply_settings))
+        self.fq_name = graph.fully_qualified(self.get_namespace(), self.get_name())
+        wait = self.params["single_instance_wait"]
+        other = graph.running_elsewhere(self, self.fq_name, wait) if wait > 0 else None
+        if other:
+            raise InputError(
+                "start refused",
+                f"{other}; stop it first, or start this one in another namespace (--ros-args -r __ns:=/other)",
+            )
+        self.duplicate: str | None = None  # another node of this name seen on the graph since start
         robot, scenario = load_model(self.params)
         self.params.update(declare(self, start_specs(scenario)))
         cables = cfg.parse_cables(self.params["initial_configuration"], "parameter initial_configuration")
@@ -124,34 +189,98 @@ class WinchSimNode(Node):
         n = self.params["max_cables"] or robot.max_cables
         self.dt = 1.0 / self.params["rate"]
         self.cell = Cell(WinchSimulation.start(robot, n, cables, pose), self._settings(self.params), self.dt)
-        self.states_pub = self.create_publisher(WinchStates, "/cdpr/winch_states", STATE)
-        self.pose_pub = self.create_publisher(PoseStamped, "/cdpr/platform_pose", STATE)
-        self.status_pub = self.create_publisher(ExecutionStatus, "/cdpr/execution_status", STATUS)
-        self.marker_pub = self.create_publisher(MarkerArray, "/cdpr/markers", STATE)
+        self.taken: dict[str, object] = {}  # plan_id -> the execution this cell made of it (at most once)
+        self.plan_id = ""  # the plan being or last executed
+        self.states_pub = self.create_publisher(WinchStates, names.WINCH_STATES, STATE)
+        self.pose_pub = self.create_publisher(PoseStamped, names.PLATFORM_POSE, STATE)
+        self.status_pub = self.create_publisher(ExecutionStatus, names.EXECUTION_STATUS, STATUS)
+        self.marker_pub = self.create_publisher(MarkerArray, names.MARKERS, STATE)
         rate, markers = self.params["rate"], self.params["marker_rate"]
         self.marker_every = 0 if markers <= 0 else max(1, round(rate / markers))  # ticks between markers
         self.ticks = 0
         self._last_status, self._last_status_time = None, 0.0
-        self.create_timer(self.dt, self._tick, callback_group=MutuallyExclusiveCallbackGroup())
-        services = ReentrantCallbackGroup()
-        self.create_subscription(
-            ReconfigurationPlan, "/cdpr/reconfiguration_plan", self._on_plan, LATCHED, callback_group=services
+        self.create_timer(
+            self.dt,
+            self._guarded("tick", self._tick, self._tick_failed),
+            callback_group=MutuallyExclusiveCallbackGroup(),
         )
-        self.create_service(InjectFault, "/cdpr/sim/inject_fault", self._on_fault, callback_group=services)
+        services = ReentrantCallbackGroup()
+        if wait > 0:
+            self.create_timer(GRAPH_PERIOD, self._guarded("graph", self._watch_graph), callback_group=services)
+        self.create_subscription(
+            ReconfigurationPlan,
+            names.RECONFIGURATION_PLAN,
+            self._guarded("plan", self._on_plan),
+            LATCHED,
+            callback_group=services,
+        )
+        self.create_service(
+            InjectFault,
+            names.INJECT_FAULT,
+            self._guarded("inject_fault", self._on_fault, self._fault_failed),
+            callback_group=services,
+        )
         self.action = ActionServer(
             self,
             ExecuteReconfiguration,
-            "/cdpr/execute_reconfiguration",
-            self._execute,
+            names.EXECUTE_RECONFIGURATION,
+            self._guarded("execute", self._execute, self._execute_failed),
             goal_callback=lambda _: GoalResponse.ACCEPT,
             cancel_callback=lambda _: CancelResponse.ACCEPT,
             callback_group=services,
             feedback_pub_qos_profile=FEEDBACK,
         )
         self.get_logger().info(
-            f"winch_sim_node ready: {n} winches, {cfg.format_cables(cfg.canonical(cables))} at "
+            f"winch_sim_node ready: {self.fq_name}, {n} winches, {cfg.format_cables(cfg.canonical(cables))} at "
             f"{list(pose.position)} m, {self.params['rate']:g} Hz"
         )
+
+    # -- guarded callbacks ----------------------------------------------------------------------
+    def _guarded(self, name: str, callback, on_error=None):
+        """``callback`` whose exceptions are logged (at most every ERROR_LOG_PERIOD per callback) and
+        counted, then handed to ``on_error(exc, *args)`` for its reply; none ends the node. Errors
+        after a shutdown signal are part of the clean stop and pass silently."""
+
+        def guarded(*args):
+            try:
+                return callback(*args)
+            except Exception as exc:  # noqa: BLE001 - a callback never ends the node
+                if not self.context.ok():
+                    return None
+                self.errors[name] += 1
+                now = time.monotonic()
+                if now - self._error_logged.get(name, -ERROR_LOG_PERIOD) >= ERROR_LOG_PERIOD:
+                    self._error_logged[name] = now
+                    self.get_logger().error(
+                        f"{name} callback failed ({self.errors[name]} so far, {sum(self.errors.values())} in all "
+                        f"callbacks): {type(exc).__name__}: {exc}"
+                    )
+                return on_error(exc, *args) if on_error else None
+
+        return guarded
+
+    def _tick_failed(self, exc: Exception) -> None:
+        with self.lock:
+            if self.cell.execution is not None:
+                self.cell.execution.fault(f"execution stopped: internal error in the control tick: {exc}")
+
+    def _fault_failed(self, exc: Exception, request, response):
+        response.success, response.message = False, f"internal error: {type(exc).__name__}: {exc}"
+        return response
+
+    def _execute_failed(self, exc: Exception, goal_handle):
+        result = ExecuteReconfiguration.Result(failed_step=-1)
+        return self._finish(goal_handle, result, None, f"internal error: {type(exc).__name__}: {exc}", aborted=True)
+
+    def _watch_graph(self) -> None:
+        other = graph.duplicate_of(self, self.fq_name)
+        if other == self.duplicate:
+            return
+        if other:
+            self.get_logger().error(f"{other}: plans are refused while it is there (both would execute them)")
+        else:
+            self.get_logger().info(f"the other {self.fq_name} left the graph; plans are accepted again")
+        self.duplicate = other
 
     # -- parameters -------------------------------------------------------------------------------
     @staticmethod
@@ -160,10 +289,11 @@ class WinchSimNode(Node):
 
     def _apply_settings(self, changed: dict):
         with self.lock:
+            settings = self._settings({**self.params, **changed})
             self.params.update(changed)
-            self.cell.settings = self._settings(self.params)
+            self.cell.settings = settings
             if self.cell.execution is not None:
-                self.cell.execution.settings = self.cell.settings
+                self.cell.execution.settings = settings
 
     # -- the control tick -----------------------------------------------------------------------
     def _tick(self):
@@ -187,7 +317,7 @@ class WinchSimNode(Node):
         self._publish_status(status, stamp)
 
     def _publish_status(self, status, stamp):
-        key = (status.state, status.step_index, status.steps_completed, status.message)
+        key = (self.plan_id, status.state, status.step_index, status.steps_completed, status.message)
         now = time.monotonic()
         if key == self._last_status and now - self._last_status_time < STATUS_PERIOD:
             return
@@ -198,32 +328,59 @@ class WinchSimNode(Node):
         self._last_status, self._last_status_time = key, now
         msg = conv.status_msg(status)
         msg.header.stamp, msg.header.frame_id = stamp, self.params["frame_id"]
+        msg.plan_id = self.plan_id
         self.status_pub.publish(msg)
 
     # -- plans ------------------------------------------------------------------------------------
     def _start(self, plan_msg: ReconfigurationPlan):
-        """Start executing a plan message; returns (execution or None, message)."""
-        try:
-            steps = conv.steps_of(plan_msg)
-            if not plan_msg.success or not steps:
-                raise InputError("plan", f"not a successful plan ({plan_msg.message or 'no steps'})")
-            with self.lock:
-                execution = self.cell.execute(steps)
-        except InputError as exc:
-            return None, str(exc)
+        """Start executing a plan message (at most once per plan_id); returns (execution or None, message)."""
+        plan_id = plan_msg.plan_id
+        name = f"plan {plan_id}" if plan_id else "plan (without plan_id)"
+        with self.lock:
+            if plan_id in self.taken:
+                return None, (
+                    f"{name} refused: this cell took it before ({self.taken[plan_id].message}); "
+                    "a plan is executed at most once"
+                )
+            if self.duplicate:
+                return None, f"{name} refused: {self.duplicate} (both would execute it)"
+            try:
+                execution = self.cell.execute(plan_steps(self.cell.sim.robot, plan_msg))
+            except InputError as exc:
+                return None, f"{name} refused: {exc}"
+            if plan_id:
+                self.taken[plan_id] = execution
+            self.plan_id = plan_id
         return execution, execution.message
 
+    def _not_auto_executed(self, msg: ReconfigurationPlan) -> str | None:
+        """Why a plan from the topic is not executed on its own, or None."""
+        if not msg.plan_id:
+            return "it has no plan_id (a plan without an identity could run twice); execute it through the action"
+        age = (self.started_ns - stamp_ns(msg.header.stamp)) / 1e9
+        if age > 0 and not self.params["execute_latched_on_start"]:
+            return (
+                f"it was made {age:.1f} s before this node started (a latched plan of an earlier run) and "
+                "execute_latched_on_start is false; execute it through the action if it is wanted"
+            )
+        return None
+
     def _on_plan(self, msg: ReconfigurationPlan):
+        name = f"plan {msg.plan_id or '(without plan_id)'}"
         if not self.params["auto_execute"]:
-            self.get_logger().info(f"plan received ({len(msg.steps)} steps); auto_execute is false, not executed")
+            self.get_logger().info(f"{name} received ({len(msg.steps)} steps); auto_execute is false, not executed")
+            return
+        why = self._not_auto_executed(msg)
+        if why:
+            self.get_logger().warning(f"{name} on {names.RECONFIGURATION_PLAN} not auto-executed: {why}")
+            with self.lock:
+                self.cell.idle_message = f"idle: {name} not auto-executed: {why}"
             return
         execution, message = self._start(msg)
         if execution is None:
-            self.get_logger().warning(f"plan on /cdpr/reconfiguration_plan not executed: {message}")
+            self.get_logger().warning(f"{name} on {names.RECONFIGURATION_PLAN} not executed: {message}")
         else:
-            self.get_logger().info(
-                f"executing plan from /cdpr/reconfiguration_plan ({len(msg.steps)} steps): {message}"
-            )
+            self.get_logger().info(f"executing {name} from the topic ({len(msg.steps)} steps): {message}")
 
     def _execute(self, goal_handle):
         result = ExecuteReconfiguration.Result(failed_step=-1)
@@ -231,7 +388,7 @@ class WinchSimNode(Node):
         if execution is None:
             return self._finish(goal_handle, result, None, message, aborted=True)
         sent, last_feedback = 0, 0.0
-        while True:
+        while self.context.ok():  # a shutdown signal ends the wait (the process exits)
             with self.lock:
                 if goal_handle.is_cancel_requested:
                     execution.cancel()
@@ -245,6 +402,8 @@ class WinchSimNode(Node):
                 goal_handle.publish_feedback(conv.status_feedback(status))
                 last_feedback = time.monotonic()
             time.sleep(self.dt / 2)
+        else:
+            return result
         if state != DONE:
             result.failed_step = int(status.step_index)
         return self._finish(
@@ -273,7 +432,7 @@ class WinchSimNode(Node):
 
     # -- faults -----------------------------------------------------------------------------------
     def _on_fault(self, request, response):
-        kinds = {InjectFault.Request.FAULT_CABLE_BREAK: CABLE_BREAK, InjectFault.Request.FAULT_WINCH_JAM: WINCH_JAM}
+        kinds = {Fault.CABLE_BREAK: CABLE_BREAK, Fault.WINCH_JAM: WINCH_JAM}
         try:
             if request.fault not in kinds:
                 raise InputError("fault", f"unknown fault {request.fault} (1 = cable break, 2 = winch jam)")
