@@ -32,6 +32,7 @@ BIN = Path(sys.executable).parent
 CLI = str(BIN / "cdpr-reconfig")
 PLAN_TOPIC = names.absolute(names.RECONFIGURATION_PLAN)
 SIM_FQN = names.absolute(names.WINCH_SIM_NODE)
+WAIT = 5.0  # s: single_instance_wait where a test needs the refusal at start (discovery took up to 3 s here)
 
 
 def wait_line(proc, text, timeout_sec=20.0):
@@ -107,8 +108,8 @@ def test_a_restarted_sim_does_not_execute_the_latched_plan_and_a_plan_id_runs_on
     second = start_sim(ros_process)  # a new process; the plan "run-1" is still latched on the topic
     line = wait_line(second, "plan run-1 on /cdpr/reconfiguration_plan not auto-executed")
     assert "before this node started" in line and "execute_latched_on_start is false" in line
-    obs.spin_until(lambda: len(obs.statuses) > seen, 10, "the restarted sim's status")
-    assert obs.statuses[-1].state == ExecutionStatus.STATE_IDLE and "not auto-executed" in obs.statuses[-1].message
+    obs.spin_until(lambda: "not auto-executed" in obs.statuses[-1].message, 10, "the restarted sim's idle status")
+    assert obs.statuses[-1].state == ExecutionStatus.STATE_IDLE and obs.statuses[-1].plan_id == ""
     obs.spin_until(lambda: obs.states and obs.attached() == set(C_INIT), 10, "winch states of the new sim")
 
     pub.publish(plan_with_id(plan, "", obs.node))  # no identity: not auto-executed
@@ -174,7 +175,7 @@ def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_proce
     first = start_sim(ros_process)
     elsewhere = start_sim(ros_process, "-r", "__ns:=/other_cell")  # another namespace is another cell
     assert "/other_cell/winch_sim_node" in wait_line(elsewhere, "winch_sim_node ready")
-    second = ros_process([str(BIN / "winch_sim_node")])
+    second = ros_process([str(BIN / "winch_sim_node"), "--ros-args", "-p", f"single_instance_wait:={WAIT}"])
     assert second.wait(30) == 2, second.output()
     assert f"start refused: another node {SIM_FQN} is running" in second.output()
     assert len([line for line in second.lines if line.strip()]) == 1, second.output()
@@ -186,10 +187,17 @@ def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_proce
     assert first.popen.returncode == 0, first.output()
 
 
-def test_a_second_bringup_fails_and_the_first_keeps_running(ros_node, ros_process, ros_env):
+def test_a_second_bringup_fails_and_the_first_keeps_running(ros_node, ros_process, ros_env, tmp_path):
     first = ros_process([CLI, "bringup"], ready="bringup: planner_node and winch_sim_node ready", timeout_sec=60)
+    params = tmp_path / "nodes.yaml"
+    params.write_text(f"/**/winch_sim_node:\n  ros__parameters:\n    single_instance_wait: {WAIT}\n")
     second = subprocess.run(
-        [CLI, "bringup"], env=ros_env, capture_output=True, text=True, timeout=90, stdin=subprocess.DEVNULL
+        [CLI, "bringup", "--params", str(params)],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=90,
+        stdin=subprocess.DEVNULL,
     )
     assert second.returncode == 5, second.stdout + second.stderr
     assert "winch_sim_node exited with code 2 before it was ready" in second.stdout
@@ -204,15 +212,19 @@ def test_a_second_bringup_fails_and_the_first_keeps_running(ros_node, ros_proces
 
 # -- replay ---------------------------------------------------------------------------------------------
 def recorded_bag(path, plan):
-    """A bag of an earlier run: the robot description and the plan "recorded-1" (stamped then)."""
-    from physics_cases import ROBOT_FILE
-    from recorded_bag import BagWriter, typestore
+    """A bag of an earlier run (the package's own writer, real CDR): the plan "recorded-1", stamped then."""
+    from rclpy.serialization import serialize_message
 
-    bag = BagWriter(typestore(), 0.02)
-    bag.robot_description(0, ROBOT_FILE.read_text())
-    bag.plan(1, plan, plan.steps)
-    bag.messages[-1][3].plan_id = "recorded-1"
-    return bag.write(path)
+    from cdpr_reconfig_ros.bag.writer import BagWriter
+    from cdpr_reconfig_ros.nodes.qos import profile_dict
+
+    msg = conv.plan_msg(plan, "copacabana", "world")
+    msg.plan_id, msg.header.stamp.sec = "recorded-1", 1_700_000_000
+    writer = BagWriter(path)
+    writer.add_topic(PLAN_TOPIC, "cdpr_reconfig_interfaces/msg/ReconfigurationPlan", [profile_dict(LATCHED)])
+    writer.write(PLAN_TOPIC, serialize_message(msg), 1_700_000_000 * 10**9)
+    writer.close()
+    return path
 
 
 def run_cli(ros_env, *args, timeout=60):

@@ -22,7 +22,9 @@ from .. import names
 from ..errors import InputError
 from .operate import REFUSED
 
-LIVE_NODES_WAIT = 2.0  # s: how long replay looks for live nodes on the graph before it publishes
+#: s that replay looks for live nodes on the graph before it publishes: discovering a running node took
+#: 0.2-3.0 s on this (loaded) machine; Fast DDS re-announces a participant every 3 s
+LIVE_NODES_WAIT = 4.0
 NAMESPACE = re.compile(r"(/[A-Za-z][A-Za-z0-9_]*)+")
 
 

@@ -191,6 +191,7 @@ class WinchSimNode(Node):
         self.cell = Cell(WinchSimulation.start(robot, n, cables, pose), self._settings(self.params), self.dt)
         self.taken: dict[str, object] = {}  # plan_id -> the execution this cell made of it (at most once)
         self.plan_id = ""  # the plan being or last executed
+        self.plan_topic = self.resolve_topic_name(names.RECONFIGURATION_PLAN)
         self.states_pub = self.create_publisher(WinchStates, names.WINCH_STATES, STATE)
         self.pose_pub = self.create_publisher(PoseStamped, names.PLATFORM_POSE, STATE)
         self.status_pub = self.create_publisher(ExecutionStatus, names.EXECUTION_STATUS, STATUS)
@@ -372,13 +373,13 @@ class WinchSimNode(Node):
             return
         why = self._not_auto_executed(msg)
         if why:
-            self.get_logger().warning(f"{name} on {names.RECONFIGURATION_PLAN} not auto-executed: {why}")
+            self.get_logger().warning(f"{name} on {self.plan_topic} not auto-executed: {why}")
             with self.lock:
                 self.cell.idle_message = f"idle: {name} not auto-executed: {why}"
             return
         execution, message = self._start(msg)
         if execution is None:
-            self.get_logger().warning(f"{name} on {names.RECONFIGURATION_PLAN} not executed: {message}")
+            self.get_logger().warning(f"{name} on {self.plan_topic} not executed: {message}")
         else:
             self.get_logger().info(f"executing {name} from the topic ({len(msg.steps)} steps): {message}")
 
