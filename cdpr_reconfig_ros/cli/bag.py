@@ -40,7 +40,10 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     p.set_defaults(handler=run_reindex)
 
-    p = sub.add_parser("replay", help="republish a bag with its recorded timing and QoS (Ctrl-C stops)")
+    p = sub.add_parser(
+        "replay",
+        help="republish a bag with its recorded timing and QoS (Ctrl-C stops); exit 3 while live nodes run",
+    )
     p.add_argument("bag", metavar="DIR", help="bag directory")
     p.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
     p.add_argument(

@@ -32,7 +32,7 @@ from visualization_msgs.msg import MarkerArray
 from .. import configuration as cfg
 from .. import names
 from ..errors import InputError
-from ..execution import DONE, EXECUTING, STATES, Cell, ExecutionSettings
+from ..execution import DONE, EXECUTING, STATES, Cell, ExecutionSettings, PlanExecution
 from ..kinematics import Pose, unit_quaternion
 from ..robot import load_robot
 from ..scenario import load_scenario
@@ -189,7 +189,7 @@ class WinchSimNode(Node):
         n = self.params["max_cables"] or robot.max_cables
         self.dt = 1.0 / self.params["rate"]
         self.cell = Cell(WinchSimulation.start(robot, n, cables, pose), self._settings(self.params), self.dt)
-        self.taken: dict[str, object] = {}  # plan_id -> the execution this cell made of it (at most once)
+        self.taken: dict[str, PlanExecution] = {}  # plan_id -> the execution this cell made of it (at most once)
         self.plan_id = ""  # the plan being or last executed
         self.plan_topic = self.resolve_topic_name(names.RECONFIGURATION_PLAN)
         self.states_pub = self.create_publisher(WinchStates, names.WINCH_STATES, STATE)
@@ -249,8 +249,8 @@ class WinchSimNode(Node):
                 if not self.context.ok():
                     return None
                 self.errors[name] += 1
-                now = time.monotonic()
-                if now - self._error_logged.get(name, -ERROR_LOG_PERIOD) >= ERROR_LOG_PERIOD:
+                now, last = time.monotonic(), self._error_logged.get(name)
+                if last is None or now - last >= ERROR_LOG_PERIOD:
                     self._error_logged[name] = now
                     self.get_logger().error(
                         f"{name} callback failed ({self.errors[name]} so far, {sum(self.errors.values())} in all "
