@@ -12,6 +12,7 @@ import pytest
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, reference_robot
 
 from cdpr_reconfig_ros import configuration as cfg
+from cdpr_reconfig_ros import names
 from cdpr_reconfig_ros.criterion import check
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import DETACH, PlanStep, plan
@@ -257,13 +258,13 @@ def test_cable_break_shows_in_states_and_status_and_bad_parameters_are_refused(r
     broken = next(w for w in obs.states[-1].winches if w.winch_id == winch.winch_id)
     assert broken.fault == WinchState.FAULT_CABLE_BREAK  # the break code stays
 
-    setter = obs.node.create_client(SetParameters, "/cdpr/winch_sim_node/set_parameters")
+    setter = obs.node.create_client(SetParameters, names.absolute(names.WINCH_SIM_NODE) + "/set_parameters")
     value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0)
     res = service_caller(
         obs.executor, setter, SetParameters.Request(parameters=[Parameter(name="ramp_time", value=value)])
     )
     assert not res.results[0].successful and "ramp_time" in res.results[0].reason
-    getter = obs.node.create_client(GetParameters, "/cdpr/winch_sim_node/get_parameters")
+    getter = obs.node.create_client(GetParameters, names.absolute(names.WINCH_SIM_NODE) + "/get_parameters")
     got = service_caller(obs.executor, getter, GetParameters.Request(names=["ramp_time"]))
     assert got.values[0].double_value == 0.05
 
