@@ -171,7 +171,7 @@ def test_bad_plan_messages_are_refused_naming_the_field_and_the_node_keeps_servi
 
 
 # -- one instance per name ------------------------------------------------------------------------------
-def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_process):
+def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_process, experiment_1):
     first = start_sim(ros_process)
     elsewhere = start_sim(ros_process, "-r", "__ns:=/other_cell")  # another namespace is another cell
     assert "/other_cell/winch_sim_node" in wait_line(elsewhere, "winch_sim_node ready")
@@ -183,6 +183,16 @@ def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_proce
     seen = len(obs.states)
     obs.spin_until(lambda: len(obs.states) > seen + 10, 10, "the first sim still publishing")
     assert first.popen.poll() is None and elsewhere.popen.poll() is None
+
+    late = start_sim(ros_process, "-p", "single_instance_wait:=0.01")  # too short to discover the first
+    for sim in (first, late):  # both see the other later and refuse every plan meanwhile
+        assert f"another node {SIM_FQN} is running" in wait_line(sim, "plans are refused while it is there")
+    _, handle = send_goal(obs, plan_with_id(experiment_1, "twice-1", obs.node), lambda m: None)
+    result = wait_result(obs, handle, 20).result
+    assert not result.success and "(both would execute it)" in result.message, result.message
+    late.stop()
+    assert late.popen.returncode == 0, late.output()
+    wait_line(first, "left the graph; plans are accepted again")
     first.stop()
     assert first.popen.returncode == 0, first.output()
 
