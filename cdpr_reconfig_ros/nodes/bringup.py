@@ -58,8 +58,8 @@ class Bringup:
             )
             for name in NODES
         }
-        self.readers = [threading.Thread(target=self._read, args=(n,), daemon=True) for n in NODES]
-        for t in self.readers:
+        self.readers = {n: threading.Thread(target=self._read, args=(n,), daemon=True) for n in NODES}
+        for t in self.readers.values():
             t.start()
 
     def _read(self, name: str) -> None:
@@ -78,6 +78,7 @@ class Bringup:
         while not all(event.is_set() for event in self.ready.values()):
             name = self.failed()
             if name is not None:
+                self.readers[name].join(timeout=2)  # its last lines (the output ends with the process)
                 raise InputError(
                     "bringup",
                     f"{name} exited with code {self.procs[name].returncode} before it was ready: "
@@ -106,6 +107,6 @@ class Bringup:
                 self.echo(f"bringup: {name} did not stop within {timeout:g} s of SIGTERM; killed")
                 p.kill()
                 codes[name] = p.wait()
-        for t in self.readers:
+        for t in self.readers.values():
             t.join(timeout=2)
         return codes

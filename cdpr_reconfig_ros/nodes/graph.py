@@ -1,8 +1,9 @@
 """Who else is on the ROS graph: one instance per node name, and the live nodes a replay must not drive.
 
 Reads rmw's graph cache (DDS discovery fills it in the background, no spinning needed). A node
-that is already up is usually discovered within 1 s on localhost; a node killed with SIGKILL
-stays on the graph until its DDS lease ends (Fast DDS: 20 s).
+that is already up was discovered within 0.2-3.0 s on this loaded machine (Fast DDS re-announces
+a participant every 3 s); a node killed with SIGKILL stays on the graph until its DDS lease ends
+(Fast DDS: 20 s). No imports of ROS here: ``node`` is any rclpy node.
 """
 
 from __future__ import annotations
