@@ -92,6 +92,19 @@ def test_a_failing_callback_is_logged_counted_and_the_node_keeps_ticking(experim
         rclpy.try_shutdown()
 
 
+def test_replay_names_under_a_namespace_and_the_scope_of_the_live_node_check():
+    from cdpr_reconfig_ros.nodes.graph import in_scope
+    from cdpr_reconfig_ros.nodes.replayer import published_name
+
+    assert published_name(PLAN_TOPIC, None) == PLAN_TOPIC
+    assert published_name(PLAN_TOPIC, "/review") == "/review/reconfiguration_plan"
+    assert published_name("/cdpr/sim/x", "/a/b") == "/a/b/sim/x"
+    assert published_name("/clock", "/review") == "/review/clock"
+    assert published_name("/cdprx/y", "/review") == "/review/cdprx/y"
+    assert in_scope("/review", "/review") and in_scope("/review/sub", "/review") and in_scope("/cdpr", None)
+    assert not in_scope("/cdpr", "/review") and not in_scope("/reviewer", "/review")
+
+
 # -- restart, plan identity ---------------------------------------------------------------------------
 def test_a_restarted_sim_does_not_execute_the_latched_plan_and_a_plan_id_runs_once(ros_node, ros_process, experiment_1):
     plan = experiment_1

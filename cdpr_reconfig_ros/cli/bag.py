@@ -180,7 +180,7 @@ def run_replay(args):
     options = ReplayOptions(args.rate, args.start, args.topics, args.loop, args.clock, args.delay, args.namespace)
     payload = {"bag": args.bag, "message_count": 0, "topics": {}, "stopped": False}
     with _stop_requested() as stop, client_node(names.REPLAY_NODE) as (node, _):
-        payload["live_nodes"] = live = live_cell_nodes(node, args.namespace, LIVE_NODES_WAIT)
+        payload["live_nodes"] = live = live_cell_nodes(node, args.namespace, LIVE_NODES_WAIT, lambda: bool(stop))
         where = f"in {args.namespace}" if args.namespace else "on the graph"
         if live and not args.force:
             return (

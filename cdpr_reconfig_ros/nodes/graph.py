@@ -24,12 +24,12 @@ def fully_qualified(namespace: str, name: str) -> str:
     return f"{namespace.rstrip('/')}/{name}"
 
 
-def _deadline_poll(wait_s: float, probe):
-    """``probe()`` until it returns something truthy or ``wait_s`` [s] passed; its last value."""
+def _deadline_poll(wait_s: float, probe, stopped=lambda: False):
+    """``probe()`` until it returns something truthy, ``wait_s`` [s] passed or ``stopped()``; its last value."""
     deadline = time.monotonic() + wait_s
     while True:
         found = probe()
-        if found or time.monotonic() >= deadline:
+        if found or time.monotonic() >= deadline or stopped():
             return found
         time.sleep(POLL_PERIOD)
 
@@ -80,6 +80,6 @@ def _serves_cell(node, name: str, namespace: str) -> bool:
     return any(service.endswith("/" + s) for service, _ in services for s in CELL_SERVICES)
 
 
-def live_cell_nodes(node, scope: str | None, wait_s: float) -> list[str]:
-    """Poll up to ``wait_s`` [s] for :func:`cell_nodes`; an empty list when none appeared."""
-    return _deadline_poll(wait_s, lambda: cell_nodes(node, scope))
+def live_cell_nodes(node, scope: str | None, wait_s: float, stopped=lambda: False) -> list[str]:
+    """Poll up to ``wait_s`` [s] (or until ``stopped()``) for :func:`cell_nodes`; an empty list when none appeared."""
+    return _deadline_poll(wait_s, lambda: cell_nodes(node, scope), stopped)
