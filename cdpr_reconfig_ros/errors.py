@@ -1,4 +1,4 @@
-"""The error types users see: bad input, and no answer from the ROS graph."""
+"""The error types users see: bad input, an unreadable bag, and no answer from the ROS graph."""
 
 
 class InputError(ValueError):
@@ -12,3 +12,7 @@ class InputError(ValueError):
 
 class NoAnswer(Exception):
     """A ROS service, action server or topic did not answer within the caller's timeout."""
+
+
+class BagError(ValueError):
+    """A bag directory or storage file that cannot be read; the message names the file and the problem."""

@@ -124,14 +124,21 @@ def write(directory: Path, information: dict) -> Path:
 
 def read(directory: Path) -> dict | None:
     """The ``rosbag2_bagfile_information`` of ``DIR/metadata.yaml``, None when there is none;
-    raises ValueError when it is not a rosbag2 metadata file."""
+    raises ValueError naming the file and the problem when it is not a rosbag2 metadata file."""
     path = Path(directory) / FILE_NAME
     if not path.is_file():
         return None
     try:
         info = yaml.safe_load(path.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
-    except (yaml.YAMLError, UnicodeDecodeError, TypeError, KeyError) as exc:
-        raise ValueError(f"{path} is not a rosbag2 metadata file ({type(exc).__name__}: {exc})") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or "unreadable"
+        raise ValueError(f"{path} is not valid YAML ({problem}{where}): cut short or damaged") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{path} is not text (not UTF-8): not a rosbag2 bag's metadata file") from None
+    except (TypeError, KeyError):
+        raise ValueError(f"{path} has no rosbag2_bagfile_information: not a rosbag2 bag's metadata file") from None
     return info
 
 

@@ -1,7 +1,10 @@
 """Rebuild a bag whose recorder was killed (like ``ros2 bag reindex``): each .mcap file is read
 record by record up to its last complete record (a truncated tail, a missing summary and footer
 are expected), its schemas, channels and messages are written again as a complete file in its
-place, and metadata.yaml is written from what was recovered.
+place, and metadata.yaml is written from what was recovered (a damaged metadata.yaml is ignored:
+the files are the directory's ``*.mcap``). The chunks written are closed every
+:data:`~.writer.FLUSH_PERIOD` s of log time, as the recorder closes its own, so a reindexed bag cut
+short again loses about as little as a recording.
 """
 
 from __future__ import annotations
@@ -11,18 +14,18 @@ from dataclasses import dataclass
 from io import BytesIO
 from pathlib import Path
 
-from mcap.exceptions import McapError
 from mcap.records import Channel, Chunk, Message, Schema
 from mcap.stream_reader import MAGIC_SIZE, StreamReader, breakup_chunk
 
 from . import metadata as meta
 from .qos import parse_profiles
-from .reader import BagError, storage_files
-from .writer import McapBagFile, finalise
+from .reader import BAD_MCAP, BagError, storage_files
+from .writer import FLUSH_PERIOD, McapBagFile, finalise
 
 MAGIC = b"\x89MCAP0\r\n"
 RECORD_HEAD = struct.Struct("<BQ")  # opcode, record length (MCAP spec)
 FOOTER_OPCODE, DATA_END_OPCODE = 0x02, 0x0F
+FLUSH_PERIOD_NS = int(FLUSH_PERIOD * 1e9)
 
 
 @dataclass
@@ -49,13 +52,18 @@ def complete_prefix(data: bytes) -> int:
 
 def recover(path: Path) -> Recovered:
     """The readable content of one (possibly truncated) MCAP file."""
-    data = Path(path).read_bytes()
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise BagError(f"cannot read {path}: {exc.strerror}") from None
     if data[:MAGIC_SIZE] != MAGIC:
-        raise BagError(f"{path} is not an MCAP file (bad magic)")
+        raise BagError(f"{path} is not an MCAP file (it does not start with the MCAP magic bytes)")
     end = complete_prefix(data)
     out = Recovered({}, {}, [], len(data) - end)
+    stream = BytesIO(data[:end])
+    good = MAGIC_SIZE  # where the last whole record ended
     try:
-        for record in StreamReader(BytesIO(data[:end]), emit_chunks=True).records:
+        for record in StreamReader(stream, emit_chunks=True).records:
             for item in _unchunked(record, out):
                 if isinstance(item, Schema):
                     out.schemas[item.id] = item
@@ -63,8 +71,9 @@ def recover(path: Path) -> Recovered:
                     out.channels[item.id] = item
                 elif isinstance(item, Message) and item.channel_id in out.channels:
                     out.messages.append(item)
-    except McapError:  # EndOfFile after the last whole record: the file had no footer
-        pass
+            good = stream.tell()
+    except BAD_MCAP:  # EndOfFile after the last whole record (no footer), or a damaged record:
+        out.dropped_bytes += end - good  # what came before it is kept, the rest dropped
     return out
 
 
@@ -74,17 +83,31 @@ def _unchunked(record, out: Recovered):
         return [record]
     try:
         return breakup_chunk(record, validate_crc=True)
-    except (McapError, ValueError, struct.error, EOFError):
+    except BAD_MCAP:
         out.dropped_bytes += len(record.data)
         return []
+
+
+def _require_mcap_storage(directory: Path) -> None:
+    """BagError when a readable metadata.yaml names another storage (a damaged one is rewritten)."""
+    try:
+        info = meta.read(directory)
+    except ValueError:
+        return
+    storage = info.get("storage_identifier", "mcap") if isinstance(info, dict) else "mcap"
+    if storage != "mcap":
+        raise BagError(
+            f"{directory / meta.FILE_NAME}: storage_identifier is {storage!r}; reindex rebuilds MCAP bags ('mcap') only"
+        )
 
 
 def reindex(directory: str | Path) -> dict:
     """Rewrite every .mcap file of the bag and its metadata.yaml; returns
     {"files", "message_count", "topics" (name -> count), "dropped_bytes"}."""
     directory = Path(directory)
+    _require_mcap_storage(directory)
     files, dropped = [], 0
-    for path in storage_files(directory):
+    for path in storage_files(directory, use_metadata=False):
         got = recover(path)
         dropped += got.dropped_bytes
         tmp = path.with_name(path.name + ".reindex")
@@ -106,7 +129,11 @@ def reindex(directory: str | Path) -> dict:
                 ),
                 (schema.encoding, schema.data.decode("utf-8", "replace")) if schema else ("", ""),
             )
+        chunk_start = None
         for message in sorted(got.messages, key=lambda m: m.log_time):
+            if chunk_start is None or message.log_time - chunk_start >= FLUSH_PERIOD_NS:
+                out.flush()
+                chunk_start = message.log_time
             out.write(got.channels[message.channel_id].topic, message.data, message.log_time, message.publish_time)
         out.stats.path = path.name
         files.append((out, tmp, path))

@@ -24,6 +24,8 @@ from .definitions import DefinitionNotFound, full_text
 from .qos import dump_profiles
 
 CHUNK_SIZE = 768 * 1024  # bytes, mcap C++ McapWriterOptions::chunkSize default
+#: s between chunk flushes of a recording (nodes.recorder); reindex closes chunks at this log-time spacing
+FLUSH_PERIOD = 0.75
 LIBRARY = f"cdpr_reconfig_ros bag writer (mcap-python {version('mcap')})"
 
 

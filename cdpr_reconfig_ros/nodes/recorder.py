@@ -21,8 +21,7 @@ from .qos import profile_dict, subscription_profile
 
 DISCOVERY_PERIOD = 0.2  # s between graph polls (rosbag2's --polling-interval is 0.1 s)
 FLUSH_CHECK_PERIOD = 0.25  # s between checks whether the open chunk is due to be flushed
-#: s between flushes of the open chunk: with the check period, a SIGKILL loses at most 1 s.
-FLUSH_PERIOD = 1.0 - FLUSH_CHECK_PERIOD
+# bag.writer.FLUSH_PERIOD (0.75 s) between flushes of the open chunk: with the check period, a SIGKILL loses <= 1 s.
 DEFAULT_PREFIX = "/cdpr/"
 
 

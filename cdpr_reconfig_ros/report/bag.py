@@ -7,14 +7,13 @@ packages: the decoded messages have the fields of the .msg definitions as attrib
 
 from __future__ import annotations
 
-import struct
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..bag.reader import REINDEX_HINT
+from ..bag.metadata import FILE_NAME
+from ..bag.reader import BAD_MCAP, REINDEX_HINT, BagError, damage, storage_files
 from ..errors import InputError
-from ..yamlfile import parse_yaml
 
 ARGUMENT = "DIR"  # the bag directory argument of ``cdpr-reconfig report``
 
@@ -30,45 +29,24 @@ class BagMessage:
 
 def bag_files(bag_dir: str | Path) -> list[Path]:
     """The .mcap files of a rosbag2 bag directory, as its metadata.yaml lists them; InputError
-    naming ``DIR`` when the directory is missing, has no metadata.yaml or is not an MCAP bag."""
+    naming ``DIR``, the file and the problem when the directory is missing, has no metadata.yaml
+    or is not an MCAP bag."""
     bag = Path(bag_dir)
-    if not bag.exists():
-        raise InputError(ARGUMENT, f"{bag} does not exist")
-    if not bag.is_dir():
-        raise InputError(ARGUMENT, f"{bag} is not a directory (a rosbag2 bag is a directory with metadata.yaml)")
-    meta_path = bag / "metadata.yaml"
+    if bag.is_dir() and not (bag / FILE_NAME).exists():
+        raise InputError(ARGUMENT, f"{bag} has no {FILE_NAME}: not a rosbag2 bag directory; {REINDEX_HINT}")
     try:
-        text = meta_path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(ARGUMENT, f"{bag} has no metadata.yaml: not a rosbag2 bag directory; {REINDEX_HINT}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(ARGUMENT, f"cannot read {meta_path}: {exc}") from None
-    data = parse_yaml(text, ARGUMENT, str(meta_path))
-    info = data.get("rosbag2_bagfile_information") if isinstance(data, dict) else None
-    if not isinstance(info, dict):
-        raise InputError(ARGUMENT, f"{meta_path} has no rosbag2_bagfile_information: not a rosbag2 bag")
-    storage = info.get("storage_identifier")
-    if storage != "mcap":
-        raise InputError(ARGUMENT, f"{meta_path}: storage_identifier is {storage!r}; only MCAP bags ('mcap') are read")
-    names = info.get("relative_file_paths")
-    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
-        raise InputError(ARGUMENT, f"{meta_path}: relative_file_paths must list the bag's .mcap files, got {names!r}")
-    files = [bag / name for name in names]
-    for path in files:
-        if not path.is_file():
-            raise InputError(ARGUMENT, f"{path} (listed in metadata.yaml) does not exist")
-    return files
+        return storage_files(bag)
+    except BagError as exc:
+        raise InputError(ARGUMENT, str(exc)) from None
 
 
 def read_messages(bag_dir: str | Path, topics: Iterable[str]) -> list[BagMessage]:
     """Every message on ``topics`` in the bag, decoded, in log-time order; InputError naming
     ``DIR`` and the file (and topic) when a file is not MCAP or a message does not decode."""
-    from mcap.exceptions import McapError
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
     topics = list(topics)
-    bad = (McapError, struct.error, ValueError, EOFError, IndexError, KeyError, UnicodeDecodeError)
     out: list[BagMessage] = []
     for path in bag_files(bag_dir):
         topic = None
@@ -81,11 +59,12 @@ def read_messages(bag_dir: str | Path, topics: Iterable[str]) -> list[BagMessage
                 for _schema, channel, message, decoded in reader.iter_decoded_messages(topics=topics):
                     topic = channel.topic
                     out.append(BagMessage(topic, message.log_time, decoded))
-        except bad as exc:
+        except OSError as exc:
+            raise InputError(ARGUMENT, f"cannot read {path}: {exc.strerror}") from None
+        except BAD_MCAP as exc:
             where = f" (topic {topic})" if topic else ""
             raise InputError(
-                ARGUMENT,
-                f"{path}{where} cannot be read as a ROS 2 MCAP file ({exc or type(exc).__name__}); {REINDEX_HINT}",
+                ARGUMENT, f"{path}{where} cannot be read as a ROS 2 MCAP file ({damage(exc)}); {REINDEX_HINT}"
             ) from None
     out.sort(key=lambda m: m.log_time_ns)
     return out

@@ -215,6 +215,13 @@ def read_run(bag_dir: str | Path) -> RecordedRun:
         by_topic[m.topic].append(m)
     t0 = messages[0].log_time_ns if messages else 0
     robots, plans = by_topic[ROBOT_TOPIC], by_topic[PLAN_TOPIC]
+    try:
+        return _run(bag_dir, by_topic, t0, robots, plans)
+    except InputError as exc:  # a message with a bad value: say in which bag
+        raise InputError(ARGUMENT, f"{bag_dir}: {exc.message}") from None
+
+
+def _run(bag_dir, by_topic: dict, t0: int, robots: list, plans: list) -> RecordedRun:
     return RecordedRun(
         bag=Path(bag_dir),
         topics=tuple(t for t in TOPICS if by_topic[t]),
