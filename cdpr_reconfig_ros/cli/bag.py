@@ -81,16 +81,17 @@ def run_record(args):
     for topic in args.topics or []:
         if not topic.startswith("/"):
             raise InputError("--topics", f"a topic name starts with '/', got {topic!r}")
-    from ..bag.writer import BagWriter
+    from .. import names
+    from ..bag.writer import FLUSH_PERIOD, BagWriter
     from ..nodes.operator import client_node
-    from ..nodes.recorder import FLUSH_PERIOD, Recorder
+    from ..nodes.recorder import Recorder
 
     try:
         writer = BagWriter(out, flush_period=FLUSH_PERIOD)
     except OSError as exc:
         raise InputError("--output", f"cannot create {str(out)!r}: {exc.strerror}") from None
     started = time.monotonic()
-    with _stop_requested() as stop, client_node("cdpr_reconfig_recorder") as (node, executor):
+    with _stop_requested() as stop, client_node(names.RECORDER_NODE) as (node, executor):
         try:
             recorder = Recorder(node, writer, args.topics, echo=lambda line: print(line, flush=True))
             what = "topics " + " ".join(args.topics) if args.topics else "every /cdpr/* topic"
@@ -128,6 +129,8 @@ def run_reindex(args):
         result = reindex(args.bag)
     except BagError as exc:
         raise InputError("DIR", str(exc)) from None
+    except OSError as exc:  # a bag directory or file that cannot be written
+        raise InputError("DIR", f"cannot write {exc.filename}: {exc.strerror}") from None
     result["bag"] = args.bag
     title = f"reindexed {args.bag}: {result['message_count']} messages recovered"
     if result["dropped_bytes"]:

@@ -42,13 +42,31 @@ def parse_position(robot, text: str, field: str):
     return position
 
 
+ID_MAX = 65535  # anchor ids travel in uint16 message fields; 0 there means "no cable"
+
+
+def parse_cable_ids(text: str, field: str):
+    """``"a:b,..."`` -> cables whose anchor ids fit the messages' uint16 fields (1..65535), checked
+    before anything is sent; raises InputError naming ``field`` and the value."""
+    from .. import configuration as cfg
+
+    cables = cfg.parse_cables(text, field)
+    for a, b in cables:
+        for side, value in (("frame", a), ("platform", b)):
+            if not 1 <= value <= ID_MAX:
+                raise InputError(
+                    field, f"{side} anchor id {value} in {a}:{b} is out of range 1..{ID_MAX} (a uint16 id, 0 is none)"
+                )
+    return cables
+
+
 def robot_and_cables(args):
     """The robot of ``--robot`` and the validated configuration of ``--cables``."""
     from .. import configuration as cfg
     from ..robot import load_robot
 
     robot = load_robot(args.robot)
-    cables = cfg.validate(robot, cfg.parse_cables(args.cables))
+    cables = cfg.validate(robot, parse_cable_ids(args.cables, "--cables"))
     cfg.require_one_cable_per_frame_anchor(robot, cables, "--cables")
     return robot, cables
 

@@ -8,10 +8,11 @@ fast. A new group of commands is a new module listed in ``COMMAND_MODULES``.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable
 
-from ..errors import InputError, NoAnswer
+from ..errors import BagError, InputError, NoAnswer
 from . import bag, bringup, check, operate, plan, report, workspace
 
 COMMAND_MODULES = (check, workspace, plan, operate, bringup, report, bag)
@@ -31,7 +32,9 @@ conventions:
               3 refused (an error code, or an execution refused/stopped/cancelled), 4 no
               service, action or topic answered within --timeout; bringup: 0 stopped,
               4 a node not ready in time, 5 a node exited on its own; record and replay
-              stop with 0 on Ctrl-C or SIGTERM (the bag finalised)
+              stop with 0 on Ctrl-C or SIGTERM (the bag finalised); execute treats SIGTERM
+              as Ctrl-C (130); status exits 4 when a node is missing; any command whose
+              output pipe closes (| head) stops quietly with 141
 The robot and scenario file formats and the JSON keys of every command are documented in
 docs/contract.md of the cdpr_reconfig_ros repository; `cdpr-reconfig COMMAND --help` lists
 the options of one command."""
@@ -51,11 +54,27 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 NO_ANSWER = 4  # the ROS commands: no service, action or topic answered within --timeout
+BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a writer whose reader went away
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run one command; returns the exit code (0 ran, 2 bad input, 130 interrupted; the ROS
-    commands add 3 refused and 4 no answer, see :mod:`.operate` and :mod:`.bringup`)."""
+    """Run one command; returns the exit code (0 ran, 2 bad input, 130 interrupted, 141 the
+    output pipe closed; the ROS commands add 3 refused and 4 no answer, see :mod:`.operate` and
+    :mod:`.bringup`)."""
+    try:
+        try:
+            code = _run(argv)
+        finally:  # also for argparse's SystemExit after --help
+            sys.stdout.flush()
+    except BrokenPipeError:
+        # The reader of stdout is gone (``| head``): no traceback, and no second error when the
+        # interpreter flushes stdout at exit (the recipe of the Python docs, signal module).
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return BROKEN_PIPE
+    return code
+
+
+def _run(argv: list[str] | None) -> int:
     from .common import dumps
 
     try:
@@ -64,6 +83,9 @@ def main(argv: list[str] | None = None) -> int:
         payload, table, *code = handler(args)
     except InputError as exc:
         print(f"cdpr-reconfig {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except BagError as exc:  # a bag found unreadable while it is read (replay): the bag argument
+        print(f"cdpr-reconfig {args.command}: error: DIR: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("cdpr-reconfig: interrupted", file=sys.stderr)

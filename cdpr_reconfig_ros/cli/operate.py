@@ -1,18 +1,22 @@
 """``cdpr-reconfig request | status | execute``: the operator's one-line calls to the running nodes.
 
-Exit codes: 0 answered (a plan, the status, an executed plan), 3 refused (the service answered
-with an error code, or the execution was refused, stopped or cancelled), 2 bad input, 4 no
-service/action/topic answered within ``--timeout``, 130 interrupted (Ctrl-C cancels an execution
-at the end of its current step).
+Exit codes: 0 answered (a plan, the status of a cell that is up, an executed plan), 3 refused
+(the service answered with an error code, or the execution was refused, stopped or cancelled),
+2 bad input (also an anchor id outside 1..65535, before anything is sent), 4 no
+service/action/topic answered within ``--timeout``, ``status`` found a node missing, or the
+action server vanished during ``execute``; 130 interrupted (Ctrl-C or SIGTERM cancels an
+execution at the end of its current step).
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+from contextlib import contextmanager
 
 from ..errors import InputError
-from .common import fields, parse_orientation, parse_vector, vector
+from .common import fields, parse_cable_ids, parse_orientation, parse_vector, vector
 
 ANSWERED, REFUSED, NO_ANSWER = 0, 3, 4
 
@@ -24,22 +28,20 @@ def add_parser(sub) -> None:
     p.add_argument("--goal-orientation", help="goal orientation qx,qy,qz,qw (default 0,0,0,1; needs --goal-position)")
     p.add_argument("--max-cables", type=int, default=0, help="m_max (default 0: the planner's)")
     p.add_argument("--auto-pose", action="store_true", help="let the planner choose reconfiguration poses")
-    _common(p, 30.0)
+    _common(p, 30.0, "the answer, once the service is found and the request sent (once)")
     p.set_defaults(handler=run_request)
 
     p = sub.add_parser("status", help="winch states, estimated pose and execution status of the running cell")
-    _common(p, 10.0)
+    _common(p, 10.0, "a message on each topic")
     p.set_defaults(handler=run_status)
 
     p = sub.add_parser("execute", help="execute the last published plan on the cell (ROS action), with progress")
-    _common(p, 600.0)
+    _common(p, 600.0, "the result, once the action server is found")
     p.set_defaults(handler=run_execute)
 
 
-def _common(p: argparse.ArgumentParser, timeout: float) -> None:
-    p.add_argument(
-        "--timeout", type=float, default=timeout, help=f"seconds to wait for the nodes (default {timeout:g})"
-    )
+def _common(p: argparse.ArgumentParser, timeout: float, what: str) -> None:
+    p.add_argument("--timeout", type=float, default=timeout, help=f"seconds to wait for {what} (default {timeout:g})")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
 
 
@@ -50,13 +52,12 @@ def _timeout(args) -> float:
 
 
 def run_request(args):
-    from .. import configuration as cfg
     from ..execution import ACTIONS
     from ..kinematics import Pose
     from ..nodes import operator
     from ..nodes.conversions import cables_of
 
-    goal = cfg.parse_cables(args.goal, "--goal")
+    goal = parse_cable_ids(args.goal, "--goal")
     if args.goal_orientation and not args.goal_position:
         raise InputError("--goal-orientation", "needs --goal-position")
     if not 0 <= args.max_cables <= 65535:
@@ -147,6 +148,7 @@ def run_status(args):
         "estimated_position": pose(snap.estimated_pose),
         "platform_position": pose(snap.platform_pose),
         "execution": status,
+        "missing": snap.missing,
     }
     lines = fields(
         [
@@ -157,12 +159,10 @@ def run_status(args):
                 else f"{status['state']}, step {status['step_index']} of "
                 f"{max(status['step_count'] - 1, 0)}: {status['message']}",
             ),
-            (
-                "estimated [m]",
-                "- (is planner_node up?)" if snap.estimated_pose is None else vector(pose(snap.estimated_pose), 5),
-            ),
+            ("estimated [m]", "-" if snap.estimated_pose is None else vector(pose(snap.estimated_pose), 5)),
             ("simulated [m]", "-" if snap.platform_pose is None else vector(pose(snap.platform_pose), 5)),
         ]
+        + [("missing", line) for line in snap.missing]
     )
     if winches:
         lines.append(" winch  cable   length [m]  velocity [m/s]  tension [N]  fault")
@@ -172,17 +172,38 @@ def run_status(args):
                 f"  {w['winch_id']:>3}   {cable:<7} {w['cable_length']:>10.4f}  {w['cable_velocity']:>14.4f}  "
                 f"{w['tension']:>11.2f}  {w['fault']}"
             )
-    return payload, "\n".join(lines), ANSWERED
+    return payload, "\n".join(lines), NO_ANSWER if snap.missing else ANSWERED
+
+
+@contextmanager
+def _sigterm_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt, as Ctrl-C does (``execute`` then cancels at the step's end)."""
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def run_execute(args):
+    from ..nodes import operator
+
+    timeout = _timeout(args)
+    with _sigterm_as_interrupt():
+        return _execute(operator.latest_plan(min(timeout, operator.DISCOVERY_TIMEOUT)), timeout)
+
+
+def _execute(plan, timeout: float):
+    """Send ``plan`` and follow it to its result (a line per step on stderr)."""
     from .. import configuration as cfg
     from ..execution import ACTIONS
     from ..nodes import operator
     from ..nodes.conversions import cables_of
 
-    timeout = _timeout(args)
-    plan = operator.latest_plan(min(timeout, 10.0))
     print(f"executing {len(plan.steps)} steps: {plan.message}", file=sys.stderr, flush=True)
 
     worst_pose, worst_tension = [0.0], [0.0]
@@ -199,7 +220,7 @@ def run_execute(args):
                 flush=True,
             )
 
-    result = operator.execute(plan, timeout, progress)
+    result = operator.execute(plan, timeout, progress, lambda line: print(line, file=sys.stderr, flush=True))
     final = cfg.format_cables(cfg.canonical(cables_of(result.final_configuration)))
     payload = {
         "success": result.success,

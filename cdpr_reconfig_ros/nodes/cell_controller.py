@@ -16,6 +16,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from .. import configuration as cfg
+from .. import names
 from ..execution import ACTIONS, STATES
 from . import conversions as conv
 from .qos import LATCHED, STATE
@@ -30,16 +31,17 @@ ENDED = {
 
 class CellController(Node):
     def __init__(self, exit_after_plan: bool):
-        super().__init__("cell_controller")
+        super().__init__(names.CELL_CONTROLLER_NODE)
         self.plan: ReconfigurationPlan | None = None
         self.printed = 0
         self.winches = 0
         self.finished = False
         self.exit_after_plan = exit_after_plan
-        self.create_subscription(ReconfigurationPlan, "/cdpr/reconfiguration_plan", self._on_plan, LATCHED)
-        self.create_subscription(ExecutionStatus, "/cdpr/execution_status", self._on_status, 100)
-        self.create_subscription(WinchStates, "/cdpr/winch_states", self._on_states, STATE)
-        print("cell_controller: waiting for a plan on /cdpr/reconfiguration_plan", flush=True)
+        plan_topic = names.absolute(names.RECONFIGURATION_PLAN)
+        self.create_subscription(ReconfigurationPlan, plan_topic, self._on_plan, LATCHED)
+        self.create_subscription(ExecutionStatus, names.absolute(names.EXECUTION_STATUS), self._on_status, 100)
+        self.create_subscription(WinchStates, names.absolute(names.WINCH_STATES), self._on_states, STATE)
+        print(f"{names.CELL_CONTROLLER_NODE}: waiting for a plan on {plan_topic}", flush=True)
 
     def _on_states(self, msg: WinchStates):
         self.winches = sum(w.attached for w in msg.winches)

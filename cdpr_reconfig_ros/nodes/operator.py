@@ -1,7 +1,9 @@
 """Operator-side ROS clients (the command line's ``request``, ``status`` and ``execute``).
 
 Each call runs a short-lived node in its own rclpy context, waits with a timeout on every step,
-and raises :class:`NoAnswer` when a service, action or topic does not answer in time.
+and raises :class:`NoAnswer` when a service, action or topic does not answer in time. A service
+call is sent once and never again (a call still in flight may yet be answered); an execution is
+watched and given up when its action server vanishes.
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import rclpy
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
@@ -21,10 +23,18 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
+from .. import names
 from ..errors import NoAnswer
 from ..kinematics import Pose
 from . import conversions as conv
 from .qos import FEEDBACK, LATCHED, STATE
+
+DISCOVERY_TIMEOUT = 10.0  # s to find the service or action server, before a call's own timeout starts
+MATCH_SETTLE = 0.5  # s the service must stay available before the one call is sent (rmw_fastrtps #842)
+VANISHED_AFTER = 3.0  # s without the action server in the graph or a winch state: the server is gone
+PLAN_SERVICE = names.absolute(names.PLAN_RECONFIGURATION)
+EXECUTE_ACTION = names.absolute(names.EXECUTE_RECONFIGURATION)
+WINCH_STATES_TOPIC = names.absolute(names.WINCH_STATES)
 
 
 @contextmanager
@@ -45,17 +55,42 @@ def client_node(name: str):
         rclpy.try_shutdown(context=context)
 
 
-def spin_until(executor, done: Callable[[], bool], deadline: float, what: str) -> None:
+def spin_until(executor, done: Callable[[], bool], deadline: float, what: str, watch=None) -> None:
+    """Spin until ``done()``; NoAnswer after ``deadline`` (or from ``watch.check()``, if given)."""
     while not done():
         if time.monotonic() > deadline:
             raise NoAnswer(f"no {what} within the timeout")
+        executor.spin_once(timeout_sec=0.05)
+        if watch is not None:
+            watch.check()
+
+
+def wait_until_matched(executor, client, deadline: float, what: str) -> None:
+    """Wait until ``client``'s service has been available for :data:`MATCH_SETTLE` s without a break.
+
+    ``service_is_ready`` turns true once the client sees the server's endpoints; the server may
+    not have matched the client's reply reader yet, and a reply sent before that is lost
+    (rmw_fastrtps #842). The settle time lets the server's side of the discovery complete, so the
+    single call is not sent into that gap."""
+    ready_since = None
+    while True:
+        now = time.monotonic()
+        if not client.service_is_ready():
+            ready_since = None
+        elif ready_since is None:
+            ready_since = now
+        elif now - ready_since >= MATCH_SETTLE:
+            return
+        if now > deadline:
+            raise NoAnswer(f"no {what} within {DISCOVERY_TIMEOUT:g} s")
         executor.spin_once(timeout_sec=0.05)
 
 
 def request_plan(
     goal, goal_pose: Pose | None, max_cables: int, auto_pose: bool, timeout: float
 ) -> PlanReconfiguration.Response:
-    """Call /cdpr/plan_reconfiguration; a call unanswered while discovery settles is sent again."""
+    """Call the planning service once: wait for the service (at most :data:`DISCOVERY_TIMEOUT`
+    s), send the request, wait ``timeout`` s for its answer; never re-sent."""
     req = PlanReconfiguration.Request(
         goal_configuration=conv.cables_msg(goal),
         use_goal_pose=goal_pose is not None,
@@ -64,99 +99,168 @@ def request_plan(
     )
     if goal_pose is not None:
         req.goal_pose = conv.pose_msg(goal_pose)
-    deadline = time.monotonic() + timeout
-    with client_node("cdpr_reconfig_request") as (node, executor):
-        client = node.create_client(PlanReconfiguration, "/cdpr/plan_reconfiguration")
-        spin_until(
-            executor, client.service_is_ready, deadline, "service /cdpr/plan_reconfiguration (is planner_node up?)"
+    with client_node(names.REQUEST_NODE) as (node, executor):
+        client = node.create_client(PlanReconfiguration, PLAN_SERVICE)
+        wait_until_matched(
+            executor,
+            client,
+            time.monotonic() + DISCOVERY_TIMEOUT,
+            f"service {PLAN_SERVICE} (is {names.PLANNER_NODE} up?)",
         )
-        while True:
-            future = client.call_async(req)
-            try:
-                spin_until(executor, future.done, min(deadline, time.monotonic() + max(2.0, timeout / 3)), "answer")
-                return future.result()
-            except NoAnswer:
-                client.remove_pending_request(future)
-                if time.monotonic() > deadline:
-                    raise NoAnswer(f"no answer from /cdpr/plan_reconfiguration within {timeout:g} s") from None
+        future = client.call_async(req)
+        try:
+            spin_until(executor, future.done, time.monotonic() + timeout, "answer")
+        except NoAnswer:
+            client.remove_pending_request(future)
+            raise NoAnswer(
+                f"no answer from {PLAN_SERVICE} within {timeout:g} s; the request was sent once and not "
+                f"re-sent, {names.PLANNER_NODE} may still answer it (and publish its plan)"
+            ) from None
+        return future.result()
 
 
 @dataclass
 class Snapshot:
-    """The latest message of each topic an operator looks at (None: not received in time)."""
+    """The latest message of each topic an operator looks at (None: not received in time) and
+    one line per node whose topics did not come (``missing``)."""
 
     winch_states: WinchStates | None = None
     estimated_pose: PoseStamped | None = None
     platform_pose: PoseStamped | None = None
     status: ExecutionStatus | None = None
     plan: ReconfigurationPlan | None = None
+    missing: list[str] = field(default_factory=list)
+
+
+#: (type, topic, Snapshot attribute, QoS, publishing node); the plan last: there is none before a request
+STATUS_TOPICS = (
+    (WinchStates, names.WINCH_STATES, "winch_states", STATE, names.WINCH_SIM_NODE),
+    (PoseStamped, names.ESTIMATED_POSE, "estimated_pose", STATE, names.PLANNER_NODE),
+    (PoseStamped, names.PLATFORM_POSE, "platform_pose", STATE, names.WINCH_SIM_NODE),
+    (ExecutionStatus, names.EXECUTION_STATUS, "status", LATCHED, names.WINCH_SIM_NODE),
+    (ReconfigurationPlan, names.RECONFIGURATION_PLAN, "plan", LATCHED, names.PLANNER_NODE),
+)
 
 
 def snapshot(timeout: float) -> Snapshot:
     """Wait up to ``timeout`` for one message of each topic (the plan only briefly once the others
-    are in: there is none before the first request); raises NoAnswer when nothing came."""
+    are in); ``missing`` names each node whose topics did not come. Raises NoAnswer when nothing came."""
     snap = Snapshot()
-    topics = [
-        (WinchStates, "/cdpr/winch_states", "winch_states", STATE),
-        (PoseStamped, "/cdpr/estimated_pose", "estimated_pose", STATE),
-        (PoseStamped, "/cdpr/platform_pose", "platform_pose", STATE),
-        (ExecutionStatus, "/cdpr/execution_status", "status", LATCHED),
-        (ReconfigurationPlan, "/cdpr/reconfiguration_plan", "plan", LATCHED),
-    ]
-    with client_node("cdpr_reconfig_status") as (node, executor):
-        for msg_type, topic, attr, qos in topics:
-            node.create_subscription(msg_type, topic, lambda m, a=attr: setattr(snap, a, m), qos)
+    with client_node(names.STATUS_NODE) as (node, executor):
+        for msg_type, topic, attr, qos, _ in STATUS_TOPICS:
+            node.create_subscription(msg_type, names.absolute(topic), lambda m, a=attr: setattr(snap, a, m), qos)
 
         def got(attrs):
             return all(getattr(snap, a) is not None for a in attrs)
 
-        essential = [t[2] for t in topics[:4]]
+        essential = [t[2] for t in STATUS_TOPICS[:4]]
         try:
             spin_until(executor, lambda: got(essential), time.monotonic() + timeout, "")
             spin_until(executor, lambda: got(["plan"]), time.monotonic() + 0.5, "")
         except NoAnswer:
-            if not any(getattr(snap, t[2]) is not None for t in topics):
-                raise NoAnswer(f"nothing received on /cdpr/* within {timeout:g} s (are the nodes up?)") from None
+            pass
+        running = {name for name, _ in node.get_node_names_and_namespaces()}
+    snap.missing = _missing(snap, running, timeout)
+    if not any(getattr(snap, t[2]) is not None for t in STATUS_TOPICS):
+        raise NoAnswer(f"nothing received on {names.NAMESPACE}/* within {timeout:g} s: " + "; ".join(snap.missing))
     return snap
 
 
+def _missing(snap: Snapshot, running: set[str], timeout: float) -> list[str]:
+    """One line per node with a topic that did not come: not running, or running but silent."""
+    silent: dict[str, list[str]] = {}
+    for _, topic, attr, _, publisher in STATUS_TOPICS[:4]:
+        if getattr(snap, attr) is None:
+            silent.setdefault(publisher, []).append(names.absolute(topic))
+    lines = []
+    for publisher, topics in silent.items():
+        if publisher not in running:
+            lines.append(f"{publisher} is not running: no {', '.join(topics)}")
+        elif publisher == names.PLANNER_NODE and snap.winch_states is None:
+            lines.append(f"{publisher} is running but sent no {', '.join(topics)} (it needs {WINCH_STATES_TOPIC})")
+        else:
+            lines.append(f"{publisher} is running but sent no {', '.join(topics)} within {timeout:g} s")
+    return lines
+
+
 def latest_plan(timeout: float) -> ReconfigurationPlan:
-    """The plan last published on /cdpr/reconfiguration_plan (transient local)."""
+    """The plan last published on the plan topic (transient local)."""
     got = []
-    with client_node("cdpr_reconfig_plan") as (node, executor):
-        node.create_subscription(ReconfigurationPlan, "/cdpr/reconfiguration_plan", got.append, LATCHED)
-        spin_until(executor, lambda: got, time.monotonic() + timeout, "plan on /cdpr/reconfiguration_plan")
+    topic = names.absolute(names.RECONFIGURATION_PLAN)
+    with client_node(names.PLAN_LISTENER_NODE) as (node, executor):
+        node.create_subscription(ReconfigurationPlan, topic, got.append, LATCHED)
+        spin_until(executor, lambda: got, time.monotonic() + timeout, f"plan on {topic}")
     return got[-1]
 
 
-def execute(
-    plan: ReconfigurationPlan, timeout: float, on_feedback: Callable[[ExecuteReconfiguration.Feedback], None]
-) -> ExecuteReconfiguration.Result:
-    """Send the plan to /cdpr/execute_reconfiguration and wait for the result (Ctrl-C cancels)."""
-    with client_node("cdpr_reconfig_execute") as (node, executor):
-        client = ActionClient(
-            node, ExecuteReconfiguration, "/cdpr/execute_reconfiguration", feedback_sub_qos_profile=FEEDBACK
+class ServerWatch:
+    """Tells when the action server vanished: out of the graph, or no winch state (50 Hz from the
+    same node) for :data:`VANISHED_AFTER` s. Rather than the graph alone: a killed process stays
+    in the graph until its DDS lease expires (20 s)."""
+
+    def __init__(self, node, client: ActionClient):
+        self.client = client
+        self.restart()
+        node.create_subscription(WinchStates, WINCH_STATES_TOPIC, self._on_state, STATE)
+
+    def restart(self) -> None:
+        self.seen = self.heard = time.monotonic()
+
+    def _on_state(self, _msg) -> None:
+        self.heard = time.monotonic()
+
+    def check(self) -> None:
+        """Raises NoAnswer naming what vanished."""
+        now = time.monotonic()
+        if self.client.server_is_ready():
+            self.seen = now
+        if now - self.seen > VANISHED_AFTER:
+            why = "gone from the ROS graph"
+        elif now - self.heard > VANISHED_AFTER:
+            why = f"silent: no {WINCH_STATES_TOPIC}"
+        else:
+            return
+        raise NoAnswer(
+            f"the action server {EXECUTE_ACTION} ({names.WINCH_SIM_NODE}) vanished during the execution: {why} "
+            f"for more than {VANISHED_AFTER:g} s; the cell's state is unknown, check it with `cdpr-reconfig status`"
         )
-        deadline = time.monotonic() + timeout
+
+
+def execute(
+    plan: ReconfigurationPlan,
+    timeout: float,
+    on_feedback: Callable[[ExecuteReconfiguration.Feedback], None],
+    on_cancel: Callable[[str], None],
+) -> ExecuteReconfiguration.Result:
+    """Send the plan to the execute action and wait for the result, watching the server.
+    KeyboardInterrupt cancels the goal (effective at the end of the current step), waits for the
+    result (``on_cancel`` gets a line) and is raised again."""
+    with client_node(names.EXECUTE_NODE) as (node, executor):
+        client = ActionClient(node, ExecuteReconfiguration, EXECUTE_ACTION, feedback_sub_qos_profile=FEEDBACK)
+        watch = ServerWatch(node, client)
         spin_until(
             executor,
             client.server_is_ready,
-            deadline,
-            "action server /cdpr/execute_reconfiguration (is winch_sim_node up?)",
+            time.monotonic() + DISCOVERY_TIMEOUT,
+            f"action server {EXECUTE_ACTION} (is {names.WINCH_SIM_NODE} up?)",
         )
+        watch.restart()
+        deadline = time.monotonic() + timeout
         sent = client.send_goal_async(
             ExecuteReconfiguration.Goal(plan=plan), feedback_callback=lambda m: on_feedback(m.feedback)
         )
-        spin_until(executor, sent.done, deadline, "goal response")
+        spin_until(executor, sent.done, deadline, "goal response", watch)
         handle = sent.result()
         if not handle.accepted:
             raise NoAnswer("the goal was rejected")
         result = handle.get_result_async()
         try:
-            spin_until(executor, result.done, deadline, "execution result")
+            spin_until(executor, result.done, deadline, "execution result", watch)
         except KeyboardInterrupt:
+            on_cancel("cancelling: the execution stops at the end of the current step")
             cancel = handle.cancel_goal_async()
-            spin_until(executor, cancel.done, time.monotonic() + 5, "cancel response")
-            spin_until(executor, result.done, time.monotonic() + 60, "execution result after cancel")
+            spin_until(executor, cancel.done, time.monotonic() + 5, "cancel response", watch)
+            spin_until(executor, result.done, time.monotonic() + 60, "execution result after cancel", watch)
+            on_cancel(f"cancelled: {result.result().result.message}")
             raise
         return result.result().result
