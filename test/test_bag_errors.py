@@ -15,7 +15,7 @@ from cdpr_reconfig_ros.bag.reindex import reindex
 from cdpr_reconfig_ros.bag.writer import FLUSH_PERIOD, BagWriter
 from cdpr_reconfig_ros.cli.main import main
 
-TOPIC = "/cdpr/robot_description"
+TOPIC = "/cdpr/notes"
 OFFER = {"history": "keep_last", "depth": 1, "reliability": "reliable", "durability": "transient_local"}
 COUNT = 600  # 12 s at 50 Hz, about 0.6 MB: one chunk of 768 KiB would hold all of it
 

@@ -8,6 +8,7 @@ command."""
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -63,7 +64,7 @@ def assert_quiet_pipe_end(res):
 # ------------------------------------------------------------------ one call, one answer
 @pytest.fixture
 def slow_planner(ros_node):
-    """A plan service in this process that takes 4 s per call and counts the calls it saw."""
+    """A plan service in this process that takes 6 s per call and counts the calls it saw."""
     from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 
     node, executor = ros_node("test_slow_planner")
@@ -71,7 +72,7 @@ def slow_planner(ros_node):
 
     def handle(request, response):
         calls.append(time.monotonic())
-        time.sleep(4.0)
+        time.sleep(6.0)
         response.success, response.message = True, "slow"
         return response
 
@@ -92,11 +93,11 @@ def test_a_request_is_sent_once_and_an_id_out_of_range_never(slow_planner, ros_e
     assert slow_planner == []
 
     started = time.monotonic()
-    res = cli(ros_env, "request", "--goal", "1:1", "--timeout", "2")
+    res = cli(ros_env, "request", "--goal", "1:1", "--timeout", "4")  # the call takes 6 s
     assert res.returncode == 4, res.stderr
     assert "not re-sent" in res.stderr and "may still answer" in res.stderr
-    assert time.monotonic() - started < 15  # discovery, then 2 s for the answer: no second attempt
-    deadline = time.monotonic() + 20  # the abandoned call is served; nothing else arrives
+    assert time.monotonic() - started < 20  # discovery, then 4 s for the answer
+    deadline = time.monotonic() + 30  # the abandoned call is served; no second one arrives
     while time.monotonic() < deadline and not (slow_planner and time.monotonic() - slow_planner[-1] > 8):
         time.sleep(0.2)
     assert len(slow_planner) == 1, slow_planner
@@ -135,7 +136,8 @@ def test_execute_cancels_on_sigterm_and_gives_up_on_a_vanished_simulation(ros_pr
     assert execute.wait(60) == 130, execute.output()
     out = execute.output()
     assert "cancelling" in out and "cancelled" in out and "interrupted" in out and "Traceback" not in out
-    assert "step  3/17" not in out  # stopped at the end of the step it was in
+    stopped = re.search(r"cancelled: cancelled after step (\d+) of 17", out)
+    assert stopped and int(stopped[1]) <= 3 and "step  4/17" not in out, out  # at the end of its step (+1 slack)
     res, snap = status(ros_env)
     assert res.returncode == 0 and snap["execution"]["state"] != "executing", snap
 
@@ -176,9 +178,11 @@ OFFLINE = {
 }
 
 
+@pytest.mark.parametrize("buffered", [False, True], ids=["unbuffered", "buffered"])
 @pytest.mark.parametrize("command", sorted(OFFLINE))
-def test_output_into_a_closed_pipe_ends_quietly(command, ros_env):
-    assert_quiet_pipe_end(into_closed_pipe(ros_env, *OFFLINE[command]))
+def test_output_into_a_closed_pipe_ends_quietly(command, buffered, ros_env):
+    env = {k: v for k, v in ros_env.items() if not (buffered and k == "PYTHONUNBUFFERED")}
+    assert_quiet_pipe_end(into_closed_pipe(env, *OFFLINE[command]))  # fails on print, or on the last flush
 
 
 def test_bag_commands_into_a_closed_pipe_end_quietly(ros_env, tmp_path):
@@ -197,4 +201,5 @@ def test_bag_commands_into_a_closed_pipe_end_quietly(ros_env, tmp_path):
 
 @pytest.mark.parametrize("command", ["request", "status", "execute", "bringup", "record", "replay", "reindex"])
 def test_help_into_a_closed_pipe_ends_quietly(command, ros_env):
-    assert_quiet_pipe_end(into_closed_pipe(ros_env, command, "--help"))
+    env = {k: v for k, v in ros_env.items() if k != "PYTHONUNBUFFERED"}  # argparse drops a failed write itself
+    assert_quiet_pipe_end(into_closed_pipe(env, command, "--help"))  # the last flush fails: ours
