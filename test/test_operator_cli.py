@@ -44,12 +44,14 @@ def test_status_request_execute_and_the_cell_controller(ros_process, ros_env, tm
     status = cli(ros_env, "status", "--json", "--timeout", "20")
     assert status.returncode == 0, status.stderr
     snap = json.loads(status.stdout)
-    assert len(snap["winches"]) == 12 and snap["execution"]["state"] == "idle"
+    assert len(snap["winches"]) == 12 and snap["execution"]["state"] == "idle" and snap["missing"] == []
     attached = {tuple(w["connection"]) for w in snap["winches"] if w["attached"]}
     assert attached == set(C_INIT)
     assert abs(snap["estimated_position"][0] - 1.35) < 1e-6
 
     assert cli(ros_env, "request", "--goal", "1:1:1").returncode == 2  # bad input, named
+    wrapped = cli(ros_env, "request", "--goal", "65544:1")  # would be anchor 8 as a uint16
+    assert wrapped.returncode == 2 and "--goal" in wrapped.stderr and "65544" in wrapped.stderr
     refused = cli(ros_env, "request", "--goal", "99:1", "--json")
     assert refused.returncode == 3 and json.loads(refused.stdout)["error"] == "ERROR_INVALID_REQUEST"
 
@@ -74,6 +76,8 @@ def test_status_request_execute_and_the_cell_controller(ros_process, ros_env, tm
     assert "exit codes planner_node 0, winch_sim_node 0" in bringup.output()
     gone = cli(ros_env, "request", "--goal", goal, "--timeout", "1")
     assert gone.returncode == 4 and "no answer" in gone.stderr
+    down = cli(ros_env, "status", "--timeout", "2")
+    assert down.returncode == 4 and "winch_sim_node is not running" in down.stderr, down.stderr
 
 
 def test_bringup_with_a_missing_parameter_file_is_bad_input(ros_env, tmp_path):
