@@ -105,6 +105,16 @@ def _garbage_after_the_magic(tmp_path):
     return bag, "bag_0.mcap"
 
 
+def _damaged_chunk(tmp_path):
+    bag = _bag(tmp_path)  # its summary intact: the damage shows only while the messages are read
+    mcap = bag / "bag_0.mcap"
+    data = bytearray(mcap.read_bytes())
+    third = len(data) // 3
+    data[third : third + 2000] = bytes(b ^ 0xFF for b in data[third : third + 2000])
+    mcap.write_bytes(bytes(data))
+    return bag, "a message cannot be read"
+
+
 CASES = {
     "empty dir": (_empty_dir, ("report", "replay", "reindex")),
     "not a bag": (_not_a_bag, ("report", "replay", "reindex")),
@@ -113,6 +123,7 @@ CASES = {
     "a file missing": (_file_missing, ("report", "replay", "reindex")),
     "garbage MCAP": (_garbage_mcap, ("report", "replay", "reindex")),
     "garbage after the magic": (_garbage_after_the_magic, ("report", "replay")),
+    "damaged chunk": (_damaged_chunk, ("replay",)),
 }
 
 

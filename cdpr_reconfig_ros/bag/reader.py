@@ -21,7 +21,17 @@ from .qos import parse_profiles
 
 REINDEX_HINT = "if its recorder was killed, `cdpr-reconfig reindex DIR` recovers it"
 #: what mcap's readers raise on a damaged file
-BAD_MCAP = (McapError, struct.error, ValueError, EOFError, IndexError, KeyError, UnicodeDecodeError)
+BAD_MCAP = (
+    McapError,
+    struct.error,
+    ValueError,
+    EOFError,
+    IndexError,
+    KeyError,
+    UnicodeDecodeError,
+    OverflowError,
+    MemoryError,
+)  # a bogus record length: OverflowError or MemoryError
 
 
 def damage(exc: BaseException) -> str:
@@ -30,6 +40,8 @@ def damage(exc: BaseException) -> str:
         return f"a record refers to id {exc.args[0] if exc.args else '?'}, which the file never defines"
     if isinstance(exc, (EndOfFile, EOFError, struct.error)):
         return "the file ends inside a record"
+    if isinstance(exc, (OverflowError, MemoryError)):
+        return "a record gives an impossible length"
     text = str(exc)
     return f"{type(exc).__name__}: {text}" if text else f"damaged content ({type(exc).__name__})"
 
