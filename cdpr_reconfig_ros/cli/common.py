@@ -42,7 +42,7 @@ def parse_position(robot, text: str, field: str):
     return position
 
 
-ID_MAX = 65535  # anchor ids travel in uint16 message fields; 0 there means "no cable"
+UINT16_MAX = 65535  # anchor ids and counts travel in uint16 message fields; an id 0 there means "no cable"
 
 
 def parse_cable_ids(text: str, field: str):
@@ -53,9 +53,10 @@ def parse_cable_ids(text: str, field: str):
     cables = cfg.parse_cables(text, field)
     for a, b in cables:
         for side, value in (("frame", a), ("platform", b)):
-            if not 1 <= value <= ID_MAX:
+            if not 1 <= value <= UINT16_MAX:
                 raise InputError(
-                    field, f"{side} anchor id {value} in {a}:{b} is out of range 1..{ID_MAX} (a uint16 id, 0 is none)"
+                    field,
+                    f"{side} anchor id {value} in {a}:{b} is out of range 1..{UINT16_MAX} (a uint16 id, 0 is none)",
                 )
     return cables
 

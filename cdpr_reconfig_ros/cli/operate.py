@@ -16,7 +16,7 @@ import sys
 from contextlib import contextmanager
 
 from ..errors import InputError
-from .common import fields, parse_cable_ids, parse_orientation, parse_vector, vector
+from .common import UINT16_MAX, fields, parse_cable_ids, parse_orientation, parse_vector, vector
 
 ANSWERED, REFUSED, NO_ANSWER = 0, 3, 4
 
@@ -60,8 +60,8 @@ def run_request(args):
     goal = parse_cable_ids(args.goal, "--goal")
     if args.goal_orientation and not args.goal_position:
         raise InputError("--goal-orientation", "needs --goal-position")
-    if not 0 <= args.max_cables <= 65535:
-        raise InputError("--max-cables", f"must be in 0..65535, got {args.max_cables}")
+    if not 0 <= args.max_cables <= UINT16_MAX:
+        raise InputError("--max-cables", f"must be in 0..{UINT16_MAX}, got {args.max_cables}")
     pose = None
     if args.goal_position:
         q = parse_orientation(args.goal_orientation, "--goal-orientation")
