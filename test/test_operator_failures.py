@@ -95,12 +95,12 @@ def test_a_request_is_sent_once_and_an_id_out_of_range_never(slow_planner, ros_e
     started = time.monotonic()
     res = cli(ros_env, "request", "--goal", "1:1", "--timeout", "4")  # the call takes 6 s
     assert res.returncode == 4, res.stderr
-    assert "not re-sent" in res.stderr and "may still answer" in res.stderr
     assert time.monotonic() - started < 20  # discovery, then 4 s for the answer
     deadline = time.monotonic() + 30  # the abandoned call is served; no second one arrives
     while time.monotonic() < deadline and not (slow_planner and time.monotonic() - slow_planner[-1] > 8):
         time.sleep(0.2)
     assert len(slow_planner) == 1, slow_planner
+    assert "not re-sent" in res.stderr and "may still answer" in res.stderr
 
 
 # ------------------------------------------------------------------ the cell, with nodes going away
