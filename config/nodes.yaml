@@ -12,6 +12,7 @@
     planning_budget: 0.0       # s per request (0: the robot file's planner.budget_s)
     equilibrium_tolerance: 2.0 # N (and N m per m): residual of the measured tensions' wrench
     length_residual_tolerance: 0.005  # m rms: a winch state no pose fits better is rejected
+    single_instance_wait: 1.5  # s: exit 2 if another /cdpr/planner_node runs in the domain (0: off)
     queue_depth: 8             # requests waiting while one is planned; more: ERROR_BUSY
 /**/winch_sim_node:
   ros__parameters:

@@ -32,6 +32,7 @@ BIN = Path(sys.executable).parent
 CLI = str(BIN / "cdpr-reconfig")
 PLAN_TOPIC = names.absolute(names.RECONFIGURATION_PLAN)
 SIM_FQN = names.absolute(names.WINCH_SIM_NODE)
+CELL_NODES = (names.PLANNER_NODE, names.WINCH_SIM_NODE)
 WAIT = 5.0  # s: single_instance_wait where a test needs the refusal at start (discovery took up to 3 s here)
 
 
@@ -213,7 +214,9 @@ def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_proce
 def test_a_second_bringup_fails_and_the_first_keeps_running(ros_node, ros_process, ros_env, tmp_path):
     first = ros_process([CLI, "bringup"], ready="bringup: planner_node and winch_sim_node ready", timeout_sec=60)
     params = tmp_path / "nodes.yaml"
-    params.write_text(f"/**/winch_sim_node:\n  ros__parameters:\n    single_instance_wait: {WAIT}\n")
+    params.write_text(
+        "".join(f"/**/{node}:\n  ros__parameters:\n    single_instance_wait: {WAIT}\n" for node in CELL_NODES)
+    )
     second = subprocess.run(
         [CLI, "bringup", "--params", str(params)],
         env=ros_env,
@@ -223,8 +226,10 @@ def test_a_second_bringup_fails_and_the_first_keeps_running(ros_node, ros_proces
         stdin=subprocess.DEVNULL,
     )
     assert second.returncode == 5, second.stdout + second.stderr
-    assert "winch_sim_node exited with code 2 before it was ready" in second.stdout
-    assert f"another node {SIM_FQN} is running" in second.stdout and "Traceback" not in second.stdout
+    refused = [n for n in CELL_NODES if f"{n} exited with code 2 before it was ready" in second.stdout]
+    assert refused, second.stdout  # whichever of the two noticed its twin first
+    assert f"another node {names.absolute(refused[0])} is running" in second.stdout
+    assert "Traceback" not in second.stdout
     obs = Observer(ros_node, "bringup_observer")
     obs.spin_until(lambda: len(obs.states) > 10, 20, "the first bringup's winch states")
     assert first.popen.poll() is None

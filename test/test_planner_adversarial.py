@@ -296,3 +296,13 @@ def test_sigterm_during_a_long_search_exits_0_within_seconds(ros_node, ros_proce
     print(f"\nSIGTERM while planning: exit {rc} after {took:.2f} s")
     assert rc == 0 and took < 5.0, (rc, took, proc.output())
     assert "Traceback" not in proc.output()
+
+
+def test_a_second_planner_in_the_domain_exits_2_naming_the_first(planner, ros_process):
+    """Two planners would answer the same calls and publish two plans: the second refuses to start."""
+    second = ros_process(PLANNER + ["--ros-args", "-p", "single_instance_wait:=5.0"])
+    assert second.wait(30) == 2, second.output()
+    words = f"start refused: another node {names.absolute(names.PLANNER_NODE)} is running"
+    assert words in second.output() and "Traceback" not in second.output(), second.output()
+    elsewhere = ros_process(PLANNER + ["--ros-args", "-r", "__ns:=/other_cell"], ready="planner_node ready")
+    assert elsewhere.popen.poll() is None and planner.popen.poll() is None  # another namespace is another cell

@@ -3,7 +3,7 @@
 Reads rmw's graph cache (DDS discovery fills it in the background, no spinning needed). A node
 that is already up was discovered within 0.2-3.0 s on this loaded machine (Fast DDS re-announces
 a participant every 3 s); a node killed with SIGKILL stays on the graph until its DDS lease ends
-(Fast DDS: 20 s). No imports of ROS here: ``node`` is any rclpy node.
+(Fast DDS: 20 s). ``node`` is any rclpy node.
 """
 
 from __future__ import annotations
@@ -11,6 +11,8 @@ from __future__ import annotations
 import time
 
 from .. import names
+from ..errors import InputError
+from .parameters import ParamSpec
 
 POLL_PERIOD = 0.1  # s between graph queries while waiting
 #: the nodes of this package that move the cell or take its state as live
@@ -51,6 +53,30 @@ def running_elsewhere(node, name: str, wait_s: float) -> str | None:
     """Poll the graph for up to ``wait_s`` [s] for another node of the fully qualified ``name``
     (namespace aware; ``node`` itself does not count); a one-line description of it, else None."""
     return _deadline_poll(wait_s, lambda: duplicate_of(node, name))
+
+
+#: the start-up parameter of a node that must be alone in its domain under its name
+SINGLE_INSTANCE_WAIT = ParamSpec(
+    "single_instance_wait",
+    1.5,
+    "at start, wait this long for another node of this name in the domain and exit 2 if there is one [s] (0: off)",
+    0.0,
+    60.0,
+    read_only=True,
+)
+
+
+def require_single(node, wait_s: float) -> str:
+    """The fully qualified name of ``node``; raises InputError (the node exits 2 with one line) when
+    another node of that name shows up on the graph within ``wait_s`` [s] (0: not checked)."""
+    name = fully_qualified(node.get_namespace(), node.get_name())
+    other = running_elsewhere(node, name, wait_s) if wait_s > 0 else None
+    if other:
+        raise InputError(
+            "start refused",
+            f"{other}; stop it first, or start this one in another namespace (--ros-args -r __ns:=/other)",
+        )
+    return name
 
 
 def in_scope(namespace: str, scope: str | None) -> bool:

@@ -48,6 +48,7 @@ from ..robot import OBJECTIVES, RobotModel, load_robot
 from ..state_input import LENGTH_RESIDUAL_TOLERANCE, assess_checked, measured_state
 from ..vocabulary import ErrorCode, Fault
 from . import conversions as conv
+from . import graph
 from .parameters import ParamSpec, declare, default_robot_file
 from .qos import LATCHED, SERVICE, STATE
 from .spin import run
@@ -85,6 +86,7 @@ PARAMETERS = [
         1e-6,
         1.0,
     ),
+    graph.SINGLE_INSTANCE_WAIT,
     ParamSpec("queue_depth", 8, "requests that may wait while one is planned; more are answered ERROR_BUSY", 0, 1000),
 ]
 PUBLISHER_CHECK_PERIOD = 0.5  # s: how long the publishers of the winch-state topic are cached
@@ -113,6 +115,7 @@ class PlannerNode(Node):
     def __init__(self):
         super().__init__(names.PLANNER_NODE, namespace=names.NAMESPACE.lstrip("/"))
         self.params = declare(self, PARAMETERS, self._on_params)
+        graph.require_single(self, self.params["single_instance_wait"])
         path = self.params["robot_file"] or default_robot_file()
         self.robot: RobotModel = load_robot(path)
         self.robot_yaml = Path(path).read_text(encoding="utf-8")

@@ -91,15 +91,7 @@ PARAMETERS = [
         "started (the latched plan of an earlier run)",
         read_only=True,
     ),
-    ParamSpec(
-        "single_instance_wait",
-        1.5,
-        "at start, wait this long for another node of this name in the domain and exit 2 if there is one; "
-        "later, refuse plans while one is there [s] (0: off)",
-        0.0,
-        60.0,
-        read_only=True,
-    ),
+    graph.SINGLE_INSTANCE_WAIT,
 ]
 
 
@@ -170,14 +162,7 @@ class WinchSimNode(Node):
         self.errors: Counter = Counter()  # callback name -> exceptions caught
         self._error_logged: dict[str, float] = {}
         self.params = declare(self, PARAMETERS, self._guarded("parameters", self._apply_settings))
-        self.fq_name = graph.fully_qualified(self.get_namespace(), self.get_name())
-        wait = self.params["single_instance_wait"]
-        other = graph.running_elsewhere(self, self.fq_name, wait) if wait > 0 else None
-        if other:
-            raise InputError(
-                "start refused",
-                f"{other}; stop it first, or start this one in another namespace (--ros-args -r __ns:=/other)",
-            )
+        self.fq_name = graph.require_single(self, self.params["single_instance_wait"])
         self.duplicate: str | None = None  # another node of this name seen on the graph since start
         robot, scenario = load_model(self.params)
         self.params.update(declare(self, start_specs(scenario)))
@@ -206,7 +191,7 @@ class WinchSimNode(Node):
             callback_group=MutuallyExclusiveCallbackGroup(),
         )
         services = ReentrantCallbackGroup()
-        if wait > 0:
+        if self.params["single_instance_wait"] > 0:
             self.create_timer(GRAPH_PERIOD, self._guarded("graph", self._watch_graph), callback_group=services)
         self.create_subscription(
             ReconfigurationPlan,
