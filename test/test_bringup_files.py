@@ -60,3 +60,35 @@ def test_launch_file_starts_both_nodes_with_the_parameter_file():
     assert "default_value=names.NAMESPACE" in source
     assert '"nodes.yaml"' in source and "generate_launch_description" in source
     assert Path(ROOT / "config" / "nodes.yaml").is_file()
+
+
+@pytest.mark.parametrize(
+    ("key", "matches"),
+    [
+        ("/**/winch_sim_node", True),
+        ("/**", True),
+        ("/cdpr/winch_sim_node", True),
+        ("/*/winch_sim_node", True),
+        ("winch_sim_node", False),  # the root namespace: rcl would silently ignore the section
+        ("/other/winch_sim_node", False),
+        ("/**/winch_sim", False),
+    ],
+)
+def test_parameter_file_sections_match_the_namespaced_node_as_rcl_does(key, matches):
+    from cdpr_reconfig_ros.nodes.bringup import section_matches
+
+    assert section_matches(key, "/cdpr/winch_sim_node") is matches
+
+
+def test_a_parameter_file_section_that_matches_no_node_is_refused_naming_it(tmp_path):
+    from cdpr_reconfig_ros.errors import InputError
+    from cdpr_reconfig_ros.nodes.bringup import check_params_file
+
+    for name in ("nodes.yaml", "demo_nodes.yaml"):
+        check_params_file(str(ROOT / "config" / name))
+    stale = tmp_path / "old.yaml"
+    stale.write_text(
+        "/**/planner_node:\n  ros__parameters: {}\nwinch_sim_node:\n  ros__parameters:\n    auto_execute: false\n"
+    )
+    with pytest.raises(InputError, match=r"section 'winch_sim_node' matches neither .* write /\*\*/winch_sim_node"):
+        check_params_file(str(stale))

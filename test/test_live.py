@@ -30,10 +30,10 @@ WINCH_STATES, MARKERS = names.absolute(names.WINCH_STATES), names.absolute(names
 PLAN, STATUS = names.absolute(names.RECONFIGURATION_PLAN), names.absolute(names.EXECUTION_STATUS)
 ROBOT, LATER = names.absolute(names.ROBOT_DESCRIPTION), names.absolute("live_test_later")
 PARAMS = """\
-planner_node:
+/**/planner_node:
   ros__parameters:
     state_timeout: 1.0
-winch_sim_node:
+/**/winch_sim_node:
   ros__parameters:
     auto_execute: false
     ramp_time: 0.2

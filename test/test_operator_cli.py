@@ -14,7 +14,7 @@ from cdpr_reconfig_ros import configuration as cfg
 BIN = Path(sys.executable).parent
 CLI = str(BIN / "cdpr-reconfig")
 PARAMS = """\
-planner_node:
+/**/planner_node:
   ros__parameters:
     state_timeout: 1.0
 /**/winch_sim_node:

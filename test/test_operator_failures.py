@@ -26,10 +26,10 @@ from cdpr_reconfig_ros.nodes.operator import VANISHED_AFTER
 BIN = Path(sys.executable).parent
 CLI = str(BIN / "cdpr-reconfig")
 PARAMS = """\
-planner_node:
+/**/planner_node:
   ros__parameters:
     state_timeout: 2.0
-winch_sim_node:
+/**/winch_sim_node:
   ros__parameters:
     auto_execute: false
     ramp_time: 1.0
@@ -136,7 +136,7 @@ def test_execute_cancels_on_sigterm_and_gives_up_on_a_vanished_simulation(ros_pr
     assert execute.wait(60) == 130, execute.output()
     out = execute.output()
     assert "cancelling" in out and "cancelled" in out and "interrupted" in out and "Traceback" not in out
-    stopped = re.search(r"cancelled: cancelled after step (\d+) of 17", out)
+    stopped = re.search(r"cancelled: cancelled (?:after|before) step (\d+) of 17", out)
     assert stopped and int(stopped[1]) <= 3 and "step  4/17" not in out, out  # at the end of its step (+1 slack)
     res, snap = status(ros_env)
     assert res.returncode == 0 and snap["execution"]["state"] != "executing", snap

@@ -282,8 +282,15 @@ def test_sigterm_during_a_long_search_exits_0_within_seconds(ros_node, ros_proce
         while not op.estimated:
             assert time.monotonic() < deadline, proc.output()
             op.executor.spin_once(timeout_sec=0.1)
-        op.client.call_async(goal_request(LONG_TO, CENTRE, max_cables=20))
-        proc.wait_for_line(lambda line: "request 1: goal" in line, 30)
+        assert op.client.wait_for_service(timeout_sec=30), "the planning service"
+        deadline = time.monotonic() + 60
+        while "request 1: goal" not in proc.output():  # a call sent while discovery settles can be lost
+            assert time.monotonic() < deadline, proc.output()
+            op.client.call_async(goal_request(LONG_TO, CENTRE, max_cables=20))
+            try:
+                proc.wait_for_line(lambda line: "request 1: goal" in line, 10)
+            except TimeoutError:
+                continue
         for _ in range(20):  # well into the search
             op.executor.spin_once(timeout_sec=0.05)
         assert proc.popen.poll() is None

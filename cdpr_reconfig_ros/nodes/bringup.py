@@ -7,6 +7,7 @@ and leaves the first untouched."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -17,6 +18,7 @@ from pathlib import Path
 
 from .. import names
 from ..errors import InputError
+from ..yamlfile import load_yaml
 
 NODES = (names.PLANNER_NODE, names.WINCH_SIM_NODE)
 READY = "ready"  # both nodes log "<name> ready: ..." once they serve
@@ -38,12 +40,38 @@ def executable(name: str) -> str:
     return found
 
 
+def section_matches(key: str, node: str) -> bool:
+    """Whether a parameter file's section ``key`` applies to the fully qualified ``node`` (rcl's
+    rules: ``*`` one name token, ``**`` any number; a key without a leading ``/`` is in the root
+    namespace)."""
+    pattern = "/" + key.lstrip("/")
+    regex = re.escape(pattern).replace(r"/\*\*", "(/[^/]+)*").replace(r"\*", "[^/]+")
+    return re.fullmatch(regex, node) is not None
+
+
+def check_params_file(path: str) -> None:
+    """Refuse a parameter file with a section that matches neither node (rcl would ignore it and the
+    node would run on its defaults, e.g. ``auto_execute`` true): InputError naming the section."""
+    data = load_yaml(path, "--params")
+    if not isinstance(data, dict):
+        raise InputError("--params", f"{path}: expected a mapping of node names to ros__parameters")
+    nodes = [names.absolute(name) for name in NODES]
+    for key in data:
+        if not any(section_matches(str(key), node) for node in nodes):
+            raise InputError(
+                "--params",
+                f"{path}: section {key!r} matches neither {' nor '.join(nodes)}; the nodes run in the "
+                f"namespace {names.NAMESPACE}: write /**/{str(key).rsplit('/', 1)[-1]}",
+            )
+
+
 class Bringup:
     """The two node processes; output lines are prefixed with the node name and echoed."""
 
     def __init__(self, params_file: str, echo=print):
         if not Path(params_file).is_file():
             raise InputError("--params", f"no such parameter file: {params_file}")
+        check_params_file(params_file)
         self.echo, self.ready = echo, {name: threading.Event() for name in NODES}
         self.last_line = dict.fromkeys(NODES, "")
         self.procs = {
