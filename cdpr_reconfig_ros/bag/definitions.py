@@ -12,6 +12,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from ..share import NotInstalled, share_directory
+
 #: rosbag2's PACKAGE_TYPENAME_REGEX: pkg/Type or pkg/msg/Type.
 TYPE_NAME = re.compile(r"^([a-zA-Z0-9_]+)/(?:msg/)?([a-zA-Z0-9_]+)$")
 #: rosbag2's MSG_FIELD_TYPE_REGEX: the type of each field line.
@@ -39,19 +41,17 @@ MAX_DEPTH = 50  # rosbag2's ROSBAG2_CPP_LOCAL_MESSAGE_DEFINITION_SOURCE_MAX_RECU
 
 
 class DefinitionNotFound(LookupError):
-    """No ``.msg`` file for a type in the ament index."""
+    """No installed ``.msg`` file for a type."""
 
 
 def msg_file(type_name: str) -> Path:
-    """The installed ``share/PKG/msg/Type.msg`` of ``pkg/Type`` or ``pkg/msg/Type``."""
-    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-
+    """The installed ``share/PKG/msg/Type.msg`` of ``pkg/Type`` or ``pkg/msg/Type`` (:mod:`..share`)."""
     match = TYPE_NAME.match(type_name)
     if match is None:
         raise DefinitionNotFound(f"not a message type name: {type_name!r}")
     try:
-        share = Path(get_package_share_directory(match[1]))
-    except PackageNotFoundError:
+        share = share_directory(match[1])
+    except NotInstalled:
         raise DefinitionNotFound(f"package {match[1]!r} of {type_name!r} is not installed") from None
     path = share / "msg" / f"{match[2]}.msg"
     if not path.is_file():

@@ -87,8 +87,8 @@ def main(argv=None) -> int:
     rclpy.init(args=ros_args)
     node = None
     try:
-        node = CellController(args.exit_after_plan)
         executor = SingleThreadedExecutor()
+        node = CellController(args.exit_after_plan)  # prints its ready line: the executor exists by then
         executor.add_node(node)
         while not node.finished and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)

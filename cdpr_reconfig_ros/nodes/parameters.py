@@ -8,12 +8,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
 
 from ..errors import InputError
+from ..share import NotInstalled, package_file
 
 
 @dataclass(frozen=True)
@@ -77,10 +77,8 @@ def declare(node, specs: list[ParamSpec], on_change: Callable[[dict], None] | No
 
 
 def default_robot_file() -> str:
-    """The installed ``config/copacabana.yaml`` (ament index), else the source tree's."""
+    """The installed ``config/copacabana.yaml`` (:func:`..share.package_file`); raises InputError."""
     try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return str(Path(get_package_share_directory("cdpr_reconfig_ros")) / "config" / "copacabana.yaml")
-    except (ImportError, LookupError, ValueError):
-        return str(Path(__file__).resolve().parents[2] / "config" / "copacabana.yaml")
+        return str(package_file("config", "copacabana.yaml"))
+    except NotInstalled as exc:
+        raise InputError("parameter robot_file", f"no default robot file: {exc}; set robot_file") from None

@@ -21,8 +21,8 @@ def run(make_node, name: str, args=None, threads: int = 4) -> int:
     rclpy.init(args=args)
     node = executor = None
     try:
-        node = make_node()
         executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(num_threads=threads)
+        node = make_node()  # logs "<name> ready": a signal from then on finds the executor made
         executor.add_node(node)
         executor.spin()
     except InputError as exc:
