@@ -6,6 +6,7 @@ import re
 import pytest
 import yaml
 
+from cdpr_reconfig_ros import names
 from cdpr_reconfig_ros.bag import definitions, metadata, qos
 from cdpr_reconfig_ros.bag.reader import Bag, BagError
 from cdpr_reconfig_ros.bag.reindex import RECORD_HEAD, complete_prefix, reindex
@@ -78,9 +79,14 @@ def _write_bag(path, n=30):
     from std_msgs.msg import String
 
     w = BagWriter(path, flush_period=0.0)  # a chunk per message
-    w.add_topic("/cdpr/robot_description", "std_msgs/msg/String", [LATCHED_OFFER])
+    w.add_topic(names.absolute(names.ROBOT_DESCRIPTION), "std_msgs/msg/String", [LATCHED_OFFER])
     for i in range(n):
-        w.write("/cdpr/robot_description", serialize_message(String(data=f"m{i}")), 1_000_000_000 + i * 1000, 7 + i)
+        w.write(
+            names.absolute(names.ROBOT_DESCRIPTION),
+            serialize_message(String(data=f"m{i}")),
+            1_000_000_000 + i * 1000,
+            7 + i,
+        )
     return w
 
 
@@ -131,9 +137,26 @@ def test_a_truncated_file_is_recovered_up_to_its_last_whole_chunk(tmp_path):
         Bag(bag_dir)
     assert complete_prefix(mcap.read_bytes()) == cut - 20
     result = reindex(bag_dir)
-    assert result["message_count"] == 29 and result["topics"] == {"/cdpr/robot_description": 29}
+    assert result["message_count"] == 29 and result["topics"] == {names.absolute(names.ROBOT_DESCRIPTION): 29}
     with AnyReader([bag_dir]) as reader:
         assert [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages()] == [
             f"m{i}" for i in range(29)
         ]
-    assert metadata.topics_of(metadata.read(bag_dir))["/cdpr/robot_description"].offered_qos_profiles == [LATCHED_OFFER]
+    assert metadata.topics_of(metadata.read(bag_dir))[names.absolute(names.ROBOT_DESCRIPTION)].offered_qos_profiles == [
+        LATCHED_OFFER
+    ]
+
+
+def test_a_bag_writer_block_closes_the_bag_also_on_an_exception(tmp_path):
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+
+    bag_dir = tmp_path / "interrupted"
+    with pytest.raises(RuntimeError, match="stopped mid-run"):
+        with BagWriter(bag_dir) as w:
+            w.add_topic(names.absolute(names.ROBOT_DESCRIPTION), "std_msgs/msg/String", [LATCHED_OFFER])
+            w.write(names.absolute(names.ROBOT_DESCRIPTION), serialize_message(String(data="kept")), 5_000)
+            raise RuntimeError("stopped mid-run")
+    info = metadata.read(bag_dir)
+    assert info["message_count"] == 1 and [m.log_time for m in Bag(bag_dir).messages()] == [5_000]
+    assert w.close() is w.info and metadata.read(bag_dir) == info  # closed once: a second close changes nothing

@@ -121,12 +121,23 @@ def finalise(directory: Path, files: list[McapBagFile], custom_data: dict | None
 
 
 class BagWriter:
-    """A new bag directory ``DIR`` with ``DIR/DIR_0.mcap``; refuses a directory that exists."""
+    """A new bag directory ``DIR`` with ``DIR/DIR_0.mcap``; refuses a directory that exists.
+
+    As a context manager (``with BagWriter(d) as w:``) the bag is closed at the end of the block,
+    also when it ends with an exception: what was written until then is a complete bag.
+    """
 
     def __init__(self, directory: str | Path, flush_period: float = 1.0):
         self.directory = Path(directory)
         self.directory.mkdir(parents=True, exist_ok=False)
         self.file = McapBagFile(self.directory / f"{self.directory.name}_0.mcap", flush_period)
+        self.info: dict | None = None
+
+    def __enter__(self) -> BagWriter:
+        return self
+
+    def __exit__(self, *exc_info) -> None:
+        self.close()
 
     def add_topic(self, name: str, type_name: str, offered_qos_profiles: list, type_description_hash: str = "") -> None:
         self.file.add_topic(meta.TopicInfo(name, type_name, list(offered_qos_profiles), type_description_hash))
@@ -138,5 +149,8 @@ class BagWriter:
         self.file.flush_if_due()
 
     def close(self) -> dict:
-        """Finish the .mcap and write metadata.yaml; returns the bag information."""
-        return finalise(self.directory, [self.file])
+        """Finish the .mcap and write metadata.yaml (once; later calls change nothing); returns
+        the bag information."""
+        if self.info is None:
+            self.info = finalise(self.directory, [self.file])
+        return self.info

@@ -90,15 +90,13 @@ def run_record(args):
     except OSError as exc:
         raise InputError("--output", f"cannot create {str(out)!r}: {exc.strerror}") from None
     started = time.monotonic()
-    with _stop_requested() as stop, client_node("cdpr_reconfig_recorder") as (node, executor):
-        try:
-            recorder = Recorder(node, writer, args.topics, echo=lambda line: print(line, flush=True))
-            what = "topics " + " ".join(args.topics) if args.topics else "every /cdpr/* topic"
-            print(f"record: recording to {out} ({what}); Ctrl-C stops", flush=True)
-            while not stop:
-                executor.spin_once(timeout_sec=0.1)
-        finally:
-            info = writer.close()
+    with _stop_requested() as stop, writer, client_node("cdpr_reconfig_recorder") as (node, executor):
+        recorder = Recorder(node, writer, args.topics, echo=lambda line: print(line, flush=True))
+        what = "topics " + " ".join(args.topics) if args.topics else "every /cdpr/* topic"
+        print(f"record: recording to {out} ({what}); Ctrl-C stops", flush=True)
+        while not stop:
+            executor.spin_once(timeout_sec=0.1)
+    info = writer.info
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
     payload = {
         "bag": str(out),
