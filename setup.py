@@ -19,13 +19,24 @@ setup(
     python_requires=">=3.10",
     # Runtime deps; the ROS 2 ones (rclpy, cdpr_reconfig_interfaces, geometry_msgs, std_msgs)
     # come from the ROS prefix (apt or the ros-jazzy-* wheels), see package.xml.
-    install_requires=["numpy", "scipy", "trimesh", "rtree", "PyYAML", "mcap", "mcap-ros2-support"],
+    # rtree: trimesh's spatial index (hull_check's signed distances); matplotlib, tqdm: review reports.
+    install_requires=[
+        "numpy",
+        "scipy",
+        "trimesh",
+        "rtree",
+        "PyYAML",
+        "mcap",
+        "mcap-ros2-support",
+        "matplotlib",
+        "tqdm",
+    ],
     zip_safe=True,
     maintainer="cdpr_reconfig developers",
     maintainer_email="dev@example.com",
     description="Stability-checked cable reconfiguration planning for reconfigurable CDPRs, as ROS 2 nodes and a CLI",
     license="Apache-2.0",
-    extras_require={"test": ["pytest"]},
+    extras_require={"test": ["pytest", "pytest-xdist", "hypothesis", "rosbags"]},
     entry_points={
         "console_scripts": [
             "cdpr-reconfig = cdpr_reconfig_ros.cli:main",
