@@ -31,8 +31,6 @@
   <!-- Not in rosdep: install with pip (versions in requirements.txt): trimesh, mcap, mcap-ros2-support -->
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>python3-pytest-xdist</test_depend>
-  <test_depend>python3-hypothesis</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
