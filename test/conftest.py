@@ -8,7 +8,8 @@ Isolation (done once per pytest process, in pytest_configure, before any rclpy.i
 - ROS_LOG_DIR in a temporary directory.
 Subprocesses inherit all of that through ``ros_subprocess_env()`` / the ``ros_env`` fixture.
 
-Helpers meant for reuse by node integration tests (as fixtures, so tests need no imports):
+Helpers meant for reuse by node integration tests (as fixtures, so tests need no imports; a
+test using any of them is marked ``ros``, which ``make test-fast`` leaves out):
 - ``ros_env``: the env dict for ROS subprocesses;
 - ``ros_process``: start a ROS script/executable in a subprocess, wait for a readiness line,
   terminate it at teardown;
@@ -86,6 +87,17 @@ def pytest_report_header(config):
         f"discovery={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')} "
         f"rmw={os.environ.get('RMW_IMPLEMENTATION')}"
     )
+
+
+#: The fixtures of DDS tests and of tests starting ROS processes: their users are marked ``ros``.
+ROS_FIXTURES = frozenset({"ros_env", "ros_process", "ros_node", "spin_until", "service_caller"})
+
+
+def pytest_collection_modifyitems(config, items):
+    # `make test-fast` is `-m "not ros"`: the library tests alone, no DDS and no node processes.
+    for item in items:
+        if ROS_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.ros)
 
 
 def pytest_collection_finish(session):
