@@ -22,6 +22,7 @@ def round_trips(runs: int) -> list[float]:
     """Wall time of ``runs`` service calls from one client node, discovery settled first."""
     from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 
+    from cdpr_reconfig_ros import names
     from cdpr_reconfig_ros.kinematics import Pose
     from cdpr_reconfig_ros.nodes.conversions import cables_msg, pose_msg
     from cdpr_reconfig_ros.nodes.operator import client_node, spin_until
@@ -31,7 +32,7 @@ def round_trips(runs: int) -> list[float]:
     )
     times = []
     with client_node("bench_planner_node") as (node, executor):
-        client = node.create_client(PlanReconfiguration, "/cdpr/plan_reconfiguration")
+        client = node.create_client(PlanReconfiguration, names.absolute(names.PLAN_RECONFIGURATION))
         spin_until(executor, client.service_is_ready, time.monotonic() + 30, "service")
         for i in range(runs + 1):
             t0 = time.perf_counter()

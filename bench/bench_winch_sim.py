@@ -15,6 +15,7 @@ from pathlib import Path
 
 from common import ROBOT_FILE, SCENARIOS_FILE, pin_one_core
 
+from cdpr_reconfig_ros import names
 from cdpr_reconfig_ros.execution import Cell, ExecutionSettings
 from cdpr_reconfig_ros.planner import plan
 from cdpr_reconfig_ros.robot import load_robot
@@ -66,11 +67,16 @@ def over_dds(result) -> None:
             depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
         )
         stamps, status = [], {}
-        node.create_subscription(WinchStates, "/cdpr/winch_states", lambda m: stamps.append(time.monotonic()), 100)
         node.create_subscription(
-            ExecutionStatus, "/cdpr/execution_status", lambda m: status.setdefault(m.state, time.monotonic()), latched
+            WinchStates, names.absolute(names.WINCH_STATES), lambda m: stamps.append(time.monotonic()), 100
         )
-        node.create_publisher(ReconfigurationPlan, "/cdpr/reconfiguration_plan", latched).publish(
+        node.create_subscription(
+            ExecutionStatus,
+            names.absolute(names.EXECUTION_STATUS),
+            lambda m: status.setdefault(m.state, time.monotonic()),
+            latched,
+        )
+        node.create_publisher(ReconfigurationPlan, names.absolute(names.RECONFIGURATION_PLAN), latched).publish(
             plan_msg(result, "copacabana", "world")
         )
         deadline = time.monotonic() + 90

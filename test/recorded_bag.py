@@ -15,6 +15,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from cdpr_reconfig_ros import configuration as cfg
+from cdpr_reconfig_ros import names
 from cdpr_reconfig_ros.criterion import CLASSES
 from cdpr_reconfig_ros.execution import ACTIONS, STATES, Cell
 from cdpr_reconfig_ros.forward_kinematics import estimate_pose
@@ -70,7 +71,12 @@ class BagWriter:
         return Pose(position=Point(x=x, y=y, z=z), orientation=Quaternion(x=qx, y=qy, z=qz, w=qw))
 
     def robot_description(self, tick: int, text: str) -> None:
-        self.add(tick, "/cdpr/robot_description", "std_msgs/msg/String", self.t("std_msgs/msg/String")(data=text))
+        self.add(
+            tick,
+            names.absolute(names.ROBOT_DESCRIPTION),
+            "std_msgs/msg/String",
+            self.t("std_msgs/msg/String")(data=text),
+        )
 
     def plan(self, tick: int, plan, steps) -> None:
         Step = self.t(PKG + "ReconfigurationStep")
@@ -99,7 +105,7 @@ class BagWriter:
             ],
             planning_time=float(plan.planning_time_s),
         )
-        self.add(tick, "/cdpr/reconfiguration_plan", PKG + "ReconfigurationPlan", msg)
+        self.add(tick, names.absolute(names.RECONFIGURATION_PLAN), PKG + "ReconfigurationPlan", msg)
 
     def status(self, tick: int, s) -> None:
         msg = self.t(PKG + "ExecutionStatus")(
@@ -117,7 +123,7 @@ class BagWriter:
             position_error=float(s.position_error),
             orientation_error=float(s.orientation_error),
         )
-        self.add(tick, "/cdpr/execution_status", PKG + "ExecutionStatus", msg)
+        self.add(tick, names.absolute(names.EXECUTION_STATUS), PKG + "ExecutionStatus", msg)
 
     def winches(self, tick: int, readings) -> None:
         State = self.t(PKG + "WinchState")
@@ -137,7 +143,7 @@ class BagWriter:
                 for r in readings
             ],
         )
-        self.add(tick, "/cdpr/winch_states", PKG + "WinchStates", msg)
+        self.add(tick, names.absolute(names.WINCH_STATES), PKG + "WinchStates", msg)
 
     def pose_stamped(self, tick: int, topic: str, position, orientation) -> None:
         msg = self.t("geometry_msgs/msg/PoseStamped")(header=self.header(tick), pose=self.pose(position, orientation))
@@ -198,9 +204,9 @@ def record_run(
         status = cell.status()
         bag.winches(tick, readings)
         pose = cell.sim.pose
-        bag.pose_stamped(tick, "/cdpr/platform_pose", pose.position, pose.orientation)
+        bag.pose_stamped(tick, names.absolute(names.PLATFORM_POSE), pose.position, pose.orientation)
         warm = _estimate(robot, readings, warm)
-        bag.pose_stamped(tick, "/cdpr/estimated_pose", warm[0], Rotation.from_matrix(warm[1]).as_quat())
+        bag.pose_stamped(tick, names.absolute(names.ESTIMATED_POSE), warm[0], Rotation.from_matrix(warm[1]).as_quat())
         key = (status.state, status.step_index, status.steps_completed, status.message)
         if key != last_key or tick % 25 == 0:
             bag.status(tick, status)

@@ -17,9 +17,11 @@ from cdpr_reconfig_interfaces.msg import CableConnection  # noqa: E402
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration  # noqa: E402
 from conftest import call_service  # noqa: E402
 
+from cdpr_reconfig_ros import names  # noqa: E402
+
 
 def main() -> int:
-    service_name = sys.argv[1] if len(sys.argv) > 1 else "/cdpr/plan_reconfiguration"
+    service_name = sys.argv[1] if len(sys.argv) > 1 else names.absolute(names.PLAN_RECONFIGURATION)
     rclpy.init()
     try:
         node = rclpy.create_node("test_plan_client")

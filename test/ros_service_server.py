@@ -21,6 +21,8 @@ from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 from geometry_msgs.msg import Pose
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
+from cdpr_reconfig_ros import names
+
 
 def handle(request, response, node, counter):
     counter[0] += 1
@@ -66,7 +68,7 @@ def handle(request, response, node, counter):
 
 
 def main() -> int:
-    service_name = sys.argv[1] if len(sys.argv) > 1 else "/cdpr/plan_reconfiguration"
+    service_name = sys.argv[1] if len(sys.argv) > 1 else names.absolute(names.PLAN_RECONFIGURATION)
     lifetime = float(sys.argv[2]) if len(sys.argv) > 2 else 120.0
     rclpy.init()
     try:

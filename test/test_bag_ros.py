@@ -12,8 +12,14 @@ from pathlib import Path
 
 import yaml
 
+from cdpr_reconfig_ros import names
+
 CLI = str(Path(sys.executable).parent / "cdpr-reconfig")
-PLAN_TOPIC, POSE_TOPIC, ROBOT_TOPIC = "/cdpr/reconfiguration_plan", "/cdpr/platform_pose", "/cdpr/robot_description"
+PLAN_TOPIC, POSE_TOPIC, ROBOT_TOPIC = (
+    names.absolute(names.RECONFIGURATION_PLAN),
+    names.absolute(names.PLATFORM_POSE),
+    names.absolute(names.ROBOT_DESCRIPTION),
+)
 
 
 def cli(ros_env, *args, timeout=30):
@@ -304,7 +310,7 @@ def test_bad_input_is_named(ros_env, tmp_path):
         (["--rate", "0"], "--rate"),
         (["--rate", "nan"], "--rate"),
         (["--start", "5"], "--start"),
-        (["--topics", "/cdpr/nope"], "--topics"),
+        (["--topics", names.absolute("nope")], "--topics"),
         (["--delay", "-1"], "--delay"),
     ):
         res = cli(ros_env, "replay", str(bag_dir), *args)
@@ -315,6 +321,6 @@ def test_bad_input_is_named(ros_env, tmp_path):
 def test_hidden_and_foreign_topics_are_not_recorded_by_default():
     from cdpr_reconfig_ros.nodes.recorder import default_topic
 
-    assert default_topic("/cdpr/winch_states") and default_topic("/cdpr/sim/state")
-    assert not default_topic("/cdpr/execute_reconfiguration/_action/status")
+    assert default_topic(names.absolute(names.WINCH_STATES)) and default_topic(names.absolute("sim/state"))
+    assert not default_topic(names.absolute(names.EXECUTE_RECONFIGURATION) + "/_action/status")
     assert not default_topic("/rosout") and not default_topic("/cdprx/thing")

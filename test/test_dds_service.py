@@ -13,6 +13,8 @@ import pytest
 from cdpr_reconfig_interfaces.msg import CableConnection, ReconfigurationStep
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 
+from cdpr_reconfig_ros import names
+
 TEST_DIR = Path(__file__).resolve().parent
 SERVER = TEST_DIR / "ros_service_server.py"
 CLIENT = TEST_DIR / "ros_service_client.py"
@@ -21,7 +23,7 @@ CLIENT = TEST_DIR / "ros_service_client.py"
 @pytest.fixture
 def service_name():
     # Unique per test as a second guard against cross-talk (the domain is already unique).
-    return f"/cdpr/plan_reconfiguration_test_{uuid.uuid4().hex[:8]}"
+    return names.absolute(f"{names.PLAN_RECONFIGURATION}_test_{uuid.uuid4().hex[:8]}")
 
 
 @pytest.fixture

@@ -11,6 +11,8 @@ import pytest
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, reference_robot
 from test_planner import verify
 
+from cdpr_reconfig_ros import names
+
 rclpy = pytest.importorskip("rclpy")
 from cdpr_reconfig_interfaces.msg import CableConnection, ExecutionStatus, ReconfigurationPlan  # noqa: E402
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration  # noqa: E402
@@ -49,13 +51,22 @@ class Operator:
 
     def __init__(self, ros_node, name):
         self.node, self.executor = ros_node(name)
-        self.client = self.node.create_client(PlanReconfiguration, "/cdpr/plan_reconfiguration")
+        self.client = self.node.create_client(PlanReconfiguration, names.absolute(names.PLAN_RECONFIGURATION))
         self.plans, self.statuses, self.descriptions = [], [], []
         self.estimated, self.truth = {}, {}
-        self.node.create_subscription(ReconfigurationPlan, "/cdpr/reconfiguration_plan", self.plans.append, LATCHED)
-        self.node.create_subscription(ExecutionStatus, "/cdpr/execution_status", self.statuses.append, ALL)
-        self.node.create_subscription(String, "/cdpr/robot_description", self.descriptions.append, LATCHED)
-        for topic, store in (("/cdpr/estimated_pose", self.estimated), ("/cdpr/platform_pose", self.truth)):
+        self.node.create_subscription(
+            ReconfigurationPlan, names.absolute(names.RECONFIGURATION_PLAN), self.plans.append, LATCHED
+        )
+        self.node.create_subscription(
+            ExecutionStatus, names.absolute(names.EXECUTION_STATUS), self.statuses.append, ALL
+        )
+        self.node.create_subscription(
+            String, names.absolute(names.ROBOT_DESCRIPTION), self.descriptions.append, LATCHED
+        )
+        for topic, store in (
+            (names.absolute(names.ESTIMATED_POSE), self.estimated),
+            (names.absolute(names.PLATFORM_POSE), self.truth),
+        ):
             self.node.create_subscription(PoseStamped, topic, lambda m, s=store: s.__setitem__(_stamp(m), m), 1000)
 
     def call(self, service_caller, request, timeout=30.0):

@@ -7,6 +7,8 @@ from cdpr_reconfig_interfaces.srv import InjectFault, PlanReconfiguration
 from physics_cases import C_FIN, R_FIN
 from test_planner_node import PLANNER, SIM, Operator, goal_request
 
+from cdpr_reconfig_ros import names
+
 R = PlanReconfiguration.Response
 
 
@@ -16,7 +18,7 @@ def test_not_ready_then_stale_then_not_stable_after_a_cable_break(ros_node, ros_
     assert op.call(service_caller, goal_request(C_FIN, R_FIN)).error_code == R.ERROR_NOT_READY
     sim = ros_process(SIM, ready="winch_sim_node ready")
     op.spin_until(lambda: op.estimated, 20, "an estimated pose")
-    broken = op.node.create_client(InjectFault, "/cdpr/sim/inject_fault")
+    broken = op.node.create_client(InjectFault, names.absolute(names.INJECT_FAULT))
     winch = 5  # winch 5 holds C_init's fifth cable 9:5, an upper one
     reply = service_caller(op.executor, broken, InjectFault.Request(winch_id=winch, fault=1))
     assert reply.success and "9:5" in reply.message

@@ -18,6 +18,7 @@ from physics_cases import C_FIN, C_INIT
 from recorded_bag import BagWriter, record_run, typestore
 
 from cdpr_reconfig_ros import configuration as cfg
+from cdpr_reconfig_ros import names
 from cdpr_reconfig_ros.cli.main import main
 
 
@@ -114,7 +115,7 @@ def test_the_independent_writers_bag_is_a_ros2_mcap_bag_that_mcap_ros2_decodes(r
         assert b"MSG: cdpr_reconfig_interfaces/ReconfigurationStep" in plan_schema.data  # dependencies embedded
         decoded = list(reader.iter_decoded_messages())
     assert len(decoded) == sum(t["message_count"] for t in info["topics_with_message_count"])
-    [plan_msg] = [d.decoded_message for d in decoded if d.channel.topic == "/cdpr/reconfiguration_plan"]
+    [plan_msg] = [d.decoded_message for d in decoded if d.channel.topic == names.absolute(names.RECONFIGURATION_PLAN)]
     assert len(plan_msg.steps) == len(experiment_1.steps)
     assert [tuple(c.frame_anchor for c in s.configuration) for s in plan_msg.steps] == [
         tuple(c[0] for c in s.configuration) for s in experiment_1.steps
@@ -234,7 +235,7 @@ def test_bad_arguments_name_the_argument_without_a_traceback(recorded, bags, tmp
     assert "cannot be read as a ROS 2 MCAP file" in error(broken, tmp_path / "o5")
     bad_robot = BagWriter(typestore(), DT)
     bad_robot.robot_description(0, "name: r\ncables: {force_min: 5}\n")
-    assert "/cdpr/robot_description" in error(bad_robot.write(tmp_path / "bad_robot"), tmp_path / "o6")
+    assert names.absolute(names.ROBOT_DESCRIPTION) in error(bad_robot.write(tmp_path / "bad_robot"), tmp_path / "o6")
     assert "--output: " in error(recorded, a_file) and "not a directory" in error(recorded, a_file)
     assert "--output: " in error(recorded, a_file / "sub") and "cannot write" in error(recorded, a_file / "sub")
     assert not (tmp_path / "o1").exists()  # nothing written for a bad bag

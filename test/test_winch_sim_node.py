@@ -12,6 +12,7 @@ import pytest
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, reference_robot
 
 from cdpr_reconfig_ros import configuration as cfg
+from cdpr_reconfig_ros import names
 from cdpr_reconfig_ros.criterion import check
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import DETACH, PlanStep, plan
@@ -50,8 +51,10 @@ class Observer:
     def __init__(self, ros_node, name):
         self.node, self.executor = ros_node(name)
         self.statuses, self.states = [], []
-        self.node.create_subscription(ExecutionStatus, "/cdpr/execution_status", self.statuses.append, ALL)
-        self.node.create_subscription(WinchStates, "/cdpr/winch_states", self.states.append, 50)
+        self.node.create_subscription(
+            ExecutionStatus, names.absolute(names.EXECUTION_STATUS), self.statuses.append, ALL
+        )
+        self.node.create_subscription(WinchStates, names.absolute(names.WINCH_STATES), self.states.append, 50)
 
     def spin_until(self, predicate, timeout_sec, what):
         deadline = time.monotonic() + timeout_sec
@@ -96,7 +99,7 @@ def check_step_reports(reports, steps):
 
 def test_plan_published_before_the_sim_starts_is_executed(ros_node, ros_process, experiment_1):
     obs = Observer(ros_node, "plan_publisher")
-    pub = obs.node.create_publisher(ReconfigurationPlan, "/cdpr/reconfiguration_plan", LATCHED)
+    pub = obs.node.create_publisher(ReconfigurationPlan, names.absolute(names.RECONFIGURATION_PLAN), LATCHED)
     pub.publish(conv.plan_msg(experiment_1, "copacabana", "world"))
     sim = start_sim(ros_process)
     final = obs.final_state()
@@ -124,7 +127,10 @@ def test_plan_published_before_the_sim_starts_is_executed(ros_node, ros_process,
 
 def send_goal(obs, plan_steps_msg, feedback, timeout_sec=60.0):
     client = ActionClient(
-        obs.node, ExecuteReconfiguration, "/cdpr/execute_reconfiguration", feedback_sub_qos_profile=FEEDBACK
+        obs.node,
+        ExecuteReconfiguration,
+        names.absolute(names.EXECUTE_RECONFIGURATION),
+        feedback_sub_qos_profile=FEEDBACK,
     )
     assert client.wait_for_server(timeout_sec=20)
     future = client.send_goal_async(ExecuteReconfiguration.Goal(plan=plan_steps_msg), feedback_callback=feedback)
@@ -229,7 +235,7 @@ def test_cable_break_shows_in_states_and_status_and_bad_parameters_are_refused(r
     winch = next(
         w for w in obs.states[-1].winches if (w.connection.frame_anchor, w.connection.platform_anchor) == (9, 5)
     )
-    client = obs.node.create_client(InjectFault, "/cdpr/sim/inject_fault")
+    client = obs.node.create_client(InjectFault, names.absolute(names.INJECT_FAULT))
     bad = service_caller(obs.executor, client, InjectFault.Request(winch_id=99, fault=1))
     assert not bad.success and "no winch 99" in bad.message
     reply = service_caller(
@@ -258,7 +264,7 @@ def test_markers_show_frame_anchors_platform_and_tension_coloured_cables(ros_nod
     start_sim(ros_process)
     obs = Observer(ros_node, "marker_client")
     got = []
-    obs.node.create_subscription(MarkerArray, "/cdpr/markers", got.append, 10)
+    obs.node.create_subscription(MarkerArray, names.absolute(names.MARKERS), got.append, 10)
     obs.spin_until(lambda: got, 20, "markers")
     markers = {m.ns: m for m in got[-1].markers}
     assert set(markers) == {"frame", "frame_anchors", "platform", "cables", "step"}
