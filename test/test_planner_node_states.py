@@ -3,6 +3,7 @@ unstable state after an injected cable break, a stale state once the simulation 
 
 import time
 
+from cdpr_reconfig_interfaces.msg import WinchStates
 from cdpr_reconfig_interfaces.srv import InjectFault, PlanReconfiguration
 from physics_cases import C_FIN, R_FIN
 from test_planner_node import PLANNER, SIM, Operator, goal_request
@@ -19,15 +20,22 @@ def test_not_ready_then_stale_then_not_stable_after_a_cable_break(ros_node, ros_
     sim = ros_process(SIM, ready="winch_sim_node ready")
     op.spin_until(lambda: op.estimated, 20, "an estimated pose")
     broken = op.node.create_client(InjectFault, names.absolute(names.INJECT_FAULT))
+    states = []
+    op.node.create_subscription(WinchStates, names.absolute(names.WINCH_STATES), states.append, 10)
     winch = 5  # winch 5 holds C_init's fifth cable 9:5, an upper one
     reply = service_caller(op.executor, broken, InjectFault.Request(winch_id=winch, fault=1))
     assert reply.success and "9:5" in reply.message
-    time.sleep(0.3)
+    op.spin_until(
+        lambda: states and not any(w.attached for w in states[-1].winches if w.winch_id == winch), 20, "a break"
+    )
     answer = op.call(service_caller, goal_request(C_FIN, R_FIN))
     assert answer.error_code == R.ERROR_STATE_NOT_STABLE and not answer.success, answer.message
     assert "not minimal-stable as measured" in answer.message
     sim.stop()
-    time.sleep(0.8)
-    stale = op.call(service_caller, goal_request(C_FIN, R_FIN))
+    stale = answer  # not stable until the last state is older than state_timeout 0.5 s
+    deadline = time.monotonic() + 20
+    while stale.error_code == R.ERROR_STATE_NOT_STABLE and time.monotonic() < deadline:
+        op.executor.spin_once(timeout_sec=0.1)
+        stale = op.call(service_caller, goal_request(C_FIN, R_FIN))
     assert stale.error_code == R.ERROR_STALE_STATE and "old" in stale.message
     assert planner.popen.poll() is None  # still serving

@@ -5,10 +5,12 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import json
+import os
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROBOT_FILE
@@ -101,6 +103,26 @@ def test_time_budget_stops_a_plan_whose_time_is_up(robot):
     assert "wall-time limit of 1 s" in result.message and "raise planner.budget_s" in result.message
 
 
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process [s] (/proc/PID/stat fields 14 and 15)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _wait_until_computing(pid: int, timeout: float) -> None:
+    """Poll until the process has mapped PyYAML's C extension (imported by this package after
+    trimesh, whose optional imports swallow a KeyboardInterrupt) and then spent 0.5 s of CPU
+    time (its remaining imports take far less): it is inside the computation."""
+    deadline = time.monotonic() + timeout
+    while "yaml/_yaml" not in Path(f"/proc/{pid}/maps").read_text():
+        assert time.monotonic() < deadline, f"{pid} did not load PyYAML within {timeout} s"
+        time.sleep(0.02)
+    start = _cpu_seconds(pid)
+    while _cpu_seconds(pid) - start < 0.5:
+        assert time.monotonic() < deadline, f"{pid} did not compute within {timeout} s"
+        time.sleep(0.02)
+
+
 def test_ctrl_c_exits_130_with_one_line():
     """Interrupted while it computes a depth-6 workspace hull (40,962 directions, many seconds)."""
     args = ["workspace", "--robot", str(ROBOT_FILE), "--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8", "--depth", "6"]
@@ -110,7 +132,7 @@ def test_ctrl_c_exits_130_with_one_line():
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(2.0)
+    _wait_until_computing(proc.pid, 60)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=30)
     assert proc.returncode == 130 and out == ""
