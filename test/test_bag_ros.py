@@ -63,6 +63,20 @@ def _spin_for(executor, seconds):
         executor.spin_once(timeout_sec=0.02)
 
 
+def _spin_until(executor, done, timeout):
+    """Spin until ``done()`` or ``timeout`` s passed (the assertions after it tell what is missing)."""
+    end = time.monotonic() + timeout
+    while not done() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.02)
+
+
+def _recorded(bag_dir) -> int:
+    """Messages the recorder has flushed to its (unfinished) .mcap file so far."""
+    from cdpr_reconfig_ros.bag.reindex import recover
+
+    return len(recover(bag_dir / f"{bag_dir.name}_0.mcap").messages)
+
+
 def _record(ros_process, bag_dir, *topics_wanted):
     rec = ros_process([CLI, "record", "--output", str(bag_dir)], ready="record: recording to", timeout_sec=20)
     for topic in topics_wanted:
@@ -100,14 +114,14 @@ def test_a_recorded_run_reads_back_with_rosbags_and_the_mcap_ros2_decoder(ros_pr
     plan_pub.publish(_plan())  # before the recorder starts: it must ask for transient local to get it
     bag_dir = tmp_path / "run"
     rec = _record(ros_process, bag_dir, PLAN_TOPIC, POSE_TOPIC)
-    _spin_for(executor, 0.3)
+    _spin_until(executor, lambda: pose_pub.get_subscription_count() == 1, 15)  # the recorder matched
     for i in range(20):
         pose_pub.publish(_pose(i * 0.1))
         _spin_for(executor, 0.02)
     robot_pub = node.create_publisher(String, ROBOT_TOPIC, LATCHED)  # a topic that appears later
     robot_pub.publish(String(data="name: copacabana\n"))
     _wait_output(rec, f"recording {ROBOT_TOPIC} ", 10)
-    _spin_for(executor, 0.5)
+    _spin_until(executor, lambda: _recorded(bag_dir) == 22, 15)  # flushed every 0.75 s
     rec.popen.send_signal(signal.SIGINT)
     assert rec.wait(15) == 0, rec.output()
     assert "recorded 22 messages on 3 topics" in rec.output()
@@ -199,14 +213,14 @@ def test_replay_keeps_order_timing_and_the_latched_plan(ros_process, ros_node, t
     )  # as use_sim_time
     play = _replay(ros_process, node, POSE_TOPIC, bag_dir, "--clock")
     started = time.monotonic()
-    _spin_for(executor, 0.5)
+    _spin_until(executor, lambda: early, 5)  # the plan (at bag time 0) was played
     late = []  # a subscription made after the plan was published (same participant: no new discovery)
     _subscribe(node, late, topics=(PLAN_TOPIC,))
     end = time.monotonic() + 15
     while play.popen.poll() is None and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.02)
     elapsed = time.monotonic() - started
-    _spin_for(executor, 0.2)
+    _spin_until(executor, lambda: len(early) == 26 and late, 5)
     assert play.wait(5) == 0, play.output()
     assert early == [("plan", "plan for the test")] + [float(i) for i in range(25)]
     assert late == [("plan", "plan for the test")]
@@ -259,7 +273,7 @@ def test_replay_of_a_bag_written_by_rosbags(ros_process, ros_node, tmp_path):
     end = time.monotonic() + 10
     while play.popen.poll() is None and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.02)
-    _spin_for(executor, 0.2)
+    _spin_until(executor, lambda: len(got) == 5, 5)
     assert play.wait(5) == 0, play.output()
     assert "transient_local" in play.output()
     assert got == [f"robot {i}" for i in range(5)]
@@ -272,7 +286,7 @@ def test_a_sigkilled_recording_is_recovered_by_reindex(ros_process, ros_node, ro
     _, pose_pub = _publishers(node)
     bag_dir = tmp_path / "killed"
     rec = _record(ros_process, bag_dir, POSE_TOPIC)
-    _spin_for(executor, 0.3)
+    _spin_until(executor, lambda: pose_pub.get_subscription_count() == 1, 15)
     sent = []
     end = time.monotonic() + 2.5
     while time.monotonic() < end:

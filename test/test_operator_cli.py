@@ -57,6 +57,7 @@ def test_status_request_execute_and_the_cell_controller(ros_process, ros_env, tm
     answered = cli(ros_env, "request", "--goal", goal, "--goal-position", "4.05,2,1.83", "--max-cables", "12")
     assert answered.returncode == 0, answered.stdout + answered.stderr
     assert "ERROR_NONE" in answered.stdout and "16 cable steps" in answered.stdout
+    controller.wait_for_line("plan: 18 steps", 60)  # discovered and holding the plan before the execution
 
     executed = cli(ros_env, "execute", "--json")
     assert executed.returncode == 0, executed.stdout + executed.stderr
@@ -65,7 +66,7 @@ def test_status_request_execute_and_the_cell_controller(ros_process, ros_env, tm
     assert result["max_position_error"] < 1e-3 and result["max_tension_error"] < 1.0
     assert executed.stderr.count(" done: ") == 18  # progress, one line per step
 
-    assert controller.wait(20) == 0
+    assert controller.wait(60) == 0
     out = controller.output()
     assert "plan: 18 steps" in out and "step 17/17 detach" in out and "execution done" in out
 
