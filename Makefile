@@ -15,7 +15,7 @@ ROBOT := --robot config/copacabana.yaml
 C_INIT := 1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8
 C_FIN := 8:1,4:2,5:3,7:4,16:5,12:6,13:7,15:8
 
-.PHONY: all venv bootstrap test lint format demo bench clean
+.PHONY: all venv bootstrap test test-fast lint format demo bench clean
 all: test
 
 venv bootstrap: $(STAMP)
@@ -23,8 +23,15 @@ venv bootstrap: $(STAMP)
 $(STAMP):
 	bash tools/bootstrap.sh
 
+# The whole suite on parallel pytest-xdist workers (each its own ROS domain, see test/conftest.py):
+# the DDS tests mostly wait, so more workers than cores pay off.
+TEST_WORKERS ?= 4
 test: $(STAMP)
-	$(ROS_ENV) $(VPY) -m pytest test -q
+	$(ROS_ENV) $(VPY) -m pytest test -q -n $(TEST_WORKERS) --dist loadgroup
+
+# The library tests alone: no DDS, no node processes (conftest marks those `ros`).
+test-fast: $(STAMP)
+	$(ROS_ENV) $(VPY) -m pytest test -q -n 2 -m "not ros"
 
 # The lint gate (CI runs it before the tests): ruff's rules and its formatter, zero findings.
 lint: $(STAMP)

@@ -24,6 +24,7 @@ from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, FAULTS
 
 MSG_DIR = Path(sys.prefix) / "share" / "cdpr_reconfig_interfaces" / "msg"
 PKG = "cdpr_reconfig_interfaces/msg/"
+PLAN_ID = "recorded-run-1"  # the one plan of a recorded run
 T0_NS = 1_700_000_000 * 10**9  # the recording's first message
 
 
@@ -85,6 +86,7 @@ class BagWriter:
             success=plan.success,
             message=plan.message,
             robot_name="copacabana",
+            plan_id=PLAN_ID,
             max_cables=plan.max_cables,
             initial_configuration=self.cables(plan.initial),
             initial_pose=self.pose(plan.initial_pose.position, plan.initial_pose.orientation),
@@ -117,6 +119,7 @@ class BagWriter:
             step_action=ACTIONS.index(s.action),
             step_progress=float(s.progress),
             message=s.message,
+            plan_id=PLAN_ID,
             configuration=self.cables(s.configuration),
             tensions=np.array(s.tensions, dtype=float),
             planned_tensions=np.array(s.planned_tensions, dtype=float),
