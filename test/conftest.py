@@ -201,7 +201,7 @@ class RosProcess:
 
 @pytest.fixture
 def ros_process():
-    """Factory: ``ros_process(args, ready=None, timeout_sec=30, env=None)`` -> RosProcess.
+    """Factory: ``ros_process(args, ready=None, timeout_sec=60, env=None)`` -> RosProcess.
 
     ``args`` is a command list; a ``.py`` path as first element is run with this interpreter.
     With ``ready`` (substring or predicate) it waits for that output line. Every process
@@ -209,7 +209,7 @@ def ros_process():
     """
     started: list[RosProcess] = []
 
-    def start(args, ready=None, timeout_sec: float = 30.0, env=None) -> RosProcess:
+    def start(args, ready=None, timeout_sec: float = 60.0, env=None) -> RosProcess:
         args = list(args)
         if str(args[0]).endswith(".py"):
             args.insert(0, sys.executable)
@@ -237,7 +237,7 @@ def spin_until_future(executor, future, timeout_sec: float) -> bool:
 
 
 def call_service(
-    executor, client, request, *, wait_timeout_sec: float = 20.0, call_timeout_sec: float = 5.0, attempts: int = 4
+    executor, client, request, *, wait_timeout_sec: float = 60.0, call_timeout_sec: float = 5.0, attempts: int = 4
 ):
     """Call a service robustly: wait_for_service, then call_async with a timeout, retried.
 

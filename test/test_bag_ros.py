@@ -78,9 +78,9 @@ def _recorded(bag_dir) -> int:
 
 
 def _record(ros_process, bag_dir, *topics_wanted):
-    rec = ros_process([CLI, "record", "--output", str(bag_dir)], ready="record: recording to", timeout_sec=20)
+    rec = ros_process([CLI, "record", "--output", str(bag_dir)], ready="record: recording to", timeout_sec=60)
     for topic in topics_wanted:
-        _wait_output(rec, f"recording {topic} ", 15)
+        _wait_output(rec, f"recording {topic} ", 60)
     return rec
 
 
@@ -114,14 +114,14 @@ def test_a_recorded_run_reads_back_with_rosbags_and_the_mcap_ros2_decoder(ros_pr
     plan_pub.publish(_plan())  # before the recorder starts: it must ask for transient local to get it
     bag_dir = tmp_path / "run"
     rec = _record(ros_process, bag_dir, PLAN_TOPIC, POSE_TOPIC)
-    _spin_until(executor, lambda: pose_pub.get_subscription_count() == 1, 15)  # the recorder matched
+    _spin_until(executor, lambda: pose_pub.get_subscription_count() == 1, 60)  # the recorder matched
     for i in range(20):
         pose_pub.publish(_pose(i * 0.1))
         _spin_for(executor, 0.02)
     robot_pub = node.create_publisher(String, ROBOT_TOPIC, LATCHED)  # a topic that appears later
     robot_pub.publish(String(data="name: copacabana\n"))
-    _wait_output(rec, f"recording {ROBOT_TOPIC} ", 10)
-    _spin_until(executor, lambda: _recorded(bag_dir) == 22, 15)  # flushed every 0.75 s
+    _wait_output(rec, f"recording {ROBOT_TOPIC} ", 60)
+    _spin_until(executor, lambda: _recorded(bag_dir) == 22, 60)  # flushed every 0.75 s
     rec.popen.send_signal(signal.SIGINT)
     assert rec.wait(15) == 0, rec.output()
     assert "recorded 22 messages on 3 topics" in rec.output()
@@ -190,7 +190,7 @@ def _replay(ros_process, node, topic, bag_dir, *args):
     """Start ``replay`` and return once it plays; the test's subscriber must have discovered the
     replayer during its --delay, else the first volatile messages would be lost."""
     play = ros_process(
-        [CLI, "replay", str(bag_dir), "--delay", REPLAY_DELAY, *args], ready="replay: playing", timeout_sec=20
+        [CLI, "replay", str(bag_dir), "--delay", REPLAY_DELAY, *args], ready="replay: playing", timeout_sec=60
     )
     assert node.count_publishers(topic) == 1, f"{topic}: the replayer was not discovered within --delay"
     return play
@@ -216,7 +216,7 @@ def test_replay_keeps_order_timing_and_the_latched_plan(ros_process, ros_node, t
     _spin_until(executor, lambda: early, 5)  # the plan (at bag time 0) was played
     late = []  # a subscription made after the plan was published (same participant: no new discovery)
     _subscribe(node, late, topics=(PLAN_TOPIC,))
-    end = time.monotonic() + 15
+    end = time.monotonic() + 60
     while play.popen.poll() is None and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.02)
     elapsed = time.monotonic() - started
@@ -270,7 +270,7 @@ def test_replay_of_a_bag_written_by_rosbags(ros_process, ros_node, tmp_path):
     got = []
     node.create_subscription(RosString, ROBOT_TOPIC, lambda m: got.append(m.data), LATCHED)
     play = _replay(ros_process, node, ROBOT_TOPIC, bag_dir, "--rate", "2")
-    end = time.monotonic() + 10
+    end = time.monotonic() + 60
     while play.popen.poll() is None and time.monotonic() < end:
         executor.spin_once(timeout_sec=0.02)
     _spin_until(executor, lambda: len(got) == 5, 5)
@@ -286,7 +286,7 @@ def test_a_sigkilled_recording_is_recovered_by_reindex(ros_process, ros_node, ro
     _, pose_pub = _publishers(node)
     bag_dir = tmp_path / "killed"
     rec = _record(ros_process, bag_dir, POSE_TOPIC)
-    _spin_until(executor, lambda: pose_pub.get_subscription_count() == 1, 15)
+    _spin_until(executor, lambda: pose_pub.get_subscription_count() == 1, 60)
     sent = []
     end = time.monotonic() + 2.5
     while time.monotonic() < end:

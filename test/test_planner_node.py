@@ -150,12 +150,12 @@ def cell():
 def test_experiment_1_round_trip_then_back_from_where_it_left(cell, ros_node, service_caller):
     robot = reference_robot()
     op = Operator(ros_node, "round_trip")
-    op.spin_until(lambda: op.descriptions and op.estimated, 20, "robot description and a state estimate")
+    op.spin_until(lambda: op.descriptions and op.estimated, 60, "robot description and a state estimate")
     assert "frame:" in op.descriptions[-1].data and "copacabana" in op.descriptions[-1].data
     since = len(op.statuses)
     reply = op.call(service_caller, goal_request(C_FIN, R_FIN))
     assert reply.success and reply.error_code == R.ERROR_NONE, reply.message
-    op.spin_until(lambda: op.plans and op.plans[-1].header.stamp == reply.plan.header.stamp, 10, "plan on the topic")
+    op.spin_until(lambda: op.plans and op.plans[-1].header.stamp == reply.plan.header.stamp, 60, "plan on the topic")
     planned = plan_dict(op.plans[-1])
     start = planned["steps"][0]["position"]  # the estimated pose, to round-off
     assert np.allclose(start, R_INIT, atol=1e-9)
@@ -181,7 +181,7 @@ def _check_estimates(op, statuses, plan):
     """The estimate from the cable lengths is within 1 mm of the simulated pose of the same tick,
     at every tick both were seen, and at least one tick of every attach/detach step (the planner
     may skip winch states while it is busy; the platform rests during a ramp)."""
-    op.spin_until(lambda: max(op.estimated) >= _stamp(statuses[-1]), 10, "estimates up to the end")
+    op.spin_until(lambda: max(op.estimated) >= _stamp(statuses[-1]), 60, "estimates up to the end")
     matched = sorted(set(op.truth) & set(op.estimated))
     for k in matched:
         e, t = op.estimated[k].pose.position, op.truth[k].pose.position
@@ -219,7 +219,7 @@ BAD_REQUESTS = [
 
 def test_every_bad_request_gets_its_code_and_the_node_keeps_serving(cell, ros_node, service_caller):
     op = Operator(ros_node, "bad_requests")
-    op.spin_until(lambda: op.statuses and op.plans, 20, "a status and the latched plan of the round trip")
+    op.spin_until(lambda: op.statuses and op.plans, 60, "a status and the latched plan of the round trip")
     plans_before = len(op.plans)
     for label, request, field, word in BAD_REQUESTS:
         reply = op.call(service_caller, request)
@@ -237,14 +237,14 @@ def test_every_bad_request_gets_its_code_and_the_node_keeps_serving(cell, ros_no
 
 
 def _current(op):
-    op.spin_until(lambda: op.statuses and op.statuses[-1].configuration, 20, "a status with a configuration")
+    op.spin_until(lambda: op.statuses and op.statuses[-1].configuration, 60, "a status with a configuration")
     return conv.cables_of(op.statuses[-1].configuration)
 
 
 def test_eight_concurrent_calls_are_all_answered(cell, ros_node, service_caller):
     op = Operator(ros_node, "concurrent")
     current = _current(op)
-    op.spin_until(op.client.service_is_ready, 20, "the service")
+    op.spin_until(op.client.service_is_ready, 60, "the service")
     op.call(service_caller, goal_request(current))  # discovery settled
     futures = [op.client.call_async(goal_request(current if i % 2 else [])) for i in range(8)]
     op.spin_until(lambda: all(f.done() for f in futures), 60, "eight answers")

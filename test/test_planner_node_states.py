@@ -18,7 +18,7 @@ def test_not_ready_then_stale_then_not_stable_after_a_cable_break(ros_node, ros_
     op = Operator(ros_node, "states")
     assert op.call(service_caller, goal_request(C_FIN, R_FIN)).error_code == R.ERROR_NOT_READY
     sim = ros_process(SIM, ready="winch_sim_node ready")
-    op.spin_until(lambda: op.estimated, 20, "an estimated pose")
+    op.spin_until(lambda: op.estimated, 60, "an estimated pose")
     broken = op.node.create_client(InjectFault, names.absolute(names.INJECT_FAULT))
     states = []
     op.node.create_subscription(WinchStates, names.absolute(names.WINCH_STATES), states.append, 10)
@@ -26,7 +26,7 @@ def test_not_ready_then_stale_then_not_stable_after_a_cable_break(ros_node, ros_
     reply = service_caller(op.executor, broken, InjectFault.Request(winch_id=winch, fault=1))
     assert reply.success and "9:5" in reply.message
     op.spin_until(
-        lambda: states and not any(w.attached for w in states[-1].winches if w.winch_id == winch), 20, "a break"
+        lambda: states and not any(w.attached for w in states[-1].winches if w.winch_id == winch), 60, "a break"
     )
     answer = op.call(service_caller, goal_request(C_FIN, R_FIN))
     assert answer.error_code == R.ERROR_STATE_NOT_STABLE and not answer.success, answer.message

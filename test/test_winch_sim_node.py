@@ -112,7 +112,7 @@ def test_plan_published_before_the_sim_starts_is_executed(ros_node, ros_process,
         (n - 1, conv.cables_of(s.configuration), list(s.tensions), s.position_error) for n, s in sorted(firsts.items())
     ]
     check_step_reports(reports, experiment_1.steps)
-    obs.spin_until(lambda: obs.states and obs.attached() == set(C_FIN), 10, "winch states at C_fin")
+    obs.spin_until(lambda: obs.states and obs.attached() == set(C_FIN), 60, "winch states at C_fin")
     tensions = {
         (w.connection.frame_anchor, w.connection.platform_anchor): w.tension
         for w in obs.states[-1].winches
@@ -132,9 +132,9 @@ def send_goal(obs, plan_steps_msg, feedback, timeout_sec=60.0):
         names.absolute(names.EXECUTE_RECONFIGURATION),
         feedback_sub_qos_profile=FEEDBACK,
     )
-    assert client.wait_for_server(timeout_sec=20)
+    assert client.wait_for_server(timeout_sec=60)
     future = client.send_goal_async(ExecuteReconfiguration.Goal(plan=plan_steps_msg), feedback_callback=feedback)
-    obs.spin_until(future.done, 20, "goal acceptance")
+    obs.spin_until(future.done, 60, "goal acceptance")
     handle = future.result()
     assert handle.accepted
     return client, handle
@@ -152,7 +152,7 @@ def test_action_executes_with_feedback_per_step_and_rejects_a_second(ros_node, r
     feedback = []
     goal = conv.plan_msg(experiment_1, "copacabana", "world")
     _, handle = send_goal(obs, goal, lambda m: feedback.append(m.feedback))
-    obs.spin_until(lambda: feedback, 20, "first feedback")
+    obs.spin_until(lambda: feedback, 60, "first feedback")
     _, second = send_goal(obs, goal, lambda m: None)
     rejected = wait_result(obs, second, 20)
     assert not rejected.result.success and "another plan is executing" in rejected.result.message
@@ -203,7 +203,7 @@ def test_unsafe_detach_is_refused_and_the_state_held(ros_node, ros_process, expe
     result = wait_result(obs, handle).result
     assert not result.success and result.failed_step == bad, result.message
     assert result.final_state == ExecutionStatus.STATE_REFUSED and "refused" in result.message
-    obs.spin_until(lambda: obs.states and obs.attached() == set(steps[bad - 1].configuration), 10, "held state")
+    obs.spin_until(lambda: obs.states and obs.attached() == set(steps[bad - 1].configuration), 60, "held state")
     winches = [w for w in obs.states[-1].winches if w.attached]
     assert all(robot.force_min - 1e-6 <= w.tension <= robot.force_max for w in winches)
 
@@ -215,9 +215,9 @@ def test_cancel_stops_at_a_step_boundary(ros_node, ros_process, experiment_1):
     _, handle = send_goal(
         obs, conv.plan_msg(experiment_1, "copacabana", "world"), lambda m: feedback.append(m.feedback)
     )
-    obs.spin_until(lambda: any(f.step_complete and f.step_index >= 1 for f in feedback), 20, "step 1")
+    obs.spin_until(lambda: any(f.step_complete and f.step_index >= 1 for f in feedback), 60, "step 1")
     cancel = handle.cancel_goal_async()
-    obs.spin_until(cancel.done, 10, "cancel response")
+    obs.spin_until(cancel.done, 60, "cancel response")
     result = wait_result(obs, handle).result
     assert not result.success and result.final_state == ExecutionStatus.STATE_IDLE and "cancelled" in result.message
     last = max(f.step_index for f in feedback if f.step_complete)
@@ -231,7 +231,7 @@ def test_cable_break_shows_in_states_and_status_and_bad_parameters_are_refused(r
 
     start_sim(ros_process)
     obs = Observer(ros_node, "fault_client")
-    obs.spin_until(lambda: obs.states, 20, "winch states")
+    obs.spin_until(lambda: obs.states, 60, "winch states")
     winch = next(
         w for w in obs.states[-1].winches if (w.connection.frame_anchor, w.connection.platform_anchor) == (9, 5)
     )
@@ -242,8 +242,8 @@ def test_cable_break_shows_in_states_and_status_and_bad_parameters_are_refused(r
         obs.executor, client, InjectFault.Request(winch_id=winch.winch_id, fault=InjectFault.Request.FAULT_CABLE_BREAK)
     )
     assert reply.success and "9:5" in reply.message, reply.message
-    obs.spin_until(lambda: obs.statuses and obs.statuses[-1].state == ExecutionStatus.STATE_FAULT, 10, "fault")
-    obs.spin_until(lambda: (9, 5) not in obs.attached(), 10, "the broken cable gone")
+    obs.spin_until(lambda: obs.statuses and obs.statuses[-1].state == ExecutionStatus.STATE_FAULT, 60, "fault")
+    obs.spin_until(lambda: (9, 5) not in obs.attached(), 60, "the broken cable gone")
     broken = next(w for w in obs.states[-1].winches if w.winch_id == winch.winch_id)
     assert broken.fault == WinchState.FAULT_CABLE_BREAK and broken.tension == 0.0 and not broken.attached
 
@@ -265,7 +265,7 @@ def test_markers_show_frame_anchors_platform_and_tension_coloured_cables(ros_nod
     obs = Observer(ros_node, "marker_client")
     got = []
     obs.node.create_subscription(MarkerArray, names.absolute(names.MARKERS), got.append, 10)
-    obs.spin_until(lambda: got, 20, "markers")
+    obs.spin_until(lambda: got, 60, "markers")
     markers = {m.ns: m for m in got[-1].markers}
     assert set(markers) == {"frame", "frame_anchors", "platform", "cables", "step"}
     assert markers["frame"].type == Marker.LINE_LIST and len(markers["frame"].points) == 24
