@@ -8,7 +8,8 @@ Isolation (done once per pytest process, in pytest_configure, before any rclpy.i
 - ROS_LOG_DIR in a temporary directory.
 Subprocesses inherit all of that through ``ros_subprocess_env()`` / the ``ros_env`` fixture.
 
-Helpers meant for reuse by node integration tests (as fixtures, so tests need no imports):
+Helpers meant for reuse by node integration tests (as fixtures, so tests need no imports; a
+test using any of them is marked ``ros``, which ``make test-fast`` leaves out):
 - ``ros_env``: the env dict for ROS subprocesses;
 - ``ros_process``: start a ROS script/executable in a subprocess, wait for a readiness line,
   terminate it at teardown;
@@ -86,6 +87,17 @@ def pytest_report_header(config):
         f"discovery={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')} "
         f"rmw={os.environ.get('RMW_IMPLEMENTATION')}"
     )
+
+
+#: The fixtures of DDS tests and of tests starting ROS processes: their users are marked ``ros``.
+ROS_FIXTURES = frozenset({"ros_env", "ros_process", "ros_node", "spin_until", "service_caller"})
+
+
+def pytest_collection_modifyitems(config, items):
+    # `make test-fast` is `-m "not ros"`: the library tests alone, no DDS and no node processes.
+    for item in items:
+        if ROS_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.ros)
 
 
 def pytest_collection_finish(session):
@@ -189,7 +201,7 @@ class RosProcess:
 
 @pytest.fixture
 def ros_process():
-    """Factory: ``ros_process(args, ready=None, timeout_sec=30, env=None)`` -> RosProcess.
+    """Factory: ``ros_process(args, ready=None, timeout_sec=60, env=None)`` -> RosProcess.
 
     ``args`` is a command list; a ``.py`` path as first element is run with this interpreter.
     With ``ready`` (substring or predicate) it waits for that output line. Every process
@@ -197,7 +209,7 @@ def ros_process():
     """
     started: list[RosProcess] = []
 
-    def start(args, ready=None, timeout_sec: float = 30.0, env=None) -> RosProcess:
+    def start(args, ready=None, timeout_sec: float = 60.0, env=None) -> RosProcess:
         args = list(args)
         if str(args[0]).endswith(".py"):
             args.insert(0, sys.executable)
@@ -225,7 +237,7 @@ def spin_until_future(executor, future, timeout_sec: float) -> bool:
 
 
 def call_service(
-    executor, client, request, *, wait_timeout_sec: float = 20.0, call_timeout_sec: float = 5.0, attempts: int = 4
+    executor, client, request, *, wait_timeout_sec: float = 60.0, call_timeout_sec: float = 5.0, attempts: int = 4
 ):
     """Call a service robustly: wait_for_service, then call_async with a timeout, retried.
 

@@ -15,6 +15,7 @@ import time
 from collections.abc import Callable
 from functools import partial
 
+from .. import names
 from ..bag.writer import BagWriter
 from .message_types import message_class
 from .qos import profile_dict, subscription_profile
@@ -22,7 +23,7 @@ from .qos import profile_dict, subscription_profile
 DISCOVERY_PERIOD = 0.2  # s between graph polls (rosbag2's --polling-interval is 0.1 s)
 FLUSH_CHECK_PERIOD = 0.25  # s between checks whether the open chunk is due to be flushed
 # bag.writer.FLUSH_PERIOD (0.75 s) between flushes of the open chunk: with the check period, a SIGKILL loses <= 1 s.
-DEFAULT_PREFIX = "/cdpr/"
+DEFAULT_PREFIX = names.NAMESPACE + "/"
 
 
 def type_hash_string(infos) -> str:

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import configuration as cfg
+from .. import names
 from ..errors import InputError
 from ..kinematics import unit_quaternion
 from ..robot import RobotModel, robot_from_dict
@@ -20,12 +21,12 @@ from ..vocabulary import Action, Classification, Code, ExecutionState
 from ..yamlfile import parse_yaml
 from .bag import ARGUMENT, BagMessage, read_messages
 
-ROBOT_TOPIC = "/cdpr/robot_description"
-PLAN_TOPIC = "/cdpr/reconfiguration_plan"
-STATUS_TOPIC = "/cdpr/execution_status"
-WINCH_TOPIC = "/cdpr/winch_states"
-PLATFORM_TOPIC = "/cdpr/platform_pose"
-ESTIMATE_TOPIC = "/cdpr/estimated_pose"
+ROBOT_TOPIC = names.absolute(names.ROBOT_DESCRIPTION)
+PLAN_TOPIC = names.absolute(names.RECONFIGURATION_PLAN)
+STATUS_TOPIC = names.absolute(names.EXECUTION_STATUS)
+WINCH_TOPIC = names.absolute(names.WINCH_STATES)
+PLATFORM_TOPIC = names.absolute(names.PLATFORM_POSE)
+ESTIMATE_TOPIC = names.absolute(names.ESTIMATED_POSE)
 TOPICS = (ROBOT_TOPIC, PLAN_TOPIC, STATUS_TOPIC, WINCH_TOPIC, PLATFORM_TOPIC, ESTIMATE_TOPIC)
 
 
