@@ -1,0 +1,74 @@
+"""Moves whose two end poses are minimal-stable but whose straight path is not (issue 21, no ROS).
+
+The planner must never return such a move: it has to check the path, not only its ends. Each plan
+is re-checked here independently of the planner's own sampling: every step's set at its pose, and
+every move densely along its straight path (position linear, orientation slerp), with the criterion.
+"""
+
+import numpy as np
+import pytest
+from physics_cases import C_INIT
+from scipy.spatial.transform import Rotation, Slerp
+
+from cdpr_reconfig_ros.criterion import check, evaluate_poses
+from cdpr_reconfig_ros.kinematics import Pose
+from cdpr_reconfig_ros.planner import MOVE, plan
+
+SPACING = 0.002  # m between the poses re-checked along a move (the planner samples every 1 cm)
+
+
+def straight_path(start: Pose, end: Pose, spacing: float = SPACING) -> tuple[np.ndarray, np.ndarray]:
+    """Positions (n, 3) [m] and quaternions (n, 4) along start -> end, consecutive ones <= spacing apart."""
+    p0, p1 = np.asarray(start.position), np.asarray(end.position)
+    s = np.linspace(0.0, 1.0, max(2, int(np.ceil(np.linalg.norm(p1 - p0) / spacing)) + 1))
+    slerp = Slerp([0.0, 1.0], Rotation.from_quat([start.orientation, end.orientation]))
+    return p0 + s[:, None] * (p1 - p0), slerp(s).as_quat()
+
+
+def unstable_fraction(robot, cables, start: Pose, end: Pose) -> float:
+    """Share of the poses along start -> end where ``cables`` is not minimal-stable."""
+    positions, quats = straight_path(start, end)
+    return float(np.mean(~evaluate_poses(robot, cables, positions, quats).minimal_stable))
+
+
+def assert_plan_keeps_the_platform_minimal_stable(robot, result):
+    """Every step's set is minimal-stable at its pose and every move along its whole path."""
+    previous = None
+    for i, step in enumerate(result.steps):
+        state = check(robot, step.configuration, step.pose.position, step.pose.orientation)
+        assert state.minimal_stable, f"step {i} ({step.action}): {state.reason}"
+        if step.action == MOVE:
+            bad = unstable_fraction(robot, step.configuration, previous.pose, step.pose)
+            assert bad == 0.0, f"step {i}: the move leaves the minimal-stable workspace on {bad:.1%} of its path"
+        previous = step
+
+
+# (start pose, end pose) in C_init: both ends minimal-stable, the straight path between them not.
+UNSTABLE_MIDDLE = {
+    "translation": (Pose.of((0.59, 3.146, 3.377)), Pose.of((0.535, 0.569, 3.298))),
+    "with a rotation": (  # back, turning 0.2 rad about x on the way
+        Pose.of((0.535, 0.569, 3.298), Rotation.from_euler("x", 0.2).as_quat()),
+        Pose.of((0.59, 3.146, 3.377)),
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(UNSTABLE_MIDDLE))
+def test_the_cases_have_stable_ends_and_an_unstable_middle(robot, case):
+    start, end = UNSTABLE_MIDDLE[case]
+    for pose in (start, end):
+        assert check(robot, C_INIT, pose.position, pose.orientation).minimal_stable
+    assert unstable_fraction(robot, C_INIT, start, end) > 0.0
+
+
+@pytest.mark.parametrize("case", sorted(UNSTABLE_MIDDLE))
+def test_no_plan_moves_through_an_unstable_middle(robot, case):
+    """Guards the planner's path check of a move (``PathCheck.ok``), not only its end poses."""
+    start, end = UNSTABLE_MIDDLE[case]
+    result = plan(robot, C_INIT, C_INIT, start, end, 12, objective="any")
+    direct = [s.action for s in result.steps] == ["start", MOVE]
+    assert not direct, "the plan moves C_init straight through poses where it is not minimal-stable"
+    if result.success:
+        assert_plan_keeps_the_platform_minimal_stable(robot, result)
+    else:
+        assert "not minimal-stable along the move" in result.message, result.message
