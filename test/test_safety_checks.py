@@ -1,0 +1,206 @@
+"""Every check that guards safety fails a test here when it is removed or weakened (issue 21, no ROS).
+
+Library modules tested as libraries, through their public entry points: the criterion's tension
+limits and equilibrium, the measured state's observability, residual, tension limits
+(:func:`current_state.assess`), the request's order of refusals (:func:`request.answer`), the
+simulation's refusals (:class:`winch_sim.WinchSimulation`) and the execution's check of a move's
+path (:class:`execution.Cell`). Each test names the check it guards.
+"""
+
+import numpy as np
+import pytest
+from execution_cases import DT, new_cell
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, variant
+from test_move_paths import UNSTABLE_MIDDLE
+
+from cdpr_reconfig_ros import configuration as cfg
+from cdpr_reconfig_ros.criterion import check, evaluate_poses
+from cdpr_reconfig_ros.current_state import FORCE_TOLERANCE, MeasuredState, assess
+from cdpr_reconfig_ros.errors import InputError
+from cdpr_reconfig_ros.execution import DONE, REFUSED, Cell
+from cdpr_reconfig_ros.kinematics import Pose
+from cdpr_reconfig_ros.planner import MOVE, START, PlanStep
+from cdpr_reconfig_ros.request import (
+    ERROR_GOAL_NOT_STABLE,
+    ERROR_INVALID_REQUEST,
+    ERROR_NONE,
+    ERROR_STATE_NOT_STABLE,
+    Request,
+    answer,
+)
+from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WinchSimulation
+
+
+def structure_and_wrench(robot, cables, position):
+    """A^T (6, m) and the gravity wrench w (6,) at an unrotated pose, computed here from the anchors."""
+    a, b = cfg.anchor_arrays(robot, cables)
+    u = a - (np.asarray(position) + b)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    weight = robot.gravity_wrench()
+    return np.vstack([u.T, np.cross(b, u).T]), np.concatenate([weight, np.cross(robot.center_of_mass, weight)])
+
+
+def with_limits(robot, **limits):
+    """The reference robot with other tension limits [N] (f_ref halfway between them)."""
+    low, high = limits.get("force_min", robot.force_min), limits.get("force_max", robot.force_max)
+    return variant(cables=limits, criterion={"reference_tension": (low + high) / 2})
+
+
+# -- the criterion: tension limits and equilibrium -------------------------------------------------
+@pytest.mark.parametrize(
+    "cables, reference_tension",
+    [(C_INIT, None), (C_FIN, None), (C_INIT, 1400.0)],
+    ids=["C_init", "C_fin", "C_init with f_ref 1400 N"],
+)
+def test_minimal_stable_poses_have_balancing_tensions_within_the_limits(robot, cables, reference_tension):
+    """Guards the force distribution's limits and equilibrium tolerance: wherever the criterion
+    says minimal-stable, its tensions lie in [f_min, f_max] and balance the weight (with f_ref
+    1400 N the closed form often exceeds f_max while above f_min)."""
+    if reference_tension is not None:
+        robot = variant(criterion={"reference_tension": reference_tension})
+    rng = np.random.default_rng(21)
+    points = rng.uniform(robot.bounds_min + 0.2, robot.bounds_max - 0.2, (300, 3))
+    batch = evaluate_poses(robot, cables, points)
+    held = np.flatnonzero(batch.minimal_stable)
+    assert 20 < len(held) < len(points)  # both kinds of pose are in the sample
+    for i in held:
+        f = batch.tensions[i]
+        assert robot.force_min - 1e-6 <= f.min() and f.max() <= robot.force_max + 1e-6, (points[i], f)
+        at, w = structure_and_wrench(robot, cables, points[i])
+        np.testing.assert_allclose(at @ f + w, 0.0, atol=1e-6 * robot.force_max)
+
+
+@pytest.mark.parametrize(
+    "limits",
+    [
+        {"force_max": 20.0 * 9.81 / 8 * 0.99},  # below the weight shared by 8 cables: no cable may hold it
+        {"force_min": 1590.0},  # all tensions in [1590, 1600] N: no such set balances the weight
+    ],
+    ids=["f_max", "f_min"],
+)
+def test_tension_limits_make_a_held_pose_infeasible(robot, limits):
+    """Guards both tension limits of the criterion: C_init at r_init is stable with the reference
+    limits and infeasible once one limit excludes every balancing tension distribution."""
+    strict = with_limits(robot, **limits)
+    assert strict.mass == 20.0
+    res = check(strict, C_INIT, R_INIT)
+    assert res.solvable and not res.tensions_feasible and res.classification == "infeasible", res
+    assert "balance the wrench" in res.reason
+
+
+# -- the measured state (current_state.assess) -------------------------------------------------------
+def measured(sim: WinchSimulation, drop=()) -> MeasuredState:
+    """The attached winches' readings, without the cables in ``drop``."""
+    rows = [r for r in sim.readings(DT) if r.connection is not None and r.connection not in drop]
+    return MeasuredState(
+        tuple(r.connection for r in rows), np.array([r.length for r in rows]), np.array([r.tension for r in rows])
+    )
+
+
+@pytest.fixture(scope="module")
+def sim(robot):
+    return WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT))
+
+
+def assessed(robot, sim, state, **kwargs):
+    return assess(robot, state, sim.equilibrium.position + [0.01, -0.01, 0.01], sim.equilibrium.rotation, **kwargs)
+
+
+def test_the_simulated_state_is_minimal_stable_as_measured(robot, sim):
+    result = assessed(robot, sim, measured(sim))
+    assert result.minimal_stable, result.reason
+    np.testing.assert_allclose(result.estimate.position, R_INIT, atol=1e-6)
+    assert result.residual_force < 1e-6 and result.residual_moment < 1e-6
+    assert result.eigenvalues[0] > 0
+
+
+def test_too_few_cables_leave_the_pose_unobservable(robot, sim):
+    """Guards the observability check: five measured lengths cannot fix six degrees of freedom."""
+    state = measured(sim, drop=C_INIT[5:])
+    result = assessed(robot, sim, state)
+    assert not result.estimate.observable and result.estimate.rank == 5
+    assert not result.minimal_stable and "not determined by the 5 measured cable lengths" in result.reason
+
+
+@pytest.mark.parametrize("extra", [1.5 * FORCE_TOLERANCE, -1.5 * FORCE_TOLERANCE])
+def test_tensions_that_do_not_balance_the_platform_are_refused(robot, sim, extra):
+    """Guards the residual tolerance: one top cable measuring 3 N more or less than it carries."""
+    state = measured(sim)
+    top = state.cables.index((9, 5))
+    state.tensions[top] += extra
+    result = assessed(robot, sim, state)
+    assert FORCE_TOLERANCE < result.residual_force < 2 * FORCE_TOLERANCE
+    assert not result.minimal_stable and "do not balance the platform" in result.reason
+    assert assessed(robot, sim, state, force_tolerance=2 * FORCE_TOLERANCE).minimal_stable
+
+
+def test_measured_tensions_beyond_either_limit_are_refused(robot, sim):
+    """Guards the tension limits of the measured state: the same readings on a robot whose
+    limits exclude the smallest (largest) measured tension."""
+    state = measured(sim)
+    low, high = float(state.tensions.min()), float(state.tensions.max())
+    for limits, words in (({"force_min": low + 1.0}, "< f_min"), ({"force_max": high - 1.0}, "> f_max")):
+        strict = with_limits(robot, **limits)
+        result = assessed(strict, sim, state)
+        assert not result.minimal_stable and words in result.reason, result.reason
+    relaxed = with_limits(robot, force_min=low - 1.0, force_max=high + 1.0)
+    assert assessed(relaxed, sim, state).minimal_stable
+
+
+# -- the request: refusals in order (request.answer) -------------------------------------------------
+def test_request_is_refused_when_the_state_or_the_goal_is_not_minimal_stable(robot, sim):
+    """Guards the two stability refusals of a request before any planning."""
+    good = assessed(robot, sim, measured(sim))
+    to_fin = Request(C_FIN, R_FIN, (0.0, 0.0, 0.0, 1.0), 12, False)
+    ok = answer(robot, to_fin, good, 12)
+    assert ok.code == ERROR_NONE, ok.message
+    unobservable = assessed(robot, sim, measured(sim, drop=C_INIT[5:]))
+    refused = answer(robot, to_fin, unobservable, 12)
+    assert refused.code == ERROR_STATE_NOT_STABLE and refused.plan is None and "not determined" in refused.message
+    at_start = Request(C_FIN, R_INIT, (0.0, 0.0, 0.0, 1.0), 12, False)  # C_fin cannot hold the platform at r_init
+    refused = answer(robot, at_start, good, 12)
+    assert refused.code == ERROR_GOAL_NOT_STABLE and refused.plan is None and "goal pose" in refused.message
+    too_many = answer(robot, to_fin, good, 11)  # max_cables 12 but only 11 winches
+    assert too_many.code == ERROR_INVALID_REQUEST and "max_cables" in too_many.message
+
+
+# -- the simulation's refusals (winch_sim) -----------------------------------------------------------
+def test_the_simulation_refuses_to_start_in_a_state_that_is_not_minimal_stable(robot):
+    with pytest.raises(InputError, match="initial_configuration.*not minimal-stable"):
+        WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_FIN))
+    with pytest.raises(InputError, match="initial_configuration.*only 7 winches"):
+        WinchSimulation.start(robot, 7, C_INIT, Pose.of(R_INIT))
+
+
+@pytest.mark.parametrize(
+    "winch_id, fault, words",
+    [(13, CABLE_BREAK, "no winch 13"), (1, "melt", "unknown fault"), (12, CABLE_BREAK, "no attached cable")],
+)
+def test_bad_faults_are_refused_and_change_nothing(robot, winch_id, fault, words):
+    sim = WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT))
+    before = sim.readings(DT)
+    with pytest.raises(InputError, match=words):
+        sim.inject(winch_id, fault)
+    assert sim.readings(DT) == before
+
+
+# -- the execution: a move whose path leaves the workspace (execution.Cell) -------------------------
+def test_a_move_through_an_unstable_middle_is_refused_before_it_starts(robot):
+    """Guards the execution's criterion check along a move: both ends are held, the path is not."""
+    start, end = UNSTABLE_MIDDLE["translation"]
+    cell = Cell(WinchSimulation.start(robot, 12, C_INIT, start), new_cell(robot).settings, DT)
+    first, last = (check(robot, C_INIT, p.position, p.orientation) for p in (start, end))
+    steps = [
+        PlanStep(START, None, start, cfg.canonical(C_INIT), first.tensions, first.classification, 0.0, 0.0),
+        PlanStep(MOVE, None, end, cfg.canonical(C_INIT), last.tensions, last.classification, 0.0, 0.0),
+    ]
+    before = cell.sim.equilibrium.position.copy()
+    ex = cell.execute(steps)
+    for _ in range(100000):
+        if not cell.busy:
+            break
+        cell.tick()
+    assert ex.state == REFUSED and "criterion fails along its path" in ex.message, ex.message
+    assert ex.completed == 1 and ex.state != DONE
+    np.testing.assert_allclose(cell.sim.equilibrium.position, before, atol=1e-9)
+    assert cell.sim.equilibrium.held
