@@ -7,17 +7,20 @@ simulation's refusals (:class:`winch_sim.WinchSimulation`) and the execution's c
 path (:class:`execution.Cell`). Each test names the check it guards.
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
-from execution_cases import DT, new_cell
+from execution_cases import DT, FAST, new_cell
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, variant
+from test_execution import detach_plan, run
 from test_move_paths import UNSTABLE_MIDDLE
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros.criterion import check, evaluate_poses
 from cdpr_reconfig_ros.current_state import FORCE_TOLERANCE, MeasuredState, assess
 from cdpr_reconfig_ros.errors import InputError
-from cdpr_reconfig_ros.execution import DONE, REFUSED, Cell
+from cdpr_reconfig_ros.execution import DONE, HOLDING, REFUSED, Cell
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import MOVE, START, PlanStep
 from cdpr_reconfig_ros.request import (
@@ -28,7 +31,7 @@ from cdpr_reconfig_ros.request import (
     Request,
     answer,
 )
-from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WinchSimulation
+from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
 
 
 def structure_and_wrench(robot, cables, position):
@@ -196,11 +199,68 @@ def test_a_move_through_an_unstable_middle_is_refused_before_it_starts(robot):
     ]
     before = cell.sim.equilibrium.position.copy()
     ex = cell.execute(steps)
-    for _ in range(100000):
-        if not cell.busy:
-            break
-        cell.tick()
+    run(cell)
     assert ex.state == REFUSED and "criterion fails along its path" in ex.message, ex.message
     assert ex.completed == 1 and ex.state != DONE
     np.testing.assert_allclose(cell.sim.equilibrium.position, before, atol=1e-9)
     assert cell.sim.equilibrium.held
+
+
+# -- the execution's limits before and during each step, one limit at a time ----------------------
+LOOSE_POSE = {"max_pose_error": 10.0, "max_orientation_error": 10.0}  # m, rad: never trips
+LOOSE_TENSION = {"tension_tolerance": 1000.0}  # x f_max: never trips
+
+
+def jammed_run(robot, plan, settings, during: bool, cable=(9, 5)):
+    """Experiment 1 with the winch of ``cable`` jammed before the move or 10 ticks into it."""
+    cell = new_cell(robot, dataclasses.replace(FAST, **settings))
+
+    def jam():
+        cell.inject(cell.sim.winch_of(cable).winch_id, WINCH_JAM)
+
+    if not during:
+        jam()
+    ex = cell.execute(plan.steps)
+    move = next(i for i, s in enumerate(plan.steps) if s.action == MOVE)
+    while during and (ex.index < move or ex.tick_in_step < 10):
+        cell.tick()
+    if during:
+        jam()
+    run(cell)
+    assert ex.index == move and cell.sim.equilibrium.held, ex.message
+    return ex
+
+
+@pytest.mark.parametrize("cable, limit", [((9, 5), "f_max"), ((5, 3), "f_min")])
+def test_a_tension_beyond_a_limit_during_a_move_makes_the_cell_hold(robot, experiment_1, cable, limit):
+    """Guards both tension limits checked at every tick (pose limits out of the way): a jammed top
+    cable overloads another, a jammed lower one goes slack."""
+    ex = jammed_run(robot, experiment_1, LOOSE_POSE, during=True, cable=cable)
+    assert ex.state == HOLDING and f"beyond {limit}" in ex.message, ex.message
+
+
+def test_a_pose_error_during_a_move_makes_the_cell_hold(robot, experiment_1):
+    """Guards the pose-error limit checked at every tick (tension limits out of the way)."""
+    ex = jammed_run(robot, experiment_1, LOOSE_TENSION, during=True)
+    assert ex.state == HOLDING and "mm / " in ex.message and "from the planned pose" in ex.message, ex.message
+
+
+def test_a_step_whose_end_state_settles_off_the_planned_pose_is_refused(robot, experiment_1):
+    """Guards the pose-error check of the state after a step, solved before it starts."""
+    ex = jammed_run(robot, experiment_1, LOOSE_TENSION, during=False)
+    assert ex.state == REFUSED and "would settle" in ex.message, ex.message
+
+
+def test_a_step_after_which_the_plant_loses_the_platform_is_refused(robot, experiment_1):
+    """Guards the plant's held check of the state after a step: the upper cables detached one by
+    one, every other limit out of the way, until the platform would fall."""
+    attaches = [i for i, s in enumerate(experiment_1.steps) if s.action != "attach"][1]
+    start = experiment_1.steps[:attaches]
+    steps = detach_plan(robot, start, [c for c in start[-1].configuration if c[0] in range(9, 17)])
+    cell = new_cell(robot, dataclasses.replace(FAST, **LOOSE_POSE, **LOOSE_TENSION))
+    ex = cell.execute(steps)
+    run(cell)
+    assert ex.state == REFUSED and "is not held: platform lost" in ex.message, ex.message
+    assert cell.sim.equilibrium.held and cfg.as_set(cell.sim.configuration()) == cfg.as_set(
+        steps[ex.completed - 1].configuration
+    )
