@@ -7,11 +7,12 @@ every move densely along its straight path (position linear, orientation slerp),
 
 import numpy as np
 import pytest
-from physics_cases import C_INIT
+from physics_cases import C_INIT, R_INIT
 from scipy.spatial.transform import Rotation, Slerp
 
 from cdpr_reconfig_ros.criterion import check, evaluate_poses
 from cdpr_reconfig_ros.kinematics import Pose
+from cdpr_reconfig_ros.motion import check_path, interpolate, midpoint, path_samples
 from cdpr_reconfig_ros.planner import MOVE, plan
 
 SPACING = 0.002  # m between the poses re-checked along a move (the planner samples every 1 cm)
@@ -72,3 +73,38 @@ def test_no_plan_moves_through_an_unstable_middle(robot, case):
         assert_plan_keeps_the_platform_minimal_stable(robot, result)
     else:
         assert "not minimal-stable along the move" in result.message, result.message
+
+
+# -- the sampler of a move (motion) ---------------------------------------------------------------
+@pytest.mark.parametrize("length, expected", [(0.0, 2), (0.005, 2), (0.0099, 2), (0.0101, 3), (1.0, 101), (2.345, 236)])
+def test_a_path_has_the_fewest_samples_at_most_spacing_apart(length, expected):
+    """Both ends and ceil(length / spacing) intervals; the path starts away from the origin."""
+    start = Pose.of((1.0, 2.0, 1.5))
+    end = Pose.of((1.0 + length * 0.6, 2.0 - length * 0.8, 1.5))
+    assert path_samples(start, end, 0.01) == expected
+    positions, _ = interpolate(start, end, 0.01)
+    assert len(positions) == expected
+    assert np.all(np.linalg.norm(np.diff(positions, axis=0), axis=1) <= 0.01 + 1e-12)
+
+
+def test_the_midpoint_turns_halfway():
+    start, end = UNSTABLE_MIDDLE["with a rotation"]
+    middle = midpoint(start, end)
+    np.testing.assert_allclose(middle.position, (np.asarray(start.position) + end.position) / 2)
+    np.testing.assert_allclose(middle.orientation, Rotation.from_euler("x", 0.1).as_quat(), atol=1e-12)
+
+
+def test_the_path_check_reports_the_first_failing_pose_and_the_objective_margin(robot):
+    start, end = UNSTABLE_MIDDLE["with a rotation"]
+    positions, quats = interpolate(start, end, 0.01)
+    batch = evaluate_poses(robot, C_INIT, positions, quats)
+    first = int(np.flatnonzero(~batch.minimal_stable)[0])
+    result = check_path(robot, C_INIT, start, end, 0.01, "eigenvalue-margin")
+    assert not result.ok and result.samples == len(positions)
+    np.testing.assert_allclose(result.first_failure.position, positions[first])
+    np.testing.assert_allclose(result.first_failure.orientation, quats[first])
+    assert result.bottleneck == -np.inf
+    held = check_path(robot, C_INIT, Pose.of(R_INIT), Pose.of((1.45, 2.1, 1.9)), 0.01, "eigenvalue-margin")
+    positions, quats = interpolate(Pose.of(R_INIT), Pose.of((1.45, 2.1, 1.9)), 0.01)
+    lam = evaluate_poses(robot, C_INIT, positions, quats).min_eigenvalue
+    assert held.ok and held.first_failure is None and held.bottleneck == pytest.approx(lam.min(), rel=1e-12)
