@@ -59,3 +59,23 @@ bench: $(STAMP)
 clean:
 	rm -rf .venv build install log out .pytest_cache
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
+
+# Mutation testing of the core modules with mutmut (not in CI: hours on 2 cores). The modules to
+# mutate, the runner (the fast library tests) and the tool's settings are in pyproject.toml
+# [tool.mutmut]; mutmut and its dependencies are pinned here and installed by this target only
+# (nothing else needs them). MODULES=motion,plant mutates only those modules (default: all core
+# modules); results accumulate in mutants/ and the table printed at the end counts them per
+# module. Runs at nice 19, at most MUTATION_TIMEOUT s.
+.PHONY: mutation
+MUTMUT_PINS := mutmut==3.10.0 click==8.5.1 libcst==1.9.0 linkify-it-py==2.2.1 markdown-it-py==4.3.0 \
+	mdit-py-plugins==0.7.0 mdurl==0.1.2 platformdirs==4.15.0 rich==15.0.0 setproctitle==1.3.8 textual==8.2.8
+MODULES ?=
+MUTATION_TIMEOUT ?= 21600
+comma := ,
+mutation: $(STAMP)
+	$(VPY) -m pip install -q -c constraints.txt $(MUTMUT_PINS)
+	$(ROS_ENV) nice -n 19 timeout $(MUTATION_TIMEOUT) $(VENV)/bin/mutmut run --max-children 2 \
+		$(foreach m,$(subst $(comma), ,$(MODULES)),'cdpr_reconfig_ros.$(m).*')
+	@echo "== mutants per module and status"
+	@$(VENV)/bin/mutmut results --all true \
+		| sed -nE 's/^ *cdpr_reconfig_ros\.([a-z_]+)\.[^:]*: (.*)$$/\1\t\2/p' | sort | uniq -c
