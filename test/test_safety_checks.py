@@ -12,7 +12,7 @@ import dataclasses
 import numpy as np
 import pytest
 from execution_cases import DT, FAST, new_cell
-from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, variant
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, reference_dict, variant
 from test_execution import detach_plan, run
 from test_move_paths import UNSTABLE_MIDDLE
 
@@ -21,8 +21,10 @@ from cdpr_reconfig_ros.criterion import check, evaluate_poses
 from cdpr_reconfig_ros.current_state import FORCE_TOLERANCE, MeasuredState, assess
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.execution import DONE, HOLDING, REFUSED, Cell
+from cdpr_reconfig_ros.forward_kinematics import estimate_pose
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import MOVE, START, PlanStep
+from cdpr_reconfig_ros.plant import UNSTABLE, CableSet, Load, solve_equilibrium
 from cdpr_reconfig_ros.request import (
     ERROR_GOAL_NOT_STABLE,
     ERROR_INVALID_REQUEST,
@@ -91,6 +93,34 @@ def test_tension_limits_make_a_held_pose_infeasible(robot, limits):
     assert "balance the wrench" in res.reason
 
 
+def nearly_balanced_pendulum():
+    """The reference robot with platform anchor 9 one millimetre below the centre of mass."""
+    anchors = dict(reference_dict()["platform"]["anchors"])
+    anchors[9] = [0.0, 0.0, -0.001]
+    return variant(platform={"anchors": anchors})
+
+
+def test_a_slightly_negative_eigenvalue_is_unstable_in_the_criterion_and_the_plant():
+    """Guards the zero tolerance of the eigenvalues (1e-9 of the largest) in the criterion and in
+    the plant: a platform balanced on a cable 1 mm below its centre of mass tips with stiffness
+    -m g d = -0.196 N m/rad, 1.4e-7 of the axial stiffness; a tolerance 1000 times looser calls
+    it zero (labile)."""
+    robot = nearly_balanced_pendulum()
+    res = check(robot, ((10, 9),), (0.0, 2.0, 1.83))
+    assert res.classification == "unstable" and not res.minimal_stable, res
+    assert res.eigenvalues[0] == pytest.approx(-robot.mass * 9.81 * 0.001, rel=1e-3)
+    a, b = np.array([[2.0, 1.5, 3.0]]), np.array([[0.0, 0.0, -0.001]])
+    length = 1.0 * (1 + robot.mass * 9.81 / robot.axial_stiffness)  # stretched by the weight
+    eq = solve_equilibrium(
+        CableSet(a, b, np.array([1.0]), robot.axial_stiffness),
+        Load(robot.gravity_wrench(), robot.center_of_mass),
+        a[0] - b[0] - [0.0, 0.0, length],  # upright: zero gradient, tilting lowers the centre of mass
+        np.eye(3),
+        (robot.bounds_min - 1.0, robot.bounds_max + 1.0),
+    )
+    assert eq.status == UNSTABLE and not eq.held and eq.eigenvalues[0] < 0, eq.status
+
+
 # -- the measured state (current_state.assess) -------------------------------------------------------
 def measured(sim: WinchSimulation, drop=()) -> MeasuredState:
     """The attached winches' readings, without the cables in ``drop``."""
@@ -123,6 +153,17 @@ def test_too_few_cables_leave_the_pose_unobservable(robot, sim):
     result = assessed(robot, sim, state)
     assert not result.estimate.observable and result.estimate.rank == 5
     assert not result.minimal_stable and "not determined by the 5 measured cable lengths" in result.reason
+
+
+def test_cables_meeting_at_one_platform_point_leave_the_orientation_unobservable(robot):
+    """Guards the rank tolerance of the pose estimate: eight cables at one platform point fix its
+    position only (rank 3; the three rotations about it are free, singular values ~1e-16)."""
+    a = cfg.anchor_arrays(robot, C_INIT)[0]
+    b = np.tile([0.1, 0.05, 0.02], (len(a), 1))
+    r = np.asarray(R_INIT)
+    est = estimate_pose(a, b, np.linalg.norm(a - r - b, axis=1), r + 0.01, np.eye(3))
+    assert est.rank == 3 and not est.observable
+    np.testing.assert_allclose(est.position + est.rotation @ b[0], r + b[0], atol=1e-6)
 
 
 @pytest.mark.parametrize("extra", [1.5 * FORCE_TOLERANCE, -1.5 * FORCE_TOLERANCE])
