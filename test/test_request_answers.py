@@ -1,13 +1,19 @@
-"""A reconfiguration request against the current state, as a library (request.validate, no ROS):
-each malformed request is refused with an error naming its field, a well-formed one gets its
-defaults (the current pose, the robot's max_cables)."""
+"""A reconfiguration request against the current state, as a library (request.validate and
+request.answer, no ROS): each malformed request is refused with an error naming its field, a
+well-formed one gets its defaults (the current pose, the robot's max_cables), and the goal is
+checked at its own orientation."""
 
+import numpy as np
 import pytest
+from execution_cases import DT
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
+from scipy.spatial.transform import Rotation
 
+from cdpr_reconfig_ros.current_state import MeasuredState, assess
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.request import Request, validate
+from cdpr_reconfig_ros.request import ERROR_GOAL_NOT_STABLE, ERROR_NONE, Request, answer, validate
+from cdpr_reconfig_ros.winch_sim import WinchSimulation
 
 UP = (0.0, 0.0, 0.0, 1.0)
 HERE = Pose.of(R_INIT, (0.0, 0.0, 0.1, 0.99498743710662))  # the estimated current pose, slightly turned
@@ -76,3 +82,31 @@ def test_a_well_formed_request_gets_its_defaults(robot):
     )
     assert m_max == 9 and pose == Pose((4.05, 2.0, 1.83), (0.0, 0.0, 0.0, -1.0))
     assert all(isinstance(x, float) for x in pose.position)
+
+
+@pytest.fixture(scope="module")
+def at_r_init(robot):
+    """The simulated cell's state (C_init at r_init) as measured and assessed."""
+    sim = WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT))
+    rows = [r for r in sim.readings(DT) if r.connection is not None]
+    state = MeasuredState(
+        tuple(r.connection for r in rows), np.array([r.length for r in rows]), np.array([r.tension for r in rows])
+    )
+    return assess(robot, state, sim.equilibrium.position, sim.equilibrium.rotation)
+
+
+def test_without_a_goal_pose_the_goal_is_checked_at_the_current_pose(robot, at_r_init):
+    refused = answer(robot, Request(C_FIN, None, None, 0, False), at_r_init, 12)
+    assert refused.code == ERROR_GOAL_NOT_STABLE and refused.plan is None, refused.message
+    assert refused.message.startswith(
+        "the goal configuration 8:1,4:2,5:3,7:4,16:5,12:6,13:7,15:8 is not minimal-stable"
+    )
+
+
+def test_the_goal_is_checked_at_its_orientation(robot, at_r_init):
+    """C_fin holds the platform at r_fin turned 0.2 rad about z, not turned 0.3 rad."""
+    turned = [tuple(Rotation.from_euler("z", a).as_quat()) for a in (0.2, 0.3)]
+    ok = answer(robot, Request(C_FIN, R_FIN, turned[0], 12, False), at_r_init, 12)
+    assert ok.code == ERROR_NONE and ok.plan.steps[-1].pose.orientation == pytest.approx(turned[0]), ok.message
+    refused = answer(robot, Request(C_FIN, R_FIN, turned[1], 12, False), at_r_init, 12)
+    assert refused.code == ERROR_GOAL_NOT_STABLE and "no tensions in" in refused.message, refused.message
