@@ -173,9 +173,23 @@ def test_tensions_that_do_not_balance_the_platform_are_refused(robot, sim, extra
     top = state.cables.index((9, 5))
     state.tensions[top] += extra
     result = assessed(robot, sim, state)
-    assert FORCE_TOLERANCE < result.residual_force < 2 * FORCE_TOLERANCE
+    at, _ = structure_and_wrench(robot, [(9, 5)], result.estimate.position)
+    assert result.residual_force == pytest.approx(abs(extra), rel=1e-6)  # |extra u|
+    assert result.residual_moment == pytest.approx(abs(extra) * np.linalg.norm(at[3:, 0]), rel=1e-4)  # |extra b x u|
     assert not result.minimal_stable and "do not balance the platform" in result.reason
-    assert assessed(robot, sim, state, force_tolerance=2 * FORCE_TOLERANCE).minimal_stable
+    worst = max(result.residual_force, result.residual_moment)
+    assert assessed(robot, sim, state, force_tolerance=worst).minimal_stable  # the tolerance itself is allowed
+
+
+def test_no_attached_cable_is_refused(robot, sim):
+    warm = sim.equilibrium.position + [0.01, -0.01, 0.01]
+    empty = MeasuredState((), np.zeros(0), np.zeros(0))
+    result = assess(robot, empty, warm, sim.equilibrium.rotation)
+    assert not result.minimal_stable and result.reason == "no cable is attached" and result.cables == ()
+    np.testing.assert_array_equal(result.estimate.position, warm)
+    assert result.estimate.rank == 0 and not result.estimate.observable
+    assert result.residual_force == result.residual_moment == np.inf
+    assert result.eigenvalues.shape == (6,) and np.isnan(result.eigenvalues).all()
 
 
 def test_measured_tensions_beyond_either_limit_are_refused(robot, sim):
@@ -187,7 +201,7 @@ def test_measured_tensions_beyond_either_limit_are_refused(robot, sim):
         strict = with_limits(robot, **limits)
         result = assessed(strict, sim, state)
         assert not result.minimal_stable and words in result.reason, result.reason
-    relaxed = with_limits(robot, force_min=low - 1.0, force_max=high + 1.0)
+    relaxed = with_limits(robot, force_min=low, force_max=high)  # the limits themselves are allowed
     assert assessed(relaxed, sim, state).minimal_stable
 
 
