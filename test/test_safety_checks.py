@@ -166,6 +166,23 @@ def test_cables_meeting_at_one_platform_point_leave_the_orientation_unobservable
     np.testing.assert_allclose(est.position + est.rotation @ b[0], r + b[0], atol=1e-6)
 
 
+def test_the_pose_estimate_reports_its_residuals_and_iterations(robot):
+    """Residuals are measured minus modelled lengths (one cable measured 1 mm long shows a positive
+    residual); a warm start at the truth converges in the first iteration, one 5 cm off in a few."""
+    a, b = cfg.anchor_arrays(robot, C_INIT)
+    r = np.asarray(R_INIT)
+    lengths = np.linalg.norm(a - r - b, axis=1)
+    exact = estimate_pose(a, b, lengths, r, np.eye(3))
+    assert exact.converged and exact.iterations == 1 and exact.rms_residual < 1e-12
+    off = estimate_pose(a, b, lengths, r + [0.05, -0.03, 0.02], np.eye(3))
+    assert off.converged and 1 < off.iterations < 10
+    np.testing.assert_allclose(off.position, r, atol=1e-9)
+    longer = lengths.copy()
+    longer[4] += 0.001
+    noisy = estimate_pose(a, b, longer, r, np.eye(3))
+    assert noisy.observable and 0.0 < noisy.residuals[4] < 0.001
+
+
 @pytest.mark.parametrize("extra", [1.5 * FORCE_TOLERANCE, -1.5 * FORCE_TOLERANCE])
 def test_tensions_that_do_not_balance_the_platform_are_refused(robot, sim, extra):
     """Guards the residual tolerance: one top cable measuring 3 N more or less than it carries."""
