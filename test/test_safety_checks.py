@@ -24,7 +24,7 @@ from cdpr_reconfig_ros.execution import DONE, HOLDING, REFUSED, Cell
 from cdpr_reconfig_ros.forward_kinematics import estimate_pose
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import MOVE, START, PlanStep
-from cdpr_reconfig_ros.plant import UNSTABLE, CableSet, Load, solve_equilibrium
+from cdpr_reconfig_ros.plant import UNSTABLE, CableSet, Load, gradient_hessian, solve_equilibrium, unstretched_for
 from cdpr_reconfig_ros.request import (
     ERROR_GOAL_NOT_STABLE,
     ERROR_INVALID_REQUEST,
@@ -119,6 +119,25 @@ def test_a_slightly_negative_eigenvalue_is_unstable_in_the_criterion_and_the_pla
         (robot.bounds_min - 1.0, robot.bounds_max + 1.0),
     )
     assert eq.status == UNSTABLE and not eq.held and eq.eigenvalues[0] < 0, eq.status
+
+
+def test_the_criterion_stiffness_with_a_short_cable_is_the_plant_hessian(robot):
+    """Guards the stiffness of every present cable, however short: at (1.94, 3.46, 3.02) m cable
+    12:7 of C_init is 0.887 m long; the criterion's K equals the plant's independent Hessian
+    of the potential once K_O uses the plant's E A / l0."""
+    position, cables = np.array([1.94, 3.46, 3.02]), C_INIT
+    res = check(robot, cables, position)
+    assert res.minimal_stable, res.reason
+    a, b = cfg.anchor_arrays(robot, cables)
+    lengths = np.linalg.norm(a - position - b, axis=1)
+    assert lengths.min() < 0.9
+    cs = CableSet(a, b, unstretched_for(lengths, res.tensions, robot.axial_stiffness), robot.axial_stiffness)
+    load = Load(robot.gravity_wrench(), robot.center_of_mass)
+    _, hess = gradient_hessian(cs, load, position, np.eye(3))
+    at, _ = structure_and_wrench(robot, cables, position)
+    dk = robot.axial_stiffness / cs.unstretched - robot.axial_stiffness / lengths
+    expected = np.linalg.eigvalsh(hess - (at * dk) @ at.T)
+    np.testing.assert_allclose(res.eigenvalues, expected, rtol=1e-6)
 
 
 # -- the measured state (current_state.assess) -------------------------------------------------------
