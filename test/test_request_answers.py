@@ -3,16 +3,27 @@ request.answer, no ROS): each malformed request is refused with an error naming 
 well-formed one gets its defaults (the current pose, the robot's max_cables), and the goal is
 checked at its own orientation."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from execution_cases import DT
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 from scipy.spatial.transform import Rotation
 
+from cdpr_reconfig_ros.budget import Budget
 from cdpr_reconfig_ros.current_state import MeasuredState, assess
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.request import ERROR_GOAL_NOT_STABLE, ERROR_NONE, Request, answer, validate
+from cdpr_reconfig_ros.request import (
+    ERROR_GOAL_NOT_STABLE,
+    ERROR_INVALID_REQUEST,
+    ERROR_NO_PLAN,
+    ERROR_NONE,
+    Request,
+    answer,
+    validate,
+)
 from cdpr_reconfig_ros.winch_sim import WinchSimulation
 
 UP = (0.0, 0.0, 0.0, 1.0)
@@ -110,3 +121,21 @@ def test_the_goal_is_checked_at_its_orientation(robot, at_r_init):
     assert ok.code == ERROR_NONE and ok.plan.steps[-1].pose.orientation == pytest.approx(turned[0]), ok.message
     refused = answer(robot, Request(C_FIN, R_FIN, turned[1], 12, False), at_r_init, 12)
     assert refused.code == ERROR_GOAL_NOT_STABLE and "no tensions in" in refused.message, refused.message
+
+
+def test_the_answer_carries_the_plan_made_with_the_given_objective_and_budget(robot, at_r_init):
+    request = Request(C_FIN, R_FIN, UP, 12, False)
+    ok = answer(robot, request, at_r_init, 12, objective="eigenvalue-margin")
+    assert ok.code == ERROR_NONE and ok.success and ok.message == ok.plan.message and ok.plan.success
+    assert ok.plan.objective == "eigenvalue-margin" and not ok.plan.auto_pose and ok.plan.max_cables == 12
+    starved = answer(robot, request, at_r_init, 12, budget=Budget(60.0, 100))
+    assert starved.code == ERROR_NO_PLAN and not starved.success and starved.plan is not None
+    assert starved.message == starved.plan.message and "planner.budget_evaluations" in starved.message
+
+
+def test_a_current_state_that_breaks_a_planner_rule_is_an_invalid_request(robot, at_r_init):
+    """Frame anchor 1 used twice in the measured set: the planner refuses it, the answer names it."""
+    doubled = dataclasses.replace(at_r_init, cables=at_r_init.cables + ((1, 2),))
+    refused = answer(robot, Request(C_FIN, R_FIN, UP, 12, False), doubled, 12)
+    assert refused.code == ERROR_INVALID_REQUEST and refused.plan is None
+    assert refused.message.startswith("cannot plan from the current state: initial: frame anchor 1 is used twice")
