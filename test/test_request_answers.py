@@ -1,0 +1,141 @@
+"""A reconfiguration request against the current state, as a library (request.validate and
+request.answer, no ROS): each malformed request is refused with an error naming its field, a
+well-formed one gets its defaults (the current pose, the robot's max_cables), and the goal is
+checked at its own orientation."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from execution_cases import DT
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
+from scipy.spatial.transform import Rotation
+
+from cdpr_reconfig_ros.budget import Budget
+from cdpr_reconfig_ros.current_state import MeasuredState, assess
+from cdpr_reconfig_ros.errors import InputError
+from cdpr_reconfig_ros.kinematics import Pose
+from cdpr_reconfig_ros.request import (
+    ERROR_GOAL_NOT_STABLE,
+    ERROR_INVALID_REQUEST,
+    ERROR_NO_PLAN,
+    ERROR_NONE,
+    Request,
+    answer,
+    validate,
+)
+from cdpr_reconfig_ros.winch_sim import WinchSimulation
+
+UP = (0.0, 0.0, 0.0, 1.0)
+HERE = Pose.of(R_INIT, (0.0, 0.0, 0.1, 0.99498743710662))  # the estimated current pose, slightly turned
+
+
+@pytest.mark.parametrize(
+    "request_, field, message",
+    [
+        (Request((), None, None, 0, False), "goal_configuration", "is empty: name at least one cable"),
+        (
+            Request(((99, 1),) + C_FIN[1:], None, None, 0, False),
+            "goal_configuration",
+            "unknown frame anchor 99 in 99:1 (robot has ids 1..20)",
+        ),
+        (Request((C_FIN[0],) + C_FIN, None, None, 0, False), "goal_configuration", "duplicate cable 8:1"),
+        (
+            Request(((8, 1), (8, 2)) + C_FIN[2:], None, None, 0, False),
+            "goal_configuration",
+            "frame anchor 8 is used twice (8:1,8:2), but planner.one_cable_per_frame_anchor is on in the robot file",
+        ),
+        (
+            Request(C_FIN, (6.0, 2.0, 1.83), UP, 0, False),
+            "goal_pose.position",
+            "x = 6 m is above frame.bounds.max x = 5.4 m (poses lie inside the frame box)",
+        ),
+        (
+            Request(C_FIN, R_FIN, (0.0, 0.0, 0.0, 2.0), 0, False),
+            "goal_pose.orientation",
+            "must be a unit quaternion (norm 2)",
+        ),
+        (
+            Request(C_FIN[:4], R_FIN, UP, 7, False),
+            "max_cables",
+            "7 is smaller than the current configuration's 8 cables",
+        ),
+        (
+            Request(C_FIN + ((1, 1),), R_FIN, UP, 8, False),
+            "max_cables",
+            "8 is smaller than the goal configuration's 9 cables",
+        ),
+        (Request(C_FIN, R_FIN, UP, 13, False), "max_cables", "13 exceeds the 12 winches of the cell"),
+    ],
+    ids=[
+        "empty",
+        "unknown anchor",
+        "duplicate",
+        "frame anchor twice",
+        "outside",
+        "not unit",
+        "below current",
+        "below goal",
+        "above winches",
+    ],
+)
+def test_a_malformed_request_is_refused_naming_its_field(robot, request_, field, message):
+    with pytest.raises(InputError) as refused:
+        validate(robot, request_, C_INIT, HERE, 12)
+    assert (refused.value.field, refused.value.message) == (field, message)
+
+
+def test_a_well_formed_request_gets_its_defaults(robot):
+    goal, pose, m_max = validate(robot, Request(C_FIN, None, None, 0, False), C_INIT, HERE, 12)
+    assert (tuple(goal), pose, m_max) == (C_FIN, HERE, robot.max_cables)
+    goal, pose, m_max = validate(
+        robot, Request(C_FIN, [4.05, 2, 1.83], (0.0, 0.0, 0.0, -1.0), 9, False), C_INIT, HERE, 9
+    )
+    assert m_max == 9 and pose == Pose((4.05, 2.0, 1.83), (0.0, 0.0, 0.0, -1.0))
+    assert all(isinstance(x, float) for x in pose.position)
+
+
+@pytest.fixture(scope="module")
+def at_r_init(robot):
+    """The simulated cell's state (C_init at r_init) as measured and assessed."""
+    sim = WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT))
+    rows = [r for r in sim.readings(DT) if r.connection is not None]
+    state = MeasuredState(
+        tuple(r.connection for r in rows), np.array([r.length for r in rows]), np.array([r.tension for r in rows])
+    )
+    return assess(robot, state, sim.equilibrium.position, sim.equilibrium.rotation)
+
+
+def test_without_a_goal_pose_the_goal_is_checked_at_the_current_pose(robot, at_r_init):
+    refused = answer(robot, Request(C_FIN, None, None, 0, False), at_r_init, 12)
+    assert refused.code == ERROR_GOAL_NOT_STABLE and refused.plan is None, refused.message
+    assert refused.message.startswith(
+        "the goal configuration 8:1,4:2,5:3,7:4,16:5,12:6,13:7,15:8 is not minimal-stable"
+    )
+
+
+def test_the_goal_is_checked_at_its_orientation(robot, at_r_init):
+    """C_fin holds the platform at r_fin turned 0.2 rad about z, not turned 0.3 rad."""
+    turned = [tuple(Rotation.from_euler("z", a).as_quat()) for a in (0.2, 0.3)]
+    ok = answer(robot, Request(C_FIN, R_FIN, turned[0], 12, False), at_r_init, 12)
+    assert ok.code == ERROR_NONE and ok.plan.steps[-1].pose.orientation == pytest.approx(turned[0]), ok.message
+    refused = answer(robot, Request(C_FIN, R_FIN, turned[1], 12, False), at_r_init, 12)
+    assert refused.code == ERROR_GOAL_NOT_STABLE and "no tensions in" in refused.message, refused.message
+
+
+def test_the_answer_carries_the_plan_made_with_the_given_objective_and_budget(robot, at_r_init):
+    request = Request(C_FIN, R_FIN, UP, 12, False)
+    ok = answer(robot, request, at_r_init, 12, objective="eigenvalue-margin")
+    assert ok.code == ERROR_NONE and ok.success and ok.message == ok.plan.message and ok.plan.success
+    assert ok.plan.objective == "eigenvalue-margin" and not ok.plan.auto_pose and ok.plan.max_cables == 12
+    starved = answer(robot, request, at_r_init, 12, budget=Budget(60.0, 100))
+    assert starved.code == ERROR_NO_PLAN and not starved.success and starved.plan is not None
+    assert starved.message == starved.plan.message and "planner.budget_evaluations" in starved.message
+
+
+def test_a_current_state_that_breaks_a_planner_rule_is_an_invalid_request(robot, at_r_init):
+    """Frame anchor 1 used twice in the measured set: the planner refuses it, the answer names it."""
+    doubled = dataclasses.replace(at_r_init, cables=at_r_init.cables + ((1, 2),))
+    refused = answer(robot, Request(C_FIN, R_FIN, UP, 12, False), doubled, 12)
+    assert refused.code == ERROR_INVALID_REQUEST and refused.plan is None
+    assert refused.message.startswith("cannot plan from the current state: initial: frame anchor 1 is used twice")
