@@ -28,7 +28,7 @@
   <exec_depend>python3-rtree</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- Not in rosdep: install with pip (versions in requirements.txt): trimesh, mcap, mcap-ros2-support -->
+  <!-- Not in rosdep: install with pip (versions in requirements.txt): trimesh, mcap, mcap-ros2-support, foxglove-sdk -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -95,9 +95,12 @@ ROS_FIXTURES = frozenset({"ros_env", "ros_process", "ros_node", "spin_until", "s
 
 def pytest_collection_modifyitems(config, items):
     # `make test-fast` is `-m "not ros"`: the library tests alone, no DDS and no node processes.
+    # Under pytest-xdist (--dist loadgroup) the ROS tests of one module stay on one worker: they
+    # share module-scoped node processes and some build on the state an earlier test left.
     for item in items:
         if ROS_FIXTURES & set(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.ros)
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))
 
 
 def pytest_collection_finish(session):

@@ -51,9 +51,9 @@ def states_msg(r, seq=0) -> WinchStates:
 class Cell:
     """A publisher of hand-made winch states at RATE on its own thread (node ``name``)."""
 
-    def __init__(self, ros_node, name, r):
+    def __init__(self, ros_node, name, r, namespace=names.NAMESPACE):
         self.node, _ = ros_node(name)
-        self.pub = self.node.create_publisher(WinchStates, names.absolute(names.WINCH_STATES), STATE)
+        self.pub = self.node.create_publisher(WinchStates, names.absolute(names.WINCH_STATES, namespace), STATE)
         self.readings, self.seq, self.published = r, 0, []  # published: (seq, monotonic time)
         self.running = True
         self.thread = threading.Thread(target=self._loop, daemon=True)
@@ -77,13 +77,13 @@ class Client:
     the server's (depth 1000): every client's reply reader receives the replies to all clients and
     rclpy's default depth of 10 drops some when more than 10 calls are in flight."""
 
-    def __init__(self, ros_node, name):
+    def __init__(self, ros_node, name, namespace=names.NAMESPACE):
         self.node, self.executor = ros_node(name)
         self.client = self.node.create_client(
-            PlanReconfiguration, names.absolute(names.PLAN_RECONFIGURATION), qos_profile=SERVICE
+            PlanReconfiguration, names.absolute(names.PLAN_RECONFIGURATION, namespace), qos_profile=SERVICE
         )
         self.estimated = []  # (stamp seconds, position, monotonic receipt time)
-        self.node.create_subscription(PoseStamped, names.absolute(names.ESTIMATED_POSE), self._on_pose, 1000)
+        self.node.create_subscription(PoseStamped, names.absolute(names.ESTIMATED_POSE, namespace), self._on_pose, 1000)
 
     def _on_pose(self, msg):
         p = msg.pose.position
@@ -270,13 +270,15 @@ CENTRE = (2.7, 2.0, 1.83)
 
 def test_sigterm_during_a_long_search_exits_0_within_seconds(ros_node, ros_process):
     robot = reference_robot()
-    proc = ros_process(PLANNER + ["--ros-args", "-p", "planning_budget:=120.0"], ready="planner_node ready")
+    ns = "/long_search"  # beside the module's planner (one planner per namespace)
+    args = ["--ros-args", "-r", f"__ns:={ns}", "-p", "planning_budget:=120.0"]
+    proc = ros_process(PLANNER + args, ready="planner_node ready")
     r = readings(robot, LONG_FROM, CENTRE)
     for key, pad in (("ids", None), ("attached", False), ("connections", (0, 0)), ("lengths", 0.0), ("tensions", 0.0)):
         r[key] = list(range(1, 21)) if key == "ids" else r[key] + [pad] * 8
     r["faults"] = [0] * 20
-    cell = Cell(ros_node, "long_cell", r)
-    op = Client(ros_node, "long_operator")
+    cell = Cell(ros_node, "long_cell", r, ns)
+    op = Client(ros_node, "long_operator", ns)
     try:
         deadline = time.monotonic() + 30
         while not op.estimated:

@@ -32,9 +32,9 @@ def test_not_ready_then_winch_fault_after_a_cable_break_then_stale(ros_node, ros
     assert answer.error_code == R.ERROR_WINCH_FAULT and not answer.success, answer.message
     assert "winch 5 (9:5, detached) has a broken cable" in answer.message
     sim.stop()
-    stale = answer  # not stable until the last state is older than state_timeout 0.5 s
+    stale = answer  # the fault is answered until the last state is older than state_timeout 0.5 s
     deadline = time.monotonic() + 20
-    while stale.error_code == R.ERROR_STATE_NOT_STABLE and time.monotonic() < deadline:
+    while stale.error_code in (R.ERROR_WINCH_FAULT, R.ERROR_STATE_NOT_STABLE) and time.monotonic() < deadline:
         op.executor.spin_once(timeout_sec=0.1)
         stale = op.call(service_caller, goal_request(C_FIN, R_FIN))
     assert stale.error_code == R.ERROR_STALE_STATE and "old" in stale.message
