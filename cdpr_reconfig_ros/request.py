@@ -17,6 +17,10 @@ error code of ``PlanReconfiguration.srv`` (:class:`.vocabulary.ErrorCode`):
    out (the message names the setting to raise); otherwise ERROR_NONE and the plan from the
    current configuration at the estimated pose.
 
+A *goal by pose* (an empty goal with a goal pose) skips 4: the planner chooses the final
+configuration (:mod:`.goal_pose`); ERROR_NO_PLAN says when no candidate holds the pose (naming
+the best one and why it fails) or none is reachable.
+
 :class:`Admission` is the planner's request queue: one request is planned at a time, at most
 ``depth`` wait, any further one is answered ERROR_BUSY at once with the queue length.
 """
@@ -30,6 +34,7 @@ from .budget import Budget
 from .criterion import check
 from .current_state import StateAssessment
 from .errors import InputError
+from .goal_pose import plan_to_pose
 from .kinematics import Pose, unit_quaternion
 from .planner import plan
 from .plans import Plan
@@ -95,9 +100,9 @@ def validate(
     robot: RobotModel, request: Request, current: cfg.Configuration, here: Pose, n_winches: int
 ) -> tuple[cfg.Configuration, Pose, int]:
     """The goal set, goal pose and m_max of a well-formed request; raises InputError naming the field."""
-    if not request.goal:
-        raise InputError("goal_configuration", "is empty: name at least one cable")
-    goal = cfg.validate(robot, request.goal, "goal_configuration")
+    if not request.goal and request.goal_position is None:
+        raise InputError("goal_configuration", "is empty: name at least one cable, or give a goal pose")
+    goal = cfg.validate(robot, request.goal, "goal_configuration") if request.goal else ()
     cfg.require_one_cable_per_frame_anchor(robot, goal, "goal_configuration")
     pose = here if request.goal_position is None else _goal_pose(robot, request)
     m_max = request.max_cables or robot.max_cables
@@ -138,6 +143,8 @@ def answer(
         goal, goal_pose, m_max = validate(robot, request, assessment.cables, here, n_winches)
     except InputError as exc:
         return Answer(ErrorCode.INVALID_REQUEST, str(exc))
+    if not goal:
+        return _answer_goal_pose(robot, assessment.cables, here, goal_pose, m_max, objective, budget)
     at_goal = check(robot, goal, goal_pose.position, goal_pose.orientation)
     if not at_goal.minimal_stable:
         return Answer(
@@ -152,3 +159,12 @@ def answer(
     if not result.success:
         return Answer(ErrorCode.NO_PLAN, result.message, result)
     return Answer(ErrorCode.NONE, result.message, result)
+
+
+def _answer_goal_pose(robot: RobotModel, current, here: Pose, goal_pose: Pose, m_max, objective, budget) -> Answer:
+    """Goal by pose: the planner chooses the final configuration (:func:`.goal_pose.plan_to_pose`)."""
+    try:
+        result = plan_to_pose(robot, current, here, goal_pose, m_max, objective, budget)
+    except InputError as exc:  # the current state breaks a planner rule (e.g. a frame anchor used twice)
+        return Answer(ErrorCode.INVALID_REQUEST, f"cannot plan from the current state: {exc}")
+    return Answer(ErrorCode.NONE if result.success else ErrorCode.NO_PLAN, result.message, result)

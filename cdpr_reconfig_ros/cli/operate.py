@@ -22,8 +22,8 @@ ANSWERED, REFUSED, NO_ANSWER = 0, 3, 4
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("request", help="ask planner_node for a plan to a goal configuration (ROS service)")
-    p.add_argument("--goal", required=True, help="goal configuration a:b,...")
+    p = sub.add_parser("request", help="ask planner_node for a plan to a goal configuration or pose (ROS service)")
+    p.add_argument("--goal", help="goal configuration a:b,... (omitted: the planner chooses one for --goal-position)")
     p.add_argument("--goal-position", help="goal pose position x,y,z [m] (default: reconfigure at the current pose)")
     p.add_argument("--goal-orientation", help="goal orientation qx,qy,qz,qw (default 0,0,0,1; needs --goal-position)")
     p.add_argument("--max-cables", type=int, default=0, help="m_max (default 0: the planner's)")
@@ -57,7 +57,9 @@ def run_request(args):
     from ..nodes.conversions import cables_of
     from ..vocabulary import Action
 
-    goal = parse_cable_ids(args.goal, "--goal")
+    if args.goal is None and args.goal_position is None:
+        raise InputError("--goal", "required, or give --goal-position alone for a goal by pose")
+    goal = () if args.goal is None else parse_cable_ids(args.goal, "--goal")
     if args.goal_orientation and not args.goal_position:
         raise InputError("--goal-orientation", "needs --goal-position")
     if not 0 <= args.max_cables <= UINT16_MAX:

@@ -1,4 +1,6 @@
-"""``cdpr-reconfig plan``: a reconfiguration plan from an initial to a final configuration."""
+"""``cdpr-reconfig plan``: a reconfiguration plan from an initial to a final configuration, or,
+with ``--final`` omitted, to a final configuration the planner chooses for ``--final-position``
+(goal given as a pose, :mod:`..goal_pose`)."""
 
 from __future__ import annotations
 
@@ -15,7 +17,9 @@ JSON_KEYS = (
     "objective, auto_pose, transitions, bottleneck, states_explored, planning_time_s, steps; each step: "
     "action (start | attach | detach | move), cable, position, orientation, configuration (after the step), "
     "tensions (order of configuration), classification, min_eigenvalue, tension_margin, path_checked, "
-    "path_samples. A plan that runs out of its budget has success false and says which setting to raise."
+    "path_samples. A plan that runs out of its budget has success false and says which setting to raise. "
+    "Without --final the goal is the pose --final-position/--final-orientation: the planner chooses the final "
+    "configuration (the key final) and may chain several reconfigurations."
 )
 
 
@@ -27,9 +31,9 @@ def add_parser(sub) -> None:
     p.add_argument("--scenario", help="scenario name (e.g. experiment_1)")
     p.add_argument("--scenarios", help="scenarios YAML (default: scenarios.yaml beside the robot file)")
     p.add_argument("--initial", help="initial configuration a:b,...")
-    p.add_argument("--final", help="final configuration a:b,...")
+    p.add_argument("--final", help="final configuration a:b,... (omitted: the planner chooses one for the goal pose)")
     p.add_argument("--initial-position", help="reconfiguration pose y_init: position x,y,z [m]")
-    p.add_argument("--final-position", help="reconfiguration pose y_fin: position x,y,z [m]")
+    p.add_argument("--final-position", help="reconfiguration pose y_fin (without --final: the goal): x,y,z [m]")
     p.add_argument("--initial-orientation", help="orientation at y_init qx,qy,qz,qw (default 0,0,0,1)")
     p.add_argument("--final-orientation", help="orientation at y_fin qx,qy,qz,qw (default 0,0,0,1)")
     p.add_argument("--max-cables", type=int, help="m_max, winches available (default: scenario's, else robot's)")
@@ -56,6 +60,7 @@ def format_plan(result) -> str:
             ("success", result.success),
             ("message", result.message),
             ("max cables", f"{result.max_cables}   objective {result.objective}   auto-pose {result.auto_pose}"),
+            ("final", cfg.format_cables(result.final)),
             ("transitions", "; ".join(cfg.format_cables(t) for t in result.transitions) or "-"),
             ("planning time", f"{result.planning_time_s:.3f} s, {result.states_explored} states evaluated"),
         ]
@@ -77,13 +82,14 @@ def _pose_args(robot, args, which: str):
 
     position = getattr(args, f"{which}_position")
     if position is None:
-        raise InputError(f"--{which}-position", "required with --initial/--final")
+        raise InputError(f"--{which}-position", "required with --initial")
     orientation = parse_orientation(getattr(args, f"{which}_orientation"), f"--{which}-orientation")
     return Pose.of(parse_position(robot, position, f"--{which}-position"), orientation)
 
 
 def _request(robot, args):
-    """(initial, final, y_init, y_fin, m_max) from --scenario or the explicit options."""
+    """(initial, final, y_init, y_fin, m_max) from --scenario or the explicit options; final None:
+    the goal is the pose y_fin."""
     from .. import configuration as cfg
     from ..scenario import load_scenario
 
@@ -94,16 +100,16 @@ def _request(robot, args):
         path = args.scenarios or Path(args.robot).with_name("scenarios.yaml")
         sc = load_scenario(robot, path, args.scenario)
         return sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables
-    for name, value in (("--initial", args.initial), ("--final", args.final)):
-        if value is None:
-            raise InputError(name, "required (or give --scenario)")
+    if args.initial is None:
+        raise InputError("--initial", "required (or give --scenario)")
     initial = cfg.validate(robot, cfg.parse_cables(args.initial, "--initial"), "--initial")
-    final = cfg.validate(robot, cfg.parse_cables(args.final, "--final"), "--final")
+    final = None if args.final is None else cfg.validate(robot, cfg.parse_cables(args.final, "--final"), "--final")
     return initial, final, _pose_args(robot, args, "initial"), _pose_args(robot, args, "final"), None
 
 
 def run(args) -> tuple[dict, str]:
     from ..budget import Budget
+    from ..goal_pose import plan_to_pose
     from ..planner import plan
     from ..robot import load_robot
 
@@ -114,5 +120,10 @@ def run(args) -> tuple[dict, str]:
             raise InputError("--max-cables", f"must be >= 1, got {args.max_cables}")
         m_max = args.max_cables
     budget = Budget.of(robot.planner, args.budget_s, args.budget_evaluations, "--budget-s", "--budget-evaluations")
-    result = plan(robot, initial, final, y0, y1, m_max, args.auto_pose, args.objective, budget)
+    if final is None:
+        if args.auto_pose:
+            raise InputError("--auto-pose", "needs --final (a goal by pose chooses its reconfiguration poses anyway)")
+        result = plan_to_pose(robot, initial, y0, y1, m_max, args.objective, budget)
+    else:
+        result = plan(robot, initial, final, y0, y1, m_max, args.auto_pose, args.objective, budget)
     return result.to_dict(), format_plan(result)
