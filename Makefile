@@ -48,7 +48,8 @@ demo: $(STAMP)
 	@echo; echo "== experiment 1 (m_max 12), paper poses"; $(ROS_ENV) $(CLI) plan $(ROBOT) --scenario experiment_1
 	@echo; echo "== experiment 2 (m_max 8), paper poses"; $(ROS_ENV) $(CLI) plan $(ROBOT) --scenario experiment_2
 	@echo; echo "== experiment 2 (m_max 8), --auto-pose"; $(ROS_ENV) $(CLI) plan $(ROBOT) --scenario experiment_2 --auto-pose
-	@echo; echo "== over ROS 2: planner_node + winch_sim_node, experiment 1 requested and executed"
+	@echo; echo "== goal given as a pose: C_init at r_init to (4.5, 1, 1), the planner chooses C_fin"; $(ROS_ENV) $(CLI) plan $(ROBOT) --initial $(C_INIT) --initial-position 1.35,2,1.83 --final-position 4.5,1,1 --max-cables 12
+	@echo; echo "== over ROS 2: planner_node + winch_sim_node, experiment 1 and a goal by pose requested and executed"
 	@$(ROS_ENV) CLI=$(CLI) bash tools/demo_ros.sh
 
 bench: $(STAMP)

@@ -1,6 +1,6 @@
 """Benchmark: goal given as a pose over the whole frame box (:mod:`cdpr_reconfig_ros.goal_pose`).
 
-From experiment 1's C_init at r_init with m_max 12: a 6 x 4 x 3 grid of goal positions
+From experiment 1's C_init at r_init with m_max 12: a 6 x 4 x 4 grid of goal positions
 (identity orientation) and four rotated goals. Per goal: reached, no candidate holds it, or held
 but not reached; each returned plan re-checked by the suite's independent plan checker
 (``test/test_planner.py`` ``verify``); CPU time per call on one core (median, max) and
@@ -27,7 +27,7 @@ from cdpr_reconfig_ros.kinematics import Pose  # noqa: E402
 from cdpr_reconfig_ros.robot import load_robot  # noqa: E402
 
 M_MAX = 12
-XS, YS, ZS = (0.45, 1.35, 2.25, 3.15, 4.05, 4.95), (0.5, 1.5, 2.5, 3.5), (0.6, 1.83, 3.0)
+XS, YS, ZS = (0.45, 1.35, 2.25, 3.15, 4.05, 4.95), (0.3, 1.4, 2.6, 3.7), (0.3, 1.2, 2.4, 3.5)
 ROTATED = (
     ((2.7, 2.0, 1.83), ("z", 15)),
     ((4.05, 2.0, 1.83), ("z", -20)),
@@ -56,18 +56,19 @@ def picture(rows) -> None:
     import matplotlib.pyplot as plt
 
     style = {"reached": ("o", "tab:green"), "not held": ("x", "tab:gray"), "held, not reached": ("s", "tab:red")}
-    fig, axes = plt.subplots(1, len(ZS), figsize=(4.2 * len(ZS), 3.6), sharey=True)
+    fig, axes = plt.subplots(1, len(ZS), figsize=(3.6 * len(ZS), 3.4), sharey=True)
     for ax, z in zip(axes, ZS, strict=True):
         for kind, (marker, colour) in style.items():
-            pts = [g.position for g, k, *_ in rows if k == kind and abs(g.position[2] - z) < 1e-9]
+            pts = [g.position for g, k, *_ in rows[: -len(ROTATED)] if k == kind and abs(g.position[2] - z) < 1e-9]
             if pts:
                 ax.scatter(*np.array(pts)[:, :2].T, marker=marker, c=colour, s=60, label=kind)
         ax.scatter([R_INIT[0]], [R_INIT[1]], marker="*", c="k", s=120, label="r_init (C_init)")
         ax.set(xlim=(0, 5.4), ylim=(0, 4), aspect="equal", title=f"goal z = {z} m", xlabel="x [m]")
     axes[0].set_ylabel("y [m]")
-    axes[-1].legend(loc="upper right", fontsize=7)
+    legend = {label: h for ax in axes for h, label in zip(*ax.get_legend_handles_labels(), strict=True)}
+    fig.legend(legend.values(), legend.keys(), loc="lower center", ncol=4, fontsize=8)
     fig.suptitle("Goal given as a pose from C_init at r_init, m_max 12 (top view, identity orientation)")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(PICTURE, dpi=90)
 
 

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The ROS part of `make demo`: bring up planner_node and winch_sim_node (config/demo_nodes.yaml)
 # and the recorder, request experiment 1 over the service, execute it through the action with
-# per-step progress, stop, write the review report from the bag, and say where both are.
+# per-step progress, stop, write the review report from the bag; then a goal given as a pose
+# across the frame (the planner chooses the final configuration), recorded and reported the same
+# way; and say where the bags and reports are.
 # DDS stays on this machine (localhost discovery) in a domain of its own unless ROS_DOMAIN_ID is set.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,7 +15,10 @@ export FASTDDS_BUILTIN_TRANSPORTS=${FASTDDS_BUILTIN_TRANSPORTS:-UDPv4}
 mkdir -p "$OUT"
 BAG=$OUT/experiment_1_bag
 REPORT=$OUT/experiment_1_report
-rm -rf "$BAG"
+GOAL_BAG=$OUT/goal_pose_bag
+GOAL_REPORT=$OUT/goal_pose_report
+GOAL=1.0,3.0,2.4
+rm -rf "$BAG" "$GOAL_BAG"
 LOG=$(mktemp -t cdpr-bringup.XXXXXX)
 RECLOG=$(mktemp -t cdpr-record.XXXXXX)
 BRINGUP= RECORDER=
@@ -48,5 +53,17 @@ kill -TERM "$RECORDER"; wait "$RECORDER" || true; RECORDER=
 tail -n +2 "$RECLOG" | grep -v "^record: recording" || true
 echo; echo "== review report from the bag alone"
 "$CLI" report "$BAG" --output "$REPORT" --force
-echo; echo "bag:    $BAG (rosbag2 MCAP; cdpr-reconfig replay $BAG, or ros2 bag play $BAG)"
-echo "report: $REPORT/index.html"
+echo; echo "== goal given as a pose across the frame: ($GOAL) m, the planner chooses the final configuration"
+"$CLI" record --output "$GOAL_BAG" > "$RECLOG" 2>&1 &
+RECORDER=$!
+wait_for "$RECLOG" "record: recording" "$RECORDER" "the recorder"
+"$CLI" request --goal-position "$GOAL" --max-cables 12
+echo; echo "== execute it over /cdpr/execute_reconfiguration"
+"$CLI" execute
+sleep 1
+kill -TERM "$RECORDER"; wait "$RECORDER" || true; RECORDER=
+tail -n +2 "$RECLOG" | grep -v "^record: recording" || true
+echo; echo "== review report of the goal-by-pose run"
+"$CLI" report "$GOAL_BAG" --output "$GOAL_REPORT" --force
+echo; echo "bags:    $BAG, $GOAL_BAG (rosbag2 MCAP; cdpr-reconfig replay DIR, or ros2 bag play DIR)"
+echo "reports: $REPORT/index.html, $GOAL_REPORT/index.html"
