@@ -177,11 +177,12 @@ class PlanExecution:
             winch = self.sim.winch_of(cable)
             if winch is not None and winch.fault == WINCH_JAM:
                 l0[i] = winch.unstretched
+        here = self.sim.equilibrium  # warm start; a move's at its end pose (the current one may be metres away)
+        start = (step.pose.position, quaternion_to_matrix(step.pose.orientation)) if step.action == MOVE else None
         eq = solve_equilibrium(
             CableSet(*cfg.anchor_arrays(robot, cables), l0, robot.axial_stiffness),
             self.sim.load(),
-            self.sim.equilibrium.position,
-            self.sim.equilibrium.rotation,
+            *(start or (here.position, here.rotation)),
             self.sim.bounds(),
         )
         return precheck(robot, step, eq, self.settings)
