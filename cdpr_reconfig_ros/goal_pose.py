@@ -47,7 +47,7 @@ from .budget import Budget, BudgetExhausted
 from .kinematics import Pose, quaternion_to_matrix
 from .motion import along
 from .planner import Planner, _checked_request
-from .plans import ATTACH, DETACH, MOVE, Plan, PlanStep, Route, same_pose, steps_of
+from .plans import ATTACH, DETACH, MOVE, Move, Plan, PlanStep, Reconfigure, Route, same_pose, steps_of
 from .robot import RobotModel
 from .sequence import StateInfo
 
@@ -169,8 +169,8 @@ def _route(planner: Planner, a: _Station, b: _Station) -> tuple[Route | None, bo
 
 def _counts(route: Route) -> tuple[int, int]:
     """(cable steps, moves) of a route."""
-    cable = sum(len(leg.sequence.states) - 1 for leg in route.legs if hasattr(leg, "sequence"))
-    moves = sum(1 for leg in route.legs if hasattr(leg, "path") and not same_pose(leg.start, leg.end))
+    cable = sum(len(leg.sequence.states) - 1 for leg in route.legs if isinstance(leg, Reconfigure))
+    moves = sum(1 for leg in route.legs if isinstance(leg, Move) and not same_pose(leg.start, leg.end))
     return cable, moves
 
 
