@@ -175,3 +175,15 @@ def test_cli_bad_goal_pose_exits_2(capsys, extra, field):
     code, out, err = _cli(capsys, "--initial", init, "--initial-position", "1.35,2,1.83", *extra, "--json")
     assert code == 2 and out == ""
     assert err.startswith(f"cdpr-reconfig plan: error: {field}:") and "Traceback" not in err
+
+
+def test_cli_budget_applies_to_a_goal_by_pose(capsys):
+    init = ",".join(f"{a}:{b}" for a, b in C_INIT)
+    code, out, _ = _cli(
+        capsys, "--initial", init, "--initial-position", "1.35,2,1.83", "--final-position", "4.5,1,1",
+        "--budget-evaluations", "400", "--json",
+    )  # fmt: skip
+    got = json.loads(out)
+    assert code == 0 and not got["success"] and got["steps"] == []
+    assert got["message"].startswith("planning budget exhausted: the limit of 400 evaluations")
+    assert "--budget-evaluations" in got["message"]
