@@ -138,16 +138,17 @@ def cable_geometry(
     """
     r = np.atleast_2d(np.asarray(positions, dtype=float))
     n = r.shape[0]
-    a = np.broadcast_to(frame_anchors, (n,) + np.shape(frame_anchors)[-2:])
-    b = np.broadcast_to(platform_anchors, (n,) + np.shape(platform_anchors)[-2:])
-    rot = np.broadcast_to(rotations, (n, 3, 3))
-    mask = np.ones(a.shape[:2], dtype=bool) if mask is None else np.broadcast_to(mask, a.shape[:2])
-    p = np.einsum("nij,nmj->nmi", rot, b)
-    vec = a - r[:, None, :] - p
-    lengths = np.linalg.norm(vec, axis=2) * mask
+    # a shared rotation and shared anchors (a workspace, a path) rotate the m anchors once
+    rot = np.asarray(rotations, dtype=float)
+    p = np.asarray(platform_anchors, dtype=float) @ rot.swapaxes(-1, -2)
+    p = np.broadcast_to(p, (n,) + p.shape[-2:])
+    vec = frame_anchors - r[:, None, :] - p
+    mask = np.ones(vec.shape[:2], dtype=bool) if mask is None else np.broadcast_to(mask, vec.shape[:2])
+    lengths = np.sqrt(np.sum(vec * vec, axis=2)) * mask
     short = mask & (lengths < MIN_CABLE_LENGTH)
-    safe = np.where(mask & ~short, lengths, 1.0)
-    u = vec / safe[..., None] * (mask & ~short)[..., None]
+    keep = mask & ~short
+    u = vec / np.where(keep, lengths, 1.0)[..., None]
+    u *= keep[..., None]
     p = p * mask[..., None]
     return CableGeometry(lengths, u, p, cross(p, u), mask, short.any(axis=1))
 

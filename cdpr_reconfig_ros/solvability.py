@@ -8,8 +8,9 @@ Two paths give the same ranks:
 
 * **exact** (the reference): SVDs of A^T and [A^T | w/|w|] for every system;
 * **fast** (default): the Gram matrix G = A^T (A^T)^T (6 x 6, eigenvalues s_k^2) decides the
-  rows whose rank is 6 beyond doubt, lambda_min(G) > FULL_RANK_CLEARANCE * lambda_max(G), i.e.
-  s_min > 1e-3 s_max: far above ``tol`` and far above the round-off of G (~1e-16 lambda_max).
+  rows whose rank is 6 beyond doubt, lambda_min(G) > FULL_RANK_CLEARANCE * trace(G) (so
+  lambda_min > 1e-6 lambda_max, s_min > 1e-3 s_max: far above ``tol`` and far above the
+  round-off of G, ~1e-16 lambda_max), by one Cholesky factorisation of G - 1e-6 trace(G) I.
   Then rank [A^T | w] = 6 too (six rows), range(A^T) = R^6 and (A^T)^+ = A G^-1, a 6 x 6 solve
   (G's condition number < 1e6 keeps the solve within ~1e-10 relative of the SVD's answer).
   Every other row (fewer than six cables, near-singular geometry) takes the exact path.
@@ -21,7 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-FULL_RANK_CLEARANCE = 1e-6  # lambda_min / lambda_max of G above which rank A^T = 6 is certain
+from .linalg import positive_definite
+
+FULL_RANK_CLEARANCE = 1e-6  # lambda_min / trace of G above which rank A^T = 6 is certain
 
 
 @dataclass(frozen=True)
@@ -76,9 +79,9 @@ def _significant(s: np.ndarray, tol: float) -> np.ndarray:
 
 
 def clearly_full_rank(gram: np.ndarray) -> np.ndarray:
-    """(N,) bool: rank 6 beyond doubt from the eigenvalues of G (N, 6, 6)."""
-    lam = np.linalg.eigvalsh(gram)
-    return lam[:, 0] > FULL_RANK_CLEARANCE * lam[:, -1]
+    """(N,) bool: rank 6 beyond doubt: G (N, 6, 6) - FULL_RANK_CLEARANCE trace(G) I is positive definite."""
+    shift = FULL_RANK_CLEARANCE * np.trace(gram, axis1=1, axis2=2)
+    return positive_definite(gram - shift[:, None, None] * np.eye(6))
 
 
 def solvability(structure: np.ndarray, wrench: np.ndarray, tol: float = 1e-9, exact: bool = False) -> Solvability:

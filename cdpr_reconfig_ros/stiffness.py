@@ -20,11 +20,6 @@ import numpy as np
 from .kinematics import CableGeometry, skew
 
 
-def _weighted_outer(x: np.ndarray, weights: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """sum_i w_i x_i y_i^T (N, a, b) for x (N, m, a), weights (N, m), y (N, m, b)."""
-    return (x * weights[..., None]).transpose(0, 2, 1) @ y
-
-
 def stiffness_matrix(
     geometry: CableGeometry,
     tensions: np.ndarray,
@@ -34,27 +29,25 @@ def stiffness_matrix(
 ) -> np.ndarray:
     """K (N, 6, 6) for tensions f (N, m) [N], E*A [N], load force F (3,) [N] and arm R c (N, 3) [m].
 
-    With q_i = p_i x u_i (so [p_i]x u_i = q_i and u_i^T [p_i]x = -q_i^T) and c_i = f_i / l_i the
-    blocks of K_G are weighted sums of outer products, one matrix product each:
+    With q_i = p_i x u_i (so [p_i]x u_i = q_i and u_i^T [p_i]x = -q_i^T) and c_i = f_i / l_i,
     K_G = [[sum c_i (I - u u^T), -[sum c_i p_i]x - sum c_i u q^T],
-           [[sum c_i p_i]x - sum c_i q u^T, sum f_i ((u.p) I - p u^T) + sum c_i (|p|^2 I - p p^T - q q^T)]].
+           [[sum c_i p_i]x - sum c_i q u^T, sum f_i ((u.p) I - p u^T) + sum c_i (|p|^2 I - p p^T - q q^T)]],
+    so K_O + K_G = sum (k_i - c_i) A_i A_i^T + [[sum c_i I, -[sum c_i p_i]x], [[sum c_i p_i]x, tr(M) I - M]]
+    with M = sum p_i v_i^T, v_i = f_i u_i + c_i p_i: two matrix products.
     """
-    u, p, q, lengths = geometry.unit_vectors, geometry.moment_arms, geometry.moments, geometry.lengths
+    u, p, lengths = geometry.unit_vectors, geometry.moment_arms, geometry.lengths
     present = geometry.mask & (lengths > 0)
     inv_l = np.where(present, 1.0 / np.where(present, lengths, 1.0), 0.0)
-    a = np.concatenate([u, q], axis=2)  # (N, m, 6): the columns of A^T
-    k = _weighted_outer(a, axial_stiffness * inv_l, a)  # K_O
     c = tensions * inv_l
-    x = np.concatenate([u, q, p], axis=2)
-    s = _weighted_outer(x, c, x)  # (N, 9, 9): sum c_i x_i x_i^T, x = (u, q, p)
-    uu, uq, qq, pp = s[:, :3, :3], s[:, :3, 3:6], s[:, 3:6, 3:6], s[:, 6:, 6:]
+    a = np.concatenate([u, geometry.moments], axis=2)  # (N, m, 6): the columns A_i of A^T
+    k = (a * ((axial_stiffness * inv_l - c)[..., None])).transpose(0, 2, 1) @ a
+    mp = p.transpose(0, 2, 1) @ (tensions[..., None] * u + c[..., None] * p)  # M (N, 3, 3)
+    cp = skew((c[:, None, :] @ p)[:, 0])
     eye = np.eye(3)
-    cp = skew(np.sum(p * c[..., None], axis=1))
-    k[:, :3, :3] += np.sum(c, axis=1)[:, None, None] * eye - uu
-    k[:, :3, 3:] += -cp - uq
-    k[:, 3:, :3] += cp - uq.transpose(0, 2, 1)
-    up = np.sum(tensions * np.sum(u * p, axis=2), axis=1) + np.trace(pp, axis1=1, axis2=2)
-    k[:, 3:, 3:] += up[:, None, None] * eye - _weighted_outer(p, tensions, u) - pp - qq
+    k[:, :3, :3] += np.sum(c, axis=1)[:, None, None] * eye
+    k[:, :3, 3:] -= cp
+    k[:, 3:, :3] += cp
+    k[:, 3:, 3:] += np.trace(mp, axis1=1, axis2=2)[:, None, None] * eye - mp
     k[:, 3:, 3:] -= skew(np.asarray(load_force, dtype=float))[None] @ skew(load_arm)
     return k
 
