@@ -11,24 +11,29 @@ One call evaluates N (pose, cable set) pairs: N poses of one configuration
 (:func:`evaluate_poses`, for workspaces) or N configurations at one pose
 (:func:`evaluate_configurations`) or N (set, position) pairs (:func:`evaluate_pairs`, for the
 planner); sets of different sizes are padded. Ranks come from the fast path of
-:mod:`.solvability` (Gram matrix, exact SVD for unclear rows) unless ``criterion.exact`` selects
-the exact reference path (SVD ranks for every system); both classify alike (``test/``).
+:mod:`.solvability` (Gram matrix, exact SVD for unclear rows), and a pose whose sym(K) minus
+2 * eigenvalue_tolerance * |sym(K)|_F I has a Cholesky factor is stable beyond doubt (every
+eigenvalue exceeds twice the zero tolerance) without its eigenvalues, which are computed on first
+access; ``criterion.exact`` selects the exact reference path (SVD ranks and eigenvalues for every
+system). Both classify alike (``test/``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from . import configuration as cfg
 from .forces import distribute
 from .kinematics import cable_geometry, external_wrench, quaternion_to_matrix
+from .linalg import positive_definite
 from .numfmt import fixed
 from .robot import RobotModel
 from .solvability import solvability
-from .stiffness import eigenvalues, stiffness_matrix
+from .stiffness import stiffness_matrix
 from .vocabulary import Classification
 
 STABLE, LABILE, UNSTABLE, INFEASIBLE = (
@@ -47,11 +52,20 @@ class BatchEvaluation:
     degenerate: np.ndarray  # (N,) a cable of zero length
     tensions: np.ndarray  # (N, m) [N]; checked tensions where feasible, closed form otherwise
     tensions_feasible: np.ndarray  # (N,)
-    eigenvalues: np.ndarray  # (N, 6) ascending, of sym(K); NaN where infeasible
+    stiffness: np.ndarray  # (N, 6, 6) sym(K) [N/m, N, N m/rad]; zero where infeasible
     code: np.ndarray  # (N,) Classification value
     force_min: float
     force_max: float
     lp_fallbacks: int
+
+    @cached_property
+    def eigenvalues(self) -> np.ndarray:
+        """(N, 6) ascending eigenvalues of sym(K); NaN where infeasible (computed on first access)."""
+        lam = np.full((len(self.code), 6), np.nan)
+        idx = np.flatnonzero(self.tensions_feasible)
+        if idx.size:
+            lam[idx] = np.linalg.eigvalsh(self.stiffness[idx])
+        return lam
 
     @property
     def minimal_stable(self) -> np.ndarray:
@@ -113,21 +127,14 @@ def evaluate(
         method,
     )
     feasible = forces.feasible & ~geo.degenerate
-    lam = np.full((n, 6), np.nan)
-    if feasible.any():
-        idx = np.flatnonzero(feasible)
-        k = stiffness_matrix(
-            geo.take(idx), forces.tensions[idx], robot.axial_stiffness, load, rot[idx] @ robot.center_of_mass
-        )
-        lam[idx] = eigenvalues(k)
+    sym = np.zeros((n, 6, 6))
     code = np.full(n, int(Classification.INFEASIBLE))
-    with np.errstate(invalid="ignore"):
-        zero_tol = zero_tolerance(lam, settings.eigenvalue_tolerance)
-        negative = np.any(lam < -zero_tol[:, None], axis=1)
-        zero = np.any(np.abs(lam) <= zero_tol[:, None], axis=1)
-    code[feasible & ~negative & ~zero] = Classification.STABLE
-    code[feasible & ~negative & zero] = Classification.LABILE
-    code[feasible & negative] = Classification.UNSTABLE
+    idx = np.flatnonzero(feasible)
+    if idx.size:
+        geo_f = geo if idx.size == n else geo.take(idx)
+        k = stiffness_matrix(geo_f, forces.tensions[idx], robot.axial_stiffness, load, rot[idx] @ robot.center_of_mass)
+        sym[idx] = k = 0.5 * (k + k.transpose(0, 2, 1))
+        code[idx] = _classify(k, settings.eigenvalue_tolerance, settings.exact)
     return BatchEvaluation(
         mask=geo.mask,
         rank=solv.rank,
@@ -136,12 +143,36 @@ def evaluate(
         degenerate=geo.degenerate,
         tensions=forces.tensions * geo.mask,
         tensions_feasible=feasible,
-        eigenvalues=lam,
+        stiffness=sym,
         code=code,
         force_min=robot.force_min,
         force_max=robot.force_max,
         lp_fallbacks=forces.lp_fallbacks,
     )
+
+
+def _classify(sym: np.ndarray, tolerance: float, exact: bool) -> np.ndarray:
+    """Classification codes (N,) of symmetric stiffness matrices (N, 6, 6) (Eqs. 13-15).
+
+    Fast path: sym - 2 tolerance |sym|_F I positive definite means every eigenvalue exceeds
+    2 tolerance |sym|_F >= 2 tolerance max|lambda|, twice the zero tolerance: stable. The other
+    matrices (all of them with ``exact``) are classified from their eigenvalues.
+    """
+    code = np.full(len(sym), int(Classification.STABLE))
+    if exact:
+        unclear = np.arange(len(sym))
+    else:
+        shift = 2.0 * tolerance * np.sqrt(np.sum(sym * sym, axis=(1, 2)))
+        unclear = np.flatnonzero(~positive_definite(sym - shift[:, None, None] * np.eye(6)))
+    if unclear.size:
+        lam = np.linalg.eigvalsh(sym[unclear])
+        zero_tol = zero_tolerance(lam, tolerance)[:, None]
+        negative = np.any(lam < -zero_tol, axis=1)
+        zero = np.any(np.abs(lam) <= zero_tol, axis=1)
+        code[unclear] = np.where(
+            negative, Classification.UNSTABLE, np.where(zero, Classification.LABILE, code[unclear])
+        )
+    return code
 
 
 def rotation_of(orientation) -> np.ndarray:
