@@ -46,11 +46,14 @@ def wrench_of(structure: np.ndarray, tensions: np.ndarray) -> np.ndarray:
     return (structure @ tensions[..., None])[..., 0]
 
 
-def closed_form(structure: np.ndarray, reduced_wrench: np.ndarray, solv: Solvability, f_ref: np.ndarray) -> np.ndarray:
-    """Eq. (11) closed form on the reduced system: f = f_ref - A^T+ (w_r + A^T f_ref), (N, m);
-    ``reduced_wrench`` is w_r = ``solv.project(w)``, A^T+ = (A^T)^T G^+ (:meth:`Solvability.gram_solve`)."""
+def closed_form(
+    structure: np.ndarray, reduced_wrench: np.ndarray, solv: Solvability, f_ref: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (11) closed form on the reduced system: f = f_ref - A^T+ (w_r + A^T f_ref), (N, m), and
+    y = G^+ (w_r + A^T f_ref) (N, 6), so that f = f_ref - A y; ``reduced_wrench`` is
+    w_r = ``solv.project(w)``, A^T+ = (A^T)^T G^+ (:meth:`Solvability.gram_solve`)."""
     y = solv.gram_solve(reduced_wrench + wrench_of(structure, f_ref))
-    return f_ref - (y[:, None, :] @ structure)[:, 0, :]
+    return f_ref - (y[:, None, :] @ structure)[:, 0, :], y
 
 
 def _within(f: np.ndarray, lo: np.ndarray, hi: np.ndarray, scale: float) -> np.ndarray:
@@ -73,7 +76,7 @@ def distribute(
     """
     scale = max(float(np.max(upper, initial=0.0)), float(np.max(np.linalg.norm(wrench, axis=1), initial=0.0)), 1.0)
     w_r = solv.project(wrench)
-    f_cf = closed_form(structure, w_r, solv, f_ref)
+    f_cf, y = closed_form(structure, w_r, solv, f_ref)
     solvable = solv.solvable
     if method == "closed-form":
         ok = solvable & _within(f_cf, lower, upper, scale)
@@ -84,6 +87,9 @@ def distribute(
     tensions = f_cf.copy()
     feasible = solvable & _within(f_cf, lower, upper, scale)
     todo = np.flatnonzero(solvable & ~feasible)
+    # y is the first Newton step's direction from mu = 0 without its damping: a Farkas certificate
+    # for most clearly infeasible systems, which then skip the Newton iteration
+    todo = todo[~_certifies((structure[todo], w_r[todo], lower[todo], upper[todo], None), y[todo], scale)]
     fallbacks = 0
     if todo.size:
         f_new, status = _dual_newton(structure[todo], w_r[todo], lower[todo], upper[todo], f_ref[todo], scale)
