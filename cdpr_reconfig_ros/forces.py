@@ -104,14 +104,20 @@ def distribute(
     return ForceDistribution(tensions, feasible, fallbacks)
 
 
+def _norm(x: np.ndarray) -> np.ndarray:
+    """Euclidean norms of the rows of x (n, k): np.linalg.norm(x, axis=1) without its per-call overhead."""
+    return np.sqrt((x * x).sum(axis=1))
+
+
 def _dual_point(system, mu):
     """At k trial points mu (n, k, 6) per system: the dual minimiser f(mu) = clip(f_ref - A mu),
     its unclipped z (n, k, m), the gradient g = A^T f + w (n, k, 6) and the dual value q (n, k)."""
     at, w, lo, hi, f_ref = system
     z = f_ref[:, None] - mu @ at
-    f = np.clip(z, lo[:, None], hi[:, None])
+    f = np.minimum(np.maximum(z, lo[:, None]), hi[:, None])
     g = f @ at.transpose(0, 2, 1) + w[:, None]
-    q = 0.5 * np.sum((f - f_ref[:, None]) ** 2, axis=2) + np.sum(mu * g, axis=2)
+    d = f - f_ref[:, None]
+    q = 0.5 * (d * d).sum(axis=2) + (mu * g).sum(axis=2)
     return z, f, g, q
 
 
@@ -119,8 +125,8 @@ def _certifies(system, mu, scale):
     """Farkas test: min over the box of mu^T (A^T f + w) > 0 proves that no f in the box balances w."""
     at, w, lo, hi, _ = system
     s = (mu[:, None, :] @ at)[:, 0, :]
-    inf = np.sum(mu * w, axis=1) + np.sum(np.minimum(lo * s, hi * s), axis=1)
-    return inf > 1e-11 * scale * np.linalg.norm(mu, axis=1)
+    inf = (mu * w).sum(axis=1) + np.minimum(lo * s, hi * s).sum(axis=1)
+    return inf > 1e-11 * scale * _norm(mu)
 
 
 STEP_SIZES = 0.5 ** np.arange(1, 17)  # backtracking after t = 1 fails, all tried in one batched call
@@ -130,10 +136,10 @@ def _line_search(system, mu, step, q, g):
     """Step length t: 1 when the full step passes the Armijo test q(mu + step) >= q(mu) + 1e-4 slope
     or, where q no longer resolves the ascent (near the optimum q changes below its round-off),
     halves the residual |g|; else the largest t in STEP_SIZES passing Armijo; 0 if none (the LP decides)."""
-    slope = np.sum(g * step, axis=1)
+    slope = (g * step).sum(axis=1)
     t = np.zeros(len(mu))
     _, _, g_full, q_full = (x[:, 0] for x in _dual_point(system, (mu + step)[:, None, :]))
-    full = (q_full >= q + 1e-4 * slope) | (np.linalg.norm(g_full, axis=1) <= 0.5 * np.linalg.norm(g, axis=1))
+    full = (q_full >= q + 1e-4 * slope) | (_norm(g_full) <= 0.5 * _norm(g))
     t[full] = 1.0
     idx = np.flatnonzero(~full)
     if not idx.size:
@@ -151,7 +157,7 @@ def _newton_step(system, z, g, scale):
     free = (z > lo) & (z < hi)
     h = (at * free[:, None, :]) @ at.transpose(0, 2, 1)
     # Levenberg-Marquardt term ~|g|: bounded steps far away, Newton's rate as g -> 0.
-    reg = 1e-4 * np.linalg.norm(g, axis=1) / scale * (np.trace(h, axis1=1, axis2=2) + 1.0) + 1e-12
+    reg = 1e-4 * _norm(g) / scale * (np.trace(h, axis1=1, axis2=2) + 1.0) + 1e-12
     return np.linalg.solve(h + reg[:, None, None] * np.eye(6), g[..., None])[..., 0]
 
 
@@ -160,7 +166,7 @@ def _dual_newton(at, w, lo, hi, f_ref, scale):
     0 undecided (no ascent, or MAX_NEWTON_ITERATIONS reached)."""
     n = at.shape[0]
     mu = np.zeros((n, 6))
-    f = np.clip(f_ref, lo, hi)
+    f = np.minimum(np.maximum(f_ref, lo), hi)
     status = np.zeros(n, dtype=int)
     tol = RESIDUAL_TOLERANCE * scale
     active = np.arange(n)
@@ -169,7 +175,7 @@ def _dual_newton(at, w, lo, hi, f_ref, scale):
         mu_a = mu[active]
         z, f_a, g, q = (x[:, 0] for x in _dual_point(system, mu_a[:, None, :]))
         f[active] = f_a
-        done = np.linalg.norm(g, axis=1) <= tol
+        done = _norm(g) <= tol
         certified = ~done & _certifies(system, mu_a, scale)
         step = _newton_step(system, z, g, scale)
         # A (nearly) singular h (too few free cables) makes the step follow its null space d;
