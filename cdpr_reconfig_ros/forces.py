@@ -92,7 +92,7 @@ def distribute(
     todo = todo[~_certifies((structure[todo], w_r[todo], lower[todo], upper[todo], None), y[todo], scale)]
     fallbacks = 0
     if todo.size:
-        f_new, status = _dual_newton(structure[todo], w_r[todo], lower[todo], upper[todo], f_ref[todo], scale)
+        f_new, status = _dual_newton(structure[todo], w_r[todo], lower[todo], upper[todo], f_ref[todo], scale, y[todo])
         solved = status == 1
         tensions[todo[solved]] = f_new[solved]
         feasible[todo[solved]] = True
@@ -161,11 +161,12 @@ def _newton_step(system, z, g, scale):
     return np.linalg.solve(h + reg[:, None, None] * np.eye(6), g[..., None])[..., 0]
 
 
-def _dual_newton(at, w, lo, hi, f_ref, scale):
-    """Semismooth Newton ascent on the dual; status per system: 1 solved, -1 certified infeasible,
-    0 undecided (no ascent, or MAX_NEWTON_ITERATIONS reached)."""
+def _dual_newton(at, w, lo, hi, f_ref, scale, mu0):
+    """Semismooth Newton ascent on the dual from mu0 (n, 6); status per system: 1 solved, -1
+    certified infeasible, 0 undecided (no ascent, or MAX_NEWTON_ITERATIONS reached). The closed
+    form's y is the dual optimum without the limits, so the limits' correction is what remains."""
     n = at.shape[0]
-    mu = np.zeros((n, 6))
+    mu = np.array(mu0, dtype=float)
     f = np.minimum(np.maximum(f_ref, lo), hi)
     status = np.zeros(n, dtype=int)
     tol = RESIDUAL_TOLERANCE * scale
