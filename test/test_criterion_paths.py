@@ -10,8 +10,9 @@ from physics_cases import planar_robot, point_platform_robot, reference_robot
 from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
-from cdpr_reconfig_ros.criterion import evaluate, pad_configurations
+from cdpr_reconfig_ros.criterion import _classify, evaluate, pad_configurations
 from cdpr_reconfig_ros.kinematics import cable_geometry, external_wrench
+from cdpr_reconfig_ros.linalg import positive_definite
 from cdpr_reconfig_ros.solvability import solvability
 
 FIELDS = ("code", "rank", "rank_extended", "solvable", "degenerate", "tensions_feasible")
@@ -107,3 +108,40 @@ def test_small_batches_agree(count):
     for _ in range(100):
         sets, positions, rotations = random_cases(robot, rng, count, sizes=np.arange(6, 13))
         assert_same(*both_paths(robot, sets, positions, rotations))
+
+
+def test_positive_definite_answers_per_matrix():
+    """linalg.positive_definite: per matrix of a batch, never raising for the batch (np.linalg.cholesky
+    does), on matrices with known eigenvalues: definite, semidefinite, indefinite, near zero."""
+    rng = np.random.default_rng(24)
+    q = np.linalg.qr(rng.normal(size=(400, 6, 6)))[0]
+    lam = rng.uniform(0.5, 2.0, (400, 6)) * 10.0 ** rng.integers(-3, 7, (400, 1))
+    lam[100:200, 0] = 0.0
+    lam[200:300, 0] = -1e-6 * lam[200:300, -1]
+    lam[300:, 0] = 1e-3 * lam[300:, -1]
+    mats = q @ (lam[:, :, None] * q.transpose(0, 2, 1))
+    mats = 0.5 * (mats + mats.transpose(0, 2, 1))
+    expected = np.ones(400, bool)
+    expected[100:300] = False
+    # a semidefinite matrix may factor within round-off; definite and indefinite ones must not be mixed up
+    got = positive_definite(mats)
+    np.testing.assert_array_equal(got[:100], True)
+    np.testing.assert_array_equal(got[200:300], False)
+    np.testing.assert_array_equal(got[300:], True)
+    assert positive_definite(np.zeros((0, 6, 6))).shape == (0,)
+
+
+def test_stability_certificate_agrees_with_the_eigenvalues():
+    """The fast classification (stable by a Cholesky certificate, else by eigenvalues) equals the
+    classification by eigenvalues for every matrix, the smallest eigenvalue placed at multiples of
+    the zero tolerance on either side of it (stable, labile, unstable)."""
+    rng = np.random.default_rng(25)
+    tol = 1e-9
+    q = np.linalg.qr(rng.normal(size=(600, 6, 6)))[0]
+    lam = rng.uniform(1e3, 1e6, (600, 6))
+    lam[:, 0] = rng.choice([-3.0, -1.5, -0.5, 0.0, 0.5, 1.5, 2.5, 3.0, 10.0, 1e4], 600) * tol * lam.max(axis=1)
+    mats = q @ (lam[:, :, None] * q.transpose(0, 2, 1))
+    mats = 0.5 * (mats + mats.transpose(0, 2, 1))
+    fast, ref = _classify(mats, tol, exact=False), _classify(mats, tol, exact=True)
+    np.testing.assert_array_equal(fast, ref)
+    assert set(np.unique(ref)) == {0, 1, 2}
