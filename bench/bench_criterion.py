@@ -2,7 +2,7 @@
 for the paper's C_init with the default force method, batched and one by one, the exact
 reference path (SVD ranks) and the fast path side by side.
 
-Target: >= 100,000 poses/s batched on one core (20,000 poses). Run: make bench
+Target: >= 300,000 poses/s batched on one core (20,000 poses; issue 19). Run: make bench
 """
 
 import numpy as np
@@ -38,7 +38,7 @@ def main() -> None:
             f"fallbacks, same classes as the reference: {same}, max tension difference "
             f"{np.abs(ref[2].tensions - fast[2].tensions).max():.1e} N)"
         )
-        print("  " + side_by_side("batch", ref[0], fast[0], "poses/s", ">= 100,000", rate=True))
+        print("  " + side_by_side("batch", ref[0], fast[0], "poses/s", ">= 300,000", rate=True))
         print("  " + side_by_side("one by one", ref[1], fast[1], "poses/s", "none", rate=True))
 
 

@@ -2,8 +2,8 @@
 --auto-pose, the exact reference path of the criterion (SVD ranks) and the fast path side by
 side, and as ratios to the paper's 99.39 s (experiment 1) and 102.52 s (experiment 2).
 
-Targets on one core: experiment 1 at the paper's poses < 0.05 s, experiment 2 with --auto-pose
-< 0.15 s, every case < 1 s. Run: make bench
+Targets on one core (issue 19): experiment 1 at the paper's poses < 0.01 s, experiment 2 with
+--auto-pose < 0.05 s, every case < 1 s. Run: make bench
 """
 
 from common import ROBOT_FILE, SCENARIOS_FILE, exact, median_time, pin_one_core, side_by_side
@@ -13,7 +13,7 @@ from cdpr_reconfig_ros.robot import load_robot
 from cdpr_reconfig_ros.scenario import load_scenario
 
 PAPER_SECONDS = {"experiment_1": 99.39, "experiment_2": 102.52}
-TARGETS = {("experiment_1", False): "< 0.05 s", ("experiment_2", True): "< 0.15 s"}
+TARGETS = {("experiment_1", False): "< 0.01 s", ("experiment_2", True): "< 0.05 s"}
 
 
 def main() -> None:

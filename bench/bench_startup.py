@@ -2,7 +2,7 @@
 
 For each command: the cumulative import time of the interpreter's ``-X importtime`` report (all
 top-level imports, the interpreter's own ``site`` included) and the wall time of the whole
-process, medians of RUNS runs. Target: imports well under 0.3 s for both. Run: make bench
+process, medians of RUNS runs. Target: imports < 0.15 s for both (issue 19). Run: make bench
 """
 
 import os
@@ -14,7 +14,7 @@ import time
 from common import ROBOT_FILE, pin_one_core
 
 RUNS = 7
-TARGET_S = 0.3
+TARGET_S = 0.15
 COMMANDS = {
     "--help": ["--help"],
     "check": [

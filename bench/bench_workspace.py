@@ -1,7 +1,7 @@
 """Benchmark: minimal-stable workspace of the paper's C_init (Sec. 5) at depth 3, 1 mm tolerance,
 the exact reference path (SVD ranks) and the fast path side by side.
 
-Target: < 0.15 s on one core (642 directions, Eq. 17 by line search and triangulation).
+Target: < 0.06 s on one core (issue 19), volume 19.858 m^3 (642 directions, Eq. 17 by line search and triangulation).
 Run: make bench (or .venv/bin/python bench/bench_workspace.py)
 """
 
@@ -25,7 +25,7 @@ def main() -> None:
         f"W_ms(C_init) depth 3 ({len(ws.directions)} directions), tolerance 1 mm: {ws.evaluations} evaluations, "
         f"volume {ws.volume:.4f} m^3, area {ws.area:.4f} m^2, same hull as the reference: {same}"
     )
-    print("  " + side_by_side("median of 5", times["reference"], times["fast"], "s", "< 0.15 s"))
+    print("  " + side_by_side("median of 5", times["reference"], times["fast"], "s", "< 0.06 s"))
 
 
 if __name__ == "__main__":

@@ -61,12 +61,12 @@ class Solvability:
 
     def gram_solve(self, rhs: np.ndarray) -> np.ndarray:
         """y (N, 6) = G^+ rhs on range(A^T), so that (A^T)^+ rhs = (A^T)^T y (Eq. 11)."""
-        out = np.zeros_like(rhs)
         full, svd = self.full, ~self.full
+        if full.all():  # the common case: no copies of the batch
+            return np.linalg.solve(self.gram, rhs[..., None])[..., 0]
+        out = np.zeros_like(rhs)
         if full.any():
             out[full] = np.linalg.solve(self.gram[full], rhs[full][..., None])[..., 0]
-        if full.all():
-            return out
         s, mask, u = self.singular_values[svd], self.range_mask[svd], self.basis[svd]
         inv2 = np.where(mask, 1.0 / np.where(mask, s, 1.0) ** 2, 0.0)
         out[svd] = np.einsum("nik,nk->ni", u, np.einsum("nik,ni->nk", u, rhs[svd]) * inv2)
