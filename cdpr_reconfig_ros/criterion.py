@@ -127,14 +127,18 @@ def evaluate(
         method,
     )
     feasible = forces.feasible & ~geo.degenerate
-    sym = np.zeros((n, 6, 6))
-    code = np.full(n, int(Classification.INFEASIBLE))
-    idx = np.flatnonzero(feasible)
-    if idx.size:
-        geo_f = geo if idx.size == n else geo.take(idx)
-        k = stiffness_matrix(geo_f, forces.tensions[idx], robot.axial_stiffness, load, rot[idx] @ robot.center_of_mass)
-        sym[idx] = k = 0.5 * (k + k.transpose(0, 2, 1))
-        code[idx] = _classify(k, settings.eigenvalue_tolerance, settings.exact)
+    code_infeasible = int(Classification.INFEASIBLE)
+    arm = np.broadcast_to(np.asarray(rotations, dtype=float) @ robot.center_of_mass, (n, 3))  # R c [m]
+    if 2 * np.count_nonzero(feasible) > n:  # mostly feasible: K of every row, no copy of the batch
+        sym = _symmetric_stiffness(robot, geo, forces.tensions, load, arm)
+        sym[~feasible] = 0.0
+        code = np.where(feasible, _classify(sym, settings.eigenvalue_tolerance, settings.exact), code_infeasible)
+    else:
+        idx = np.flatnonzero(feasible)
+        sym, code = np.zeros((n, 6, 6)), np.full(n, code_infeasible)
+        if idx.size:
+            sym[idx] = _symmetric_stiffness(robot, geo.take(idx), forces.tensions[idx], load, arm[idx])
+            code[idx] = _classify(sym[idx], settings.eigenvalue_tolerance, settings.exact)
     return BatchEvaluation(
         mask=geo.mask,
         rank=solv.rank,
@@ -149,6 +153,12 @@ def evaluate(
         force_max=robot.force_max,
         lp_fallbacks=forces.lp_fallbacks,
     )
+
+
+def _symmetric_stiffness(robot: RobotModel, geo, tensions: np.ndarray, load: np.ndarray, arm: np.ndarray) -> np.ndarray:
+    """sym(K) (N, 6, 6) of Eq. (4) at tensions (N, m) [N] with the load (6,) at arms R c (N, 3) [m]."""
+    k = stiffness_matrix(geo, tensions, robot.axial_stiffness, load, arm)
+    return 0.5 * (k + k.transpose(0, 2, 1))
 
 
 def _classify(sym: np.ndarray, tolerance: float, exact: bool) -> np.ndarray:
