@@ -46,11 +46,14 @@ def wrench_of(structure: np.ndarray, tensions: np.ndarray) -> np.ndarray:
     return (structure @ tensions[..., None])[..., 0]
 
 
-def closed_form(structure: np.ndarray, reduced_wrench: np.ndarray, solv: Solvability, f_ref: np.ndarray) -> np.ndarray:
-    """Eq. (11) closed form on the reduced system: f = f_ref - A^T+ (w_r + A^T f_ref), (N, m);
-    ``reduced_wrench`` is w_r = ``solv.project(w)``, A^T+ = (A^T)^T G^+ (:meth:`Solvability.gram_solve`)."""
+def closed_form(
+    structure: np.ndarray, reduced_wrench: np.ndarray, solv: Solvability, f_ref: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (11) closed form on the reduced system: f = f_ref - A^T+ (w_r + A^T f_ref), (N, m), and
+    y = G^+ (w_r + A^T f_ref) (N, 6), so that f = f_ref - A y; ``reduced_wrench`` is
+    w_r = ``solv.project(w)``, A^T+ = (A^T)^T G^+ (:meth:`Solvability.gram_solve`)."""
     y = solv.gram_solve(reduced_wrench + wrench_of(structure, f_ref))
-    return f_ref - (y[:, None, :] @ structure)[:, 0, :]
+    return f_ref - (y[:, None, :] @ structure)[:, 0, :], y
 
 
 def _within(f: np.ndarray, lo: np.ndarray, hi: np.ndarray, scale: float) -> np.ndarray:
@@ -73,7 +76,7 @@ def distribute(
     """
     scale = max(float(np.max(upper, initial=0.0)), float(np.max(np.linalg.norm(wrench, axis=1), initial=0.0)), 1.0)
     w_r = solv.project(wrench)
-    f_cf = closed_form(structure, w_r, solv, f_ref)
+    f_cf, y = closed_form(structure, w_r, solv, f_ref)
     solvable = solv.solvable
     if method == "closed-form":
         ok = solvable & _within(f_cf, lower, upper, scale)
@@ -84,9 +87,12 @@ def distribute(
     tensions = f_cf.copy()
     feasible = solvable & _within(f_cf, lower, upper, scale)
     todo = np.flatnonzero(solvable & ~feasible)
+    # y is the first Newton step's direction from mu = 0 without its damping: a Farkas certificate
+    # for most clearly infeasible systems, which then skip the Newton iteration
+    todo = todo[~_certifies((structure[todo], w_r[todo], lower[todo], upper[todo], None), y[todo], scale)]
     fallbacks = 0
     if todo.size:
-        f_new, status = _dual_newton(structure[todo], w_r[todo], lower[todo], upper[todo], f_ref[todo], scale)
+        f_new, status = _dual_newton(structure[todo], w_r[todo], lower[todo], upper[todo], f_ref[todo], scale, y[todo])
         solved = status == 1
         tensions[todo[solved]] = f_new[solved]
         feasible[todo[solved]] = True
@@ -98,14 +104,20 @@ def distribute(
     return ForceDistribution(tensions, feasible, fallbacks)
 
 
+def _norm(x: np.ndarray) -> np.ndarray:
+    """Euclidean norms of the rows of x (n, k): np.linalg.norm(x, axis=1) without its per-call overhead."""
+    return np.sqrt((x * x).sum(axis=1))
+
+
 def _dual_point(system, mu):
     """At k trial points mu (n, k, 6) per system: the dual minimiser f(mu) = clip(f_ref - A mu),
     its unclipped z (n, k, m), the gradient g = A^T f + w (n, k, 6) and the dual value q (n, k)."""
     at, w, lo, hi, f_ref = system
     z = f_ref[:, None] - mu @ at
-    f = np.clip(z, lo[:, None], hi[:, None])
+    f = np.minimum(np.maximum(z, lo[:, None]), hi[:, None])
     g = f @ at.transpose(0, 2, 1) + w[:, None]
-    q = 0.5 * np.sum((f - f_ref[:, None]) ** 2, axis=2) + np.sum(mu * g, axis=2)
+    d = f - f_ref[:, None]
+    q = 0.5 * (d * d).sum(axis=2) + (mu * g).sum(axis=2)
     return z, f, g, q
 
 
@@ -113,8 +125,8 @@ def _certifies(system, mu, scale):
     """Farkas test: min over the box of mu^T (A^T f + w) > 0 proves that no f in the box balances w."""
     at, w, lo, hi, _ = system
     s = (mu[:, None, :] @ at)[:, 0, :]
-    inf = np.sum(mu * w, axis=1) + np.sum(np.minimum(lo * s, hi * s), axis=1)
-    return inf > 1e-11 * scale * np.linalg.norm(mu, axis=1)
+    inf = (mu * w).sum(axis=1) + np.minimum(lo * s, hi * s).sum(axis=1)
+    return inf > 1e-11 * scale * _norm(mu)
 
 
 STEP_SIZES = 0.5 ** np.arange(1, 17)  # backtracking after t = 1 fails, all tried in one batched call
@@ -124,10 +136,10 @@ def _line_search(system, mu, step, q, g):
     """Step length t: 1 when the full step passes the Armijo test q(mu + step) >= q(mu) + 1e-4 slope
     or, where q no longer resolves the ascent (near the optimum q changes below its round-off),
     halves the residual |g|; else the largest t in STEP_SIZES passing Armijo; 0 if none (the LP decides)."""
-    slope = np.sum(g * step, axis=1)
+    slope = (g * step).sum(axis=1)
     t = np.zeros(len(mu))
     _, _, g_full, q_full = (x[:, 0] for x in _dual_point(system, (mu + step)[:, None, :]))
-    full = (q_full >= q + 1e-4 * slope) | (np.linalg.norm(g_full, axis=1) <= 0.5 * np.linalg.norm(g, axis=1))
+    full = (q_full >= q + 1e-4 * slope) | (_norm(g_full) <= 0.5 * _norm(g))
     t[full] = 1.0
     idx = np.flatnonzero(~full)
     if not idx.size:
@@ -145,16 +157,17 @@ def _newton_step(system, z, g, scale):
     free = (z > lo) & (z < hi)
     h = (at * free[:, None, :]) @ at.transpose(0, 2, 1)
     # Levenberg-Marquardt term ~|g|: bounded steps far away, Newton's rate as g -> 0.
-    reg = 1e-4 * np.linalg.norm(g, axis=1) / scale * (np.trace(h, axis1=1, axis2=2) + 1.0) + 1e-12
+    reg = 1e-4 * _norm(g) / scale * (np.trace(h, axis1=1, axis2=2) + 1.0) + 1e-12
     return np.linalg.solve(h + reg[:, None, None] * np.eye(6), g[..., None])[..., 0]
 
 
-def _dual_newton(at, w, lo, hi, f_ref, scale):
-    """Semismooth Newton ascent on the dual; status per system: 1 solved, -1 certified infeasible,
-    0 undecided (no ascent, or MAX_NEWTON_ITERATIONS reached)."""
+def _dual_newton(at, w, lo, hi, f_ref, scale, mu0):
+    """Semismooth Newton ascent on the dual from mu0 (n, 6); status per system: 1 solved, -1
+    certified infeasible, 0 undecided (no ascent, or MAX_NEWTON_ITERATIONS reached). The closed
+    form's y is the dual optimum without the limits, so the limits' correction is what remains."""
     n = at.shape[0]
-    mu = np.zeros((n, 6))
-    f = np.clip(f_ref, lo, hi)
+    mu = np.array(mu0, dtype=float)
+    f = np.minimum(np.maximum(f_ref, lo), hi)
     status = np.zeros(n, dtype=int)
     tol = RESIDUAL_TOLERANCE * scale
     active = np.arange(n)
@@ -163,7 +176,7 @@ def _dual_newton(at, w, lo, hi, f_ref, scale):
         mu_a = mu[active]
         z, f_a, g, q = (x[:, 0] for x in _dual_point(system, mu_a[:, None, :]))
         f[active] = f_a
-        done = np.linalg.norm(g, axis=1) <= tol
+        done = _norm(g) <= tol
         certified = ~done & _certifies(system, mu_a, scale)
         step = _newton_step(system, z, g, scale)
         # A (nearly) singular h (too few free cables) makes the step follow its null space d;
