@@ -3,7 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.linalg import _umath_linalg  # the gufunc behind np.linalg.cholesky, which raises for a whole batch
+
+try:  # the gufunc behind np.linalg.cholesky (numpy 1.x and 2.x), which itself raises for a whole batch
+    from numpy.linalg import _umath_linalg
+
+    _CHOLESKY = _umath_linalg.cholesky_lo
+except (ImportError, AttributeError):  # a numpy without it: the same answers, one matrix at a time
+    _CHOLESKY = None
 
 
 def positive_definite(mats: np.ndarray) -> np.ndarray:
@@ -14,6 +20,16 @@ def positive_definite(mats: np.ndarray) -> np.ndarray:
     """
     if not len(mats):
         return np.zeros(0, dtype=bool)
+    if _CHOLESKY is None:
+        return np.array([_has_cholesky(m) for m in mats], dtype=bool)
     with np.errstate(invalid="ignore"):
-        factor = _umath_linalg.cholesky_lo(mats, signature="d->d")
+        factor = _CHOLESKY(mats, signature="d->d")
     return np.isfinite(factor[:, -1, -1])
+
+
+def _has_cholesky(mat: np.ndarray) -> bool:
+    try:
+        np.linalg.cholesky(mat)
+    except np.linalg.LinAlgError:
+        return False
+    return True

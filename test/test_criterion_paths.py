@@ -129,6 +129,13 @@ def test_positive_definite_answers_per_matrix():
     np.testing.assert_array_equal(got[200:300], False)
     np.testing.assert_array_equal(got[300:], True)
     assert positive_definite(np.zeros((0, 6, 6))).shape == (0,)
+    import cdpr_reconfig_ros.linalg as linalg
+
+    fast, linalg._CHOLESKY = linalg._CHOLESKY, None  # a numpy without the gufunc: one matrix at a time
+    try:
+        np.testing.assert_array_equal(positive_definite(mats), got)
+    finally:
+        linalg._CHOLESKY = fast
 
 
 def test_stability_certificate_agrees_with_the_eigenvalues():
