@@ -9,6 +9,10 @@ f_i [N]) the configuration is the attached set and the pose is estimated by forw
 * every tension lies in [f_min, f_max];
 * no eigenvalue of K = K_O + K_G (+ dead load), evaluated with the *measured* tensions, is
   negative (zero within the criterion's eigenvalue tolerance).
+
+The platform is *held* when the pose is observable, the tensions balance it and K has no
+negative eigenvalue, whatever the limits: a state outside [f_min, f_max] after a fault is held
+(and recoverable, :mod:`.recovery`), a lost or swinging platform is not.
 """
 
 from __future__ import annotations
@@ -68,10 +72,16 @@ class StateAssessment:
     eigenvalues: np.ndarray  # (6,) with the measured tensions
     reason: str | None
     faults: tuple[WinchFault, ...] = ()
+    tensions: tuple[float, ...] = ()  # N, measured, order of ``cables``
+    held_reason: str | None = "not assessed"  # why the platform is not held (None: held)
 
     @property
     def minimal_stable(self) -> bool:
         return self.reason is None
+
+    @property
+    def held(self) -> bool:
+        return self.held_reason is None
 
 
 def assess(
@@ -85,7 +95,8 @@ def assess(
     cables = tuple(state.cables)
     if not cables:
         empty = estimate_pose(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), position, rotation)
-        return StateAssessment(cables, empty, np.inf, np.inf, np.full(6, np.nan), "no cable is attached", state.faults)
+        none = "no cable is attached"
+        return StateAssessment(cables, empty, np.inf, np.inf, np.full(6, np.nan), none, state.faults, (), none)
     a, b = cfg.anchor_arrays(robot, cables)
     est = estimate_pose(a, b, state.lengths, position, rotation)
     geo = cable_geometry(a, b, est.position[None], est.rotation)
@@ -98,11 +109,12 @@ def assess(
     )
     lam = eigenvalues(k)[0]
     res_f, res_m = float(np.linalg.norm(wrench[:3])), float(np.linalg.norm(wrench[3:]))
-    reason = _reason(robot, cables, est, f, res_f, res_m, lam, force_tolerance)
-    return StateAssessment(cables, est, res_f, res_m, lam, reason, state.faults)
+    fit, unstable = _fit_reason(cables, est, res_f, res_m, force_tolerance), _unstable_reason(robot, lam)
+    reason = fit or _limit_reason(robot, cables, f) or unstable
+    return StateAssessment(cables, est, res_f, res_m, lam, reason, state.faults, tuple(map(float, f)), fit or unstable)
 
 
-def _reason(robot, cables, est, f, res_f, res_m, lam, tol) -> str | None:
+def _fit_reason(cables, est, res_f, res_m, tol) -> str | None:
     if not est.observable:
         return (
             f"the pose is not determined by the {len(cables)} measured cable lengths "
@@ -113,10 +125,18 @@ def _reason(robot, cables, est, f, res_f, res_m, lam, tol) -> str | None:
             f"the measured tensions do not balance the platform at the estimated pose: residual "
             f"{res_f:.3g} N, {res_m:.3g} N m (tolerance {tol:g})"
         )
+    return None
+
+
+def _limit_reason(robot, cables, f) -> str | None:
     for (a, b), t in zip(cables, f, strict=False):
         if t < robot.force_min or t > robot.force_max:
             limit = f"< f_min = {robot.force_min:g} N" if t < robot.force_min else f"> f_max = {robot.force_max:g} N"
             return f"cable {a}:{b} measures {max(t, 0.0):.3f} N {limit}"
+    return None
+
+
+def _unstable_reason(robot, lam) -> str | None:
     tol_eig = zero_tolerance(lam[None], robot.criterion.eigenvalue_tolerance)[0]
     if lam[0] < -tol_eig:
         return f"unstable: stiffness eigenvalue {lam[0]:.6g} < 0 with the measured tensions"

@@ -213,7 +213,7 @@ class PlanExecution:
             return
         have = self.sim.configuration()
         bad = tension_violation(
-            self.sim.robot, have, self.sim.tensions(have), seg.ramping, self.settings.tension_tolerance
+            self.sim.robot, have, self.sim.tensions(have), seg.ramping, self.settings.tension_tolerance, self._planned
         )
         dp = float(np.linalg.norm(eq.position - seg.positions[j]))
         dq = orientation_error(seg.rotations[j], eq.rotation)

@@ -4,18 +4,23 @@ The planner node's whole answer, without ROS: a request (goal configuration, opt
 m_max, auto-pose) is checked in this order, and the first failure is the answer, named by an
 error code of ``PlanReconfiguration.srv`` (:class:`.vocabulary.ErrorCode`):
 
-1. ERROR_WINCH_FAULT naming the winch, its fault and its connection: a winch reports a broken
-   cable or a jammed drum (no plan is made through a faulted cell);
-2. ERROR_STATE_NOT_STABLE: the current state, as measured, is not minimal-stable (see
-   :mod:`.current_state`);
-3. ERROR_INVALID_REQUEST naming the field: empty goal, unknown anchor id, duplicate connection,
+1. ERROR_STATE_NOT_STABLE: the current state, as measured, is not minimal-stable (see
+   :mod:`.current_state`; after a fault the message points to ``recover``);
+2. ERROR_INVALID_REQUEST naming the field: empty goal, unknown anchor id, duplicate connection,
    a frame anchor used twice (when ``planner.one_cable_per_frame_anchor``), a non-finite goal
    position, a non-unit quaternion, a goal position outside ``frame.bounds``, max_cables smaller
-   than the current or the goal set or more than the winches there are;
+   than the current or the goal set or more than the usable winches (a broken cable's winch and
+   a jammed free winch are out of service; max_cables 0 is capped at the usable winches);
+3. ERROR_WINCH_FAULT naming the winch: a jammed winch holds its cable and the request moves the
+   platform or drops that cable (:mod:`.recovery`, the jam rule);
 4. ERROR_GOAL_NOT_STABLE: the goal configuration is not minimal-stable at the goal pose;
 5. ERROR_NO_PLAN with the planner's blocking step, or the planning budget's account when it ran
-   out (the message names the setting to raise); otherwise ERROR_NONE and the plan from the
-   current configuration at the estimated pose.
+   out (the message names the setting to raise); ERROR_WINCH_FAULT when a state of the plan is
+   not minimal-stable with a jammed cable's tension fixed; otherwise ERROR_NONE and the plan
+   from the current configuration at the estimated pose.
+
+A ``recover`` request (empty goal) is answered by :func:`.recovery.recover` instead:
+ERROR_PLATFORM_LOST, ERROR_NO_PLAN with the reason, or the recovery plan.
 
 :class:`Admission` is the planner's request queue: one request is planned at a time, at most
 ``depth`` wait, any further one is answered ERROR_BUSY at once with the queue length.
@@ -23,7 +28,7 @@ error code of ``PlanReconfiguration.srv`` (:class:`.vocabulary.ErrorCode`):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from . import configuration as cfg
 from .budget import Budget
@@ -32,7 +37,8 @@ from .current_state import StateAssessment
 from .errors import InputError
 from .kinematics import Pose, unit_quaternion
 from .planner import plan
-from .plans import Plan
+from .plans import Plan, same_pose
+from .recovery import CellFaults, cell_faults, pinned_plan, recover
 from .robot import RobotModel
 from .vocabulary import ErrorCode
 
@@ -47,6 +53,7 @@ class Request:
     goal_orientation: tuple[float, float, float, float] | None
     max_cables: int
     auto_pose: bool
+    recover: bool = False  # a recovery plan from the measured state instead (goal empty)
 
 
 @dataclass(frozen=True)
@@ -124,20 +131,26 @@ def answer(
     budget: Budget | None = None,
 ) -> Answer:
     """Check the current state and the request, then plan (see the module doc for the order)."""
-    if assessment.faults:
-        faults = "; ".join(f.describe() for f in assessment.faults)
-        return Answer(ErrorCode.WINCH_FAULT, f"{faults}: no plan is made through a faulted winch; repair it first")
+    if request.recover:
+        return _recovery(robot, request, assessment, n_winches, objective)
+    faults = cell_faults(assessment, n_winches)
     if not assessment.minimal_stable:
+        hint = "; a recover request plans back into the limits" if assessment.faults and assessment.held else ""
         return Answer(
             ErrorCode.STATE_NOT_STABLE,
             f"the current state {cfg.format_cables(assessment.cables)} is not "
-            f"minimal-stable as measured: {assessment.reason}",
+            f"minimal-stable as measured: {assessment.reason}{hint}",
         )
     here = current_pose(assessment)
+    if not request.max_cables and faults.usable_winches < n_winches:
+        request = replace(request, max_cables=min(robot.max_cables, faults.usable_winches))
     try:
-        goal, goal_pose, m_max = validate(robot, request, assessment.cables, here, n_winches)
+        goal, goal_pose, m_max = validate(robot, request, assessment.cables, here, faults.usable_winches)
     except InputError as exc:
         return Answer(ErrorCode.INVALID_REQUEST, str(exc))
+    jam = _jam_refusal(faults, goal, goal_pose, here, request.auto_pose)
+    if jam:
+        return Answer(ErrorCode.WINCH_FAULT, jam)
     at_goal = check(robot, goal, goal_pose.position, goal_pose.orientation)
     if not at_goal.minimal_stable:
         return Answer(
@@ -151,4 +164,36 @@ def answer(
         return Answer(ErrorCode.INVALID_REQUEST, f"cannot plan from the current state: {exc}")
     if not result.success:
         return Answer(ErrorCode.NO_PLAN, result.message, result)
+    if faults.jammed:
+        pinned, why = pinned_plan(robot, result, faults)
+        if pinned is None:
+            return Answer(ErrorCode.WINCH_FAULT, f"the plan found cannot keep the jammed cable(s): {why}")
+        result = pinned
     return Answer(ErrorCode.NONE, result.message, result)
+
+
+def _jam_refusal(
+    faults: CellFaults, goal: cfg.Configuration, goal_pose: Pose, here: Pose, auto_pose: bool
+) -> str | None:
+    """Why the jam rule forbids the request (a move, or a jammed cable left out of the goal), or None."""
+    for cable, winch in sorted(faults.jammed_winch.items()):
+        name = f"winch {winch} ({cable[0]}:{cable[1]}) is jammed"
+        if cable not in goal:
+            return f"{name}: the goal must keep its cable (detaching it would ramp a jammed winch to 0 N)"
+        if auto_pose or not same_pose(goal_pose, here):
+            return (
+                f"{name}: its tension would change along a move; only reconfigurations at the current pose are planned"
+            )
+    return None
+
+
+def _recovery(
+    robot: RobotModel, request: Request, assessment: StateAssessment, n_winches: int, objective: str | None
+) -> Answer:
+    if request.goal:
+        return Answer(
+            ErrorCode.INVALID_REQUEST,
+            "goal_configuration: must be empty in a recover request (the recovery chooses the set)",
+        )
+    result = recover(robot, assessment, n_winches, objective)
+    return Answer(result.code, result.message, result.plan)

@@ -104,14 +104,20 @@ def move(robot: RobotModel, start: Pose, step: PlanStep, settings: ExecutionSett
     )
 
 
-def tension_violation(robot: RobotModel, cables, tensions, ramping, tolerance: float) -> str | None:
+def tension_violation(
+    robot: RobotModel, cables, tensions, ramping, tolerance: float, before: dict | None = None
+) -> str | None:
     """The first cable whose tension [N] is outside [f_min, f_max] (the ``ramping`` cable: [0, f_max])
-    by more than ``tolerance`` * f_max, worded; None when all are within."""
+    by more than ``tolerance`` * f_max, worded; None when all are within. A cable that started the
+    step outside the limits (``before``: cable -> N, a recovery from a fault) may stay between
+    that tension and the limit while it ramps back."""
     tol = tolerance * robot.force_max
     for cable, f in zip(cables, tensions, strict=False):
         low = 0.0 if tuple(cable) == ramping else robot.force_min
-        if f < low - tol or f > robot.force_max + tol:
-            limit = f"f_max = {robot.force_max:g} N" if f > robot.force_max else f"f_min = {low:g} N"
+        start = (before or {}).get(tuple(cable), low)
+        low, high = min(low, start), max(robot.force_max, start)
+        if f < low - tol or f > high + tol:
+            limit = f"f_max = {high:g} N" if f > high else f"f_min = {low:g} N"
             return f"cable {cable[0]}:{cable[1]} at {f:.2f} N beyond {limit}"
     return None
 

@@ -100,3 +100,5 @@ class ErrorCode(Code):
     STATE_NOT_STABLE = 8
     INVALID_STATE = 9
     WINCH_FAULT = 10
+    PLATFORM_LOST = 11
+    EXECUTING = 12

@@ -23,7 +23,12 @@ ANSWERED, REFUSED, NO_ANSWER = 0, 3, 4
 
 def add_parser(sub) -> None:
     p = sub.add_parser("request", help="ask planner_node for a plan to a goal configuration (ROS service)")
-    p.add_argument("--goal", required=True, help="goal configuration a:b,...")
+    p.add_argument("--goal", help="goal configuration a:b,... (required unless --recover)")
+    p.add_argument(
+        "--recover",
+        action="store_true",
+        help="a recovery plan from the measured state (after a fault) to a set holding the current pose",
+    )
     p.add_argument("--goal-position", help="goal pose position x,y,z [m] (default: reconfigure at the current pose)")
     p.add_argument("--goal-orientation", help="goal orientation qx,qy,qz,qw (default 0,0,0,1; needs --goal-position)")
     p.add_argument("--max-cables", type=int, default=0, help="m_max (default 0: the planner's)")
@@ -57,7 +62,16 @@ def run_request(args):
     from ..nodes.conversions import cables_of
     from ..vocabulary import Action
 
-    goal = parse_cable_ids(args.goal, "--goal")
+    if args.recover:
+        given = [o for o, v in (("--goal", args.goal), ("--goal-position", args.goal_position)) if v]
+        given += ["--auto-pose"] if args.auto_pose else []
+        if given:
+            raise InputError(
+                given[0], "cannot be combined with --recover (the recovery chooses the set at the current pose)"
+            )
+    elif not args.goal:
+        raise InputError("--goal", "is required (a:b,...), unless --recover")
+    goal = () if args.recover else parse_cable_ids(args.goal, "--goal")
     if args.goal_orientation and not args.goal_position:
         raise InputError("--goal-orientation", "needs --goal-position")
     if not 0 <= args.max_cables <= UINT16_MAX:
@@ -66,7 +80,7 @@ def run_request(args):
     if args.goal_position:
         q = parse_orientation(args.goal_orientation, "--goal-orientation")
         pose = Pose.of(parse_vector(args.goal_position, 3, "--goal-position"), q)
-    reply = operator.request_plan(goal, pose, args.max_cables, args.auto_pose, _timeout(args))
+    reply = operator.request_plan(goal, pose, args.max_cables, args.auto_pose, _timeout(args), args.recover)
     code = _code_name(reply.error_code)
     steps = [
         {

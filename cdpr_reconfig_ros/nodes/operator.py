@@ -87,15 +87,17 @@ def wait_until_matched(executor, client, deadline: float, what: str) -> None:
 
 
 def request_plan(
-    goal, goal_pose: Pose | None, max_cables: int, auto_pose: bool, timeout: float
+    goal, goal_pose: Pose | None, max_cables: int, auto_pose: bool, timeout: float, recover: bool = False
 ) -> PlanReconfiguration.Response:
     """Call the planning service once: wait for the service (at most :data:`DISCOVERY_TIMEOUT`
-    s), send the request, wait ``timeout`` s for its answer; never re-sent."""
+    s), send the request, wait ``timeout`` s for its answer; never re-sent. ``recover``: a
+    recovery request (``goal`` empty)."""
     req = PlanReconfiguration.Request(
         goal_configuration=conv.cables_msg(goal),
         use_goal_pose=goal_pose is not None,
         max_cables=int(max_cables),
         auto_pose=bool(auto_pose),
+        recover=bool(recover),
     )
     if goal_pose is not None:
         req.goal_pose = conv.pose_msg(goal_pose)

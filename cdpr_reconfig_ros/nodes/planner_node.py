@@ -8,7 +8,8 @@ stale in time); it is logged once per kind every few seconds, and requests answe
 ERROR_INVALID_STATE with its reason until a good message comes. States are also rejected while
 a replay (node ``cdpr_reconfig_replay``) or more than one node publishes the winch-state topic.
 
-Serves /cdpr/plan_reconfiguration (the whole answer is :func:`..request.answer`); after each
+Serves /cdpr/plan_reconfiguration (the whole answer is :func:`..request.answer`; a ``recover``
+request is refused ERROR_EXECUTING while /cdpr/execution_status says a plan executes); after each
 successful request publishes the plan, with a new ``plan_id``, on /cdpr/reconfiguration_plan
 (reliable, transient local, depth 1) unless no client of the service is left. Publishes the robot
 model YAML on /cdpr/robot_description (transient local). Requests are planned one at a time on a
@@ -30,7 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from cdpr_reconfig_interfaces.msg import ReconfigurationPlan, WinchStates
+from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -46,11 +47,11 @@ from ..errors import InputError
 from ..request import Admission, Answer, Request, answer, current_pose
 from ..robot import OBJECTIVES, RobotModel, load_robot
 from ..state_input import LENGTH_RESIDUAL_TOLERANCE, assess_checked, measured_state
-from ..vocabulary import ErrorCode, Fault
+from ..vocabulary import ErrorCode, ExecutionState, Fault
 from . import conversions as conv
 from . import graph
 from .parameters import ParamSpec, declare, default_robot_file
-from .qos import LATCHED, SERVICE, STATE
+from .qos import LATCHED, SERVICE, STATE, STATUS
 from .spin import run
 
 PARAMETERS = [
@@ -134,6 +135,16 @@ class PlannerNode(Node):
         self.states_sub = self.create_subscription(
             WinchStates, names.WINCH_STATES, self._on_states, STATE, callback_group=MutuallyExclusiveCallbackGroup()
         )
+        self.execution: ExecutionStatus | None = (
+            None  # the cell's last execution status (recover refuses while executing)
+        )
+        self.create_subscription(
+            ExecutionStatus,
+            names.EXECUTION_STATUS,
+            self._on_status,
+            STATUS,
+            callback_group=MutuallyExclusiveCallbackGroup(),
+        )
         self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="planning")
         self.service = self.create_service(
             PlanReconfiguration,
@@ -176,6 +187,9 @@ class PlannerNode(Node):
             self._failed("parameters", exc)
 
     # -- state --------------------------------------------------------------------------------
+    def _on_status(self, msg: ExecutionStatus):
+        self.execution = msg
+
     def _on_states(self, msg: WinchStates):
         now = time.monotonic()
         try:
@@ -317,7 +331,7 @@ class PlannerNode(Node):
             self.get_logger().info(
                 f"request {n}: goal {cfg.format_cables(goal) or '(empty)'}"
                 f"{' at the goal pose' if request.use_goal_pose else ' at the current pose'}, "
-                f"max_cables {request.max_cables}, auto_pose {request.auto_pose}"
+                f"max_cables {request.max_cables}, auto_pose {request.auto_pose}, recover {request.recover}"
             )
             result = self._answer(request)
             elapsed, states = time.perf_counter() - t0, self.states_received - states0
@@ -351,6 +365,13 @@ class PlannerNode(Node):
                 f"{self.params['state_timeout']:g} s); is the cell publishing?",
             )
         req = request_of(request, self.params["max_cables"])
+        status = self.execution
+        if req.recover and status is not None and status.state == ExecutionState.EXECUTING:
+            return Answer(
+                ErrorCode.EXECUTING,
+                f"a plan is executing (step {status.step_index} of {max(status.step_count - 1, 0)}): no recovery "
+                "is planned while the cell moves; cancel the execution or wait until it ends",
+            )
         seconds = self.params["planning_budget"] or None
         budget = Budget.of(self.robot.planner, seconds, seconds_option="parameter planning_budget")
         self.running = budget
@@ -375,6 +396,7 @@ def request_of(msg, default_max_cables: int) -> Request:
         orientation,
         int(msg.max_cables) or default_max_cables,
         bool(msg.auto_pose),
+        bool(msg.recover),
     )
 
 
