@@ -6,7 +6,7 @@ f_i [N]) the configuration is the attached set and the pose is estimated by forw
 
 * the measured tensions balance the platform at the estimated pose: |A^T f + w| within
   ``force_tolerance`` [N] for the force and ``force_tolerance`` x 1 m [N m] for the moment;
-* every tension lies in [f_min, f_max];
+* every tension lies in [f_min, f_max] (within :data:`LIMIT_TOLERANCE`);
 * no eigenvalue of K = K_O + K_G (+ dead load), evaluated with the *measured* tensions, is
   negative (zero within the criterion's eigenvalue tolerance).
 
@@ -30,6 +30,7 @@ from .stiffness import eigenvalues, stiffness_matrix
 from .vocabulary import Fault
 
 FORCE_TOLERANCE = 2.0  # N (and N m per m of moment): default equilibrium residual allowed
+LIMIT_TOLERANCE = 1e-6  # relative to f_max: a measured tension this far beyond a limit is on it (a plan's f_min)
 
 
 @dataclass(frozen=True)
@@ -129,8 +130,9 @@ def _fit_reason(cables, est, res_f, res_m, tol) -> str | None:
 
 
 def _limit_reason(robot, cables, f) -> str | None:
+    tol = LIMIT_TOLERANCE * robot.force_max
     for (a, b), t in zip(cables, f, strict=False):
-        if t < robot.force_min or t > robot.force_max:
+        if t < robot.force_min - tol or t > robot.force_max + tol:
             limit = f"< f_min = {robot.force_min:g} N" if t < robot.force_min else f"> f_max = {robot.force_max:g} N"
             return f"cable {a}:{b} measures {max(t, 0.0):.3f} N {limit}"
     return None

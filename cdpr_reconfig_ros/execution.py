@@ -44,6 +44,7 @@ from .setpoints import (
     tension_violation,
     ticks,
     unstretched,
+    violation,
 )
 from .vocabulary import ExecutionState
 from .winch_sim import CABLE_BREAK, NO_FAULT, WINCH_JAM, WinchSimulation
@@ -184,7 +185,12 @@ class PlanExecution:
             self.sim.equilibrium.rotation,
             self.sim.bounds(),
         )
-        return precheck(robot, step, eq, self.settings)
+        return precheck(robot, step, eq, self.settings, self._slack())
+
+    def _slack(self) -> float:
+        """How far [N] the planned state before this step lies outside the limits (0 but after a
+        fault: a recovery plan starts from the measured state): no state may be worse."""
+        return violation(self.sim.robot, self._planned.values())
 
     def _segment(self, step: PlanStep) -> Segment:
         if step.action == MOVE:  # the planned path starts at the previous step's pose
@@ -213,7 +219,7 @@ class PlanExecution:
             return
         have = self.sim.configuration()
         bad = tension_violation(
-            self.sim.robot, have, self.sim.tensions(have), seg.ramping, self.settings.tension_tolerance, self._planned
+            self.sim.robot, have, self.sim.tensions(have), seg.ramping, self.settings.tension_tolerance, self._slack()
         )
         dp = float(np.linalg.norm(eq.position - seg.positions[j]))
         dq = orientation_error(seg.rotations[j], eq.rotation)

@@ -98,10 +98,24 @@ class HeldState:
         return Classification.STABLE.label if self.min_eigenvalue > 0 else Classification.LABILE.label
 
 
-def held_states(robot: RobotModel, sets, pose: Pose, fixed: dict) -> list[HeldState]:
+def held_states(robot: RobotModel, sets, pose: Pose, fixed: dict, slack: float = 0.0) -> list[HeldState]:
     """:class:`HeldState` of each cable set at ``pose``; cables in ``fixed`` (cable -> N) pull
-    their given tension, the others are distributed against the rest of the wrench (one batch)."""
+    their given tension, the others are distributed against the rest of the wrench (one batch).
+    A set with no tensions in [f_min, f_max] gets the ones nearest f_ref within the limits
+    widened by ``slack`` [N] (the lower one not below 0 N) when there are such."""
     sets = [cfg.canonical(s) for s in sets]
+    if not sets:
+        return []
+    states = _held_batch(robot, sets, pose, fixed, 0.0)
+    if slack > 0:
+        redo = [i for i, h in enumerate(states) if h.violation > 0]
+        for i, h in zip(redo, _held_batch(robot, [sets[i] for i in redo], pose, fixed, slack), strict=False):
+            if h.violation <= slack:
+                states[i] = h
+    return states
+
+
+def _held_batch(robot: RobotModel, sets, pose: Pose, fixed: dict, slack: float) -> list[HeldState]:
     if not sets:
         return []
     a, b, mask = pad_configurations(robot, sets)
@@ -121,8 +135,8 @@ def held_states(robot: RobotModel, sets, pose: Pose, fixed: dict) -> list[HeldSt
         at_free,
         w,
         solv,
-        robot.force_min * free,
-        robot.force_max * free,
+        max(robot.force_min - slack, 0.0) * free,
+        (robot.force_max + slack) * free,
         robot.reference_tension * free,
         crit.force_method,
     )
@@ -313,7 +327,7 @@ def _shortest(robot, current, here, faults, worst: float, m_max: int, objective:
         parent.update(kids)
         explored += len(kids)
         level = []
-        for kid, h in zip(kids, held_states(robot, list(kids), here, faults.jammed), strict=False):
+        for kid, h in zip(kids, held_states(robot, list(kids), here, faults.jammed, worst), strict=False):
             if h.held and h.violation <= worst + VIOLATION_TOLERANCE * robot.force_max:
                 info[kid] = h
                 level.append(kid)

@@ -104,33 +104,39 @@ def move(robot: RobotModel, start: Pose, step: PlanStep, settings: ExecutionSett
     )
 
 
-def tension_violation(
-    robot: RobotModel, cables, tensions, ramping, tolerance: float, before: dict | None = None
-) -> str | None:
+def violation(robot: RobotModel, tensions) -> float:
+    """The largest distance [N] of a tension [N] outside [f_min, f_max] (0 when all are within)."""
+    f = np.asarray(list(tensions), dtype=float)
+    return float(max(np.max(robot.force_min - f, initial=0.0), np.max(f - robot.force_max, initial=0.0)))
+
+
+def tension_violation(robot: RobotModel, cables, tensions, ramping, tolerance: float, slack: float = 0.0) -> str | None:
     """The first cable whose tension [N] is outside [f_min, f_max] (the ``ramping`` cable: [0, f_max])
-    by more than ``tolerance`` * f_max, worded; None when all are within. A cable that started the
-    step outside the limits (``before``: cable -> N, a recovery from a fault) may stay between
-    that tension and the limit while it ramps back."""
+    widened by ``slack`` [N] (the :func:`violation` of the state a recovery step starts from: no
+    state worse than that one; 0 N below stays the floor) by more than ``tolerance`` * f_max,
+    worded; None when all are within."""
     tol = tolerance * robot.force_max
+    high = robot.force_max + slack
     for cable, f in zip(cables, tensions, strict=False):
-        low = 0.0 if tuple(cable) == ramping else robot.force_min
-        start = (before or {}).get(tuple(cable), low)
-        low, high = min(low, start), max(robot.force_max, start)
+        low = 0.0 if tuple(cable) == ramping else max(robot.force_min - slack, 0.0)
         if f < low - tol or f > high + tol:
             limit = f"f_max = {high:g} N" if f > high else f"f_min = {low:g} N"
             return f"cable {cable[0]}:{cable[1]} at {f:.2f} N beyond {limit}"
     return None
 
 
-def precheck(robot: RobotModel, step: PlanStep, eq: Equilibrium, settings: ExecutionSettings) -> str | None:
+def precheck(
+    robot: RobotModel, step: PlanStep, eq: Equilibrium, settings: ExecutionSettings, slack: float = 0.0
+) -> str | None:
     """Why ``eq``, the plant's solution of the state after ``step``, is not held as planned (unstable
-    or lost, a tension beyond its limits, the platform off the planned pose); None when it is."""
+    or lost, a tension beyond its limits widened by ``slack`` [N], the platform off the planned
+    pose); None when it is."""
     if not eq.held:
         return f"the state after it is not held: {eq.message if eq.status == 'lost' else eq.status}" + (
             f" (min eigenvalue {eq.eigenvalues[0]:.4g})" if eq.status != "lost" else ""
         )
     cables = tuple(map(tuple, step.configuration))
-    bad = tension_violation(robot, cables, eq.tensions, None, settings.tension_tolerance)
+    bad = tension_violation(robot, cables, eq.tensions, None, settings.tension_tolerance, slack)
     if bad:
         return f"the state after it violates a tension limit: {bad}"
     dp, dq = pose_errors(step.pose, eq.position, eq.rotation)
