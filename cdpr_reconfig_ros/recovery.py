@@ -49,6 +49,7 @@ class CellFaults:
     usable_winches: int
     jammed: dict  # cable -> N
     jammed_winch: dict  # cable -> winch id
+    faults: tuple = ()  # the assessment's WinchFaults
 
 
 def cell_faults(assessment: StateAssessment, n_winches: int) -> CellFaults:
@@ -60,6 +61,7 @@ def cell_faults(assessment: StateAssessment, n_winches: int) -> CellFaults:
         n_winches - out_of_service,
         {c: float(measured[c]) for c in jammed},
         {c: f.winch_id for c, f in jammed.items()},
+        assessment.faults,
     )
 
 

@@ -135,7 +135,10 @@ def answer(
         return _recovery(robot, request, assessment, n_winches, objective)
     faults = cell_faults(assessment, n_winches)
     if not assessment.minimal_stable:
-        hint = "; a recover request plans back into the limits" if assessment.faults and assessment.held else ""
+        hint = ""
+        if assessment.faults:
+            hint = f" (after {'; '.join(f.describe() for f in assessment.faults)})"
+            hint += "; a recover request plans back into the limits" if assessment.held else ""
         return Answer(
             ErrorCode.STATE_NOT_STABLE,
             f"the current state {cfg.format_cables(assessment.cables)} is not "
@@ -177,12 +180,12 @@ def _jam_refusal(
 ) -> str | None:
     """Why the jam rule forbids the request (a move, or a jammed cable left out of the goal), or None."""
     for cable, winch in sorted(faults.jammed_winch.items()):
-        name = f"winch {winch} ({cable[0]}:{cable[1]}) is jammed"
+        name = next(f.describe() for f in faults.faults if f.winch_id == winch)
         if cable not in goal:
-            return f"{name}: the goal must keep its cable (detaching it would ramp a jammed winch to 0 N)"
+            return f"{name}; the goal must keep its cable (detaching it would ramp a jammed winch to 0 N)"
         if auto_pose or not same_pose(goal_pose, here):
             return (
-                f"{name}: its tension would change along a move; only reconfigurations at the current pose are planned"
+                f"{name}; its tension would change along a move: only reconfigurations at the current pose are planned"
             )
     return None
 

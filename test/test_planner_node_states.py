@@ -1,5 +1,6 @@
 """planner_node's refusals that depend on the cell's state, over real DDS: no state yet, the
-broken winch named after an injected cable break, a stale state once the simulation stops."""
+broken winch named after an injected cable break (the state it leaves is not minimal-stable), a
+stale state once the simulation stops."""
 
 import time
 
@@ -10,7 +11,7 @@ from test_planner_node import PLANNER, SIM, Operator, goal_request
 R = PlanReconfiguration.Response
 
 
-def test_not_ready_then_winch_fault_after_a_cable_break_then_stale(ros_node, ros_process, service_caller):
+def test_not_ready_then_not_stable_after_a_cable_break_then_stale(ros_node, ros_process, service_caller):
     planner = ros_process(PLANNER + ["--ros-args", "-p", "state_timeout:=0.5"], ready="planner_node ready")
     op = Operator(ros_node, "states")
     assert op.call(service_caller, goal_request(C_FIN, R_FIN)).error_code == R.ERROR_NOT_READY
@@ -22,8 +23,8 @@ def test_not_ready_then_winch_fault_after_a_cable_break_then_stale(ros_node, ros
     assert reply.success and "9:5" in reply.message
     time.sleep(0.3)
     answer = op.call(service_caller, goal_request(C_FIN, R_FIN))
-    assert answer.error_code == R.ERROR_WINCH_FAULT and not answer.success, answer.message
-    assert "winch 5 (9:5, detached) has a broken cable" in answer.message
+    assert answer.error_code == R.ERROR_STATE_NOT_STABLE and not answer.success, answer.message  # 3:2 went slack
+    assert "(after winch 5 (9:5, detached) has a broken cable); a recover request" in answer.message
     sim.stop()
     time.sleep(0.8)
     stale = op.call(service_caller, goal_request(C_FIN, R_FIN))

@@ -146,8 +146,8 @@ def test_a_broken_cable_names_the_connection_it_had(robot):
     state = read(robot, r, known={5: (9, 5)})
     assert state.cables == tuple(c for c in C_INIT if c != (9, 5))
     got = answer(robot, request(), assess_checked(robot, state, np.asarray(R_INIT), LEVEL), N_WINCHES)
-    assert got.code == ErrorCode.WINCH_FAULT
-    assert got.message.startswith("winch 5 (9:5, detached) has a broken cable"), got.message
+    assert got.code == ErrorCode.STATE_NOT_STABLE  # a break alone no longer refuses: the state after it does
+    assert "(after winch 5 (9:5, detached) has a broken cable)" in got.message, got.message
 
 
 def test_a_healthy_state_plans(robot):
