@@ -78,8 +78,8 @@ def new_cell(robot, sc) -> Cell:
     return Cell(WinchSimulation.start(robot, sc.max_cables, sc.initial, sc.initial_pose), SETTINGS, DT)
 
 
-def scenario(robot, sc, steps, total_ticks: int, seed: int) -> tuple[str, str, str]:
-    """(fault, outcome, detail) of one seeded scenario."""
+def scenario(robot, sc, steps, total_ticks: int, seed: int, timings: list) -> tuple[str, str, str]:
+    """(fault, outcome, detail) of one seeded scenario; appends each recovery's planning time [s] to ``timings``."""
     rng = np.random.default_rng(seed)
     fault = (CABLE_BREAK, WINCH_JAM)[int(rng.integers(2))]
     cell = new_cell(robot, sc)
@@ -101,7 +101,9 @@ def scenario(robot, sc, steps, total_ticks: int, seed: int) -> tuple[str, str, s
     if cell.execution.state == DONE and cfg.as_set(cell.sim.configuration()) == cfg.as_set(sc.final):
         return fault, "completed", what
     state = assessment(robot, cell, known)
+    t0 = time.perf_counter()
     rec = answer(robot, Request((), None, None, 0, False, True), state, sc.max_cables)
+    timings.append(time.perf_counter() - t0)
     if rec.code != ErrorCode.NONE:
         return fault, "held", f"{what}: recovery {rec.code.name}: {rec.message}"
     if not execute(cell, rec.plan.steps):
@@ -152,9 +154,9 @@ def main() -> int:
         cell.tick()
         total += 1
     t0 = time.perf_counter()
-    counts, lines = collections.Counter(), []
+    counts, lines, timings = collections.Counter(), [], []
     for seed in range(args.seed, args.seed + args.scenarios):
-        fault, outcome, detail = scenario(robot, sc, result.steps, total, seed)
+        fault, outcome, detail = scenario(robot, sc, result.steps, total, seed, timings)
         counts[fault, outcome] += 1
         lines.append(f"  seed {seed:>4} {outcome:<9} {detail}")
     elapsed = time.perf_counter() - t0
@@ -168,6 +170,9 @@ def main() -> int:
         print(f"{fault:<12}" + "".join(f"{counts[fault, o]:>11}" for o in outcomes))
     failed = sum("CHECK FAILED" in line for line in lines)
     print(f"losses checked: {sum(counts[f, 'lost'] for f in (CABLE_BREAK, WINCH_JAM))}, failed checks: {failed}")
+    print(
+        f"recovery requests: {len(timings)}, planning time median {np.median(timings):.3f} s, max {max(timings):.3f} s"
+    )
     print(f"campaign time: {elapsed:.1f} s")
     return 1 if failed else 0
 

@@ -259,6 +259,7 @@ def test_fields_follow_design():
         "use_goal_pose": "boolean",
         "max_cables": "uint16",
         "auto_pose": "boolean",
+        "recover": "boolean",
     }
     resp = PlanReconfiguration.Response.get_fields_and_field_types()
     assert resp == {
