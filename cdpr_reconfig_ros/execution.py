@@ -159,6 +159,9 @@ class PlanExecution:
             return f"cable {cable[0]}:{cable[1]} is already attached"
         if step.action == DETACH and cable not in have:
             return f"cable {cable[0]}:{cable[1]} is not attached"
+        if step.action == DETACH and self.sim.winch_of(cable).fault == WINCH_JAM:
+            winch = self.sim.winch_of(cable).winch_id
+            return f"cable {cable[0]}:{cable[1]} is on jammed winch {winch}: its tension cannot ramp to 0 N"
         if after != expected:
             return (
                 f"its configuration {cfg.format_cables(cfg.canonical(after))} does not follow from "
