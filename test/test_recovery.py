@@ -1,5 +1,6 @@
-"""Faults and recovery on the simulated cell (no ROS): the refined fault rule, the jam rule and
-recovery plans from measured states outside the limits, executed on the cell."""
+"""Faults and recovery on the simulated cell (no ROS): the refined fault rule, the jam rule (and
+the cell refusing to detach a jammed winch's cable) and recovery plans from measured states
+outside the limits, executed on the cell."""
 
 import dataclasses
 
@@ -10,7 +11,7 @@ from physics_cases import C_FIN, R_FIN
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros.criterion import check
-from cdpr_reconfig_ros.execution import DONE, HOLDING
+from cdpr_reconfig_ros.execution import DONE, HOLDING, REFUSED
 from cdpr_reconfig_ros.kinematics import cable_geometry, external_wrench, quaternion_to_matrix
 from cdpr_reconfig_ros.plans import ATTACH, DETACH, START
 from cdpr_reconfig_ros.recovery import held_states, reading_state
@@ -23,6 +24,7 @@ from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM
 WINCHES = 12
 LEVEL = (0.0, 0.0, 0.0, 1.0)
 RECOVER = Request((), None, None, 0, False, True)
+MOVE = 5  # experiment 1's move
 
 
 def run(cell, limit=100000):
@@ -155,7 +157,7 @@ def test_jam_refuses_moves_and_goals_without_its_cable(robot, experiment_1, goal
 def test_jam_during_the_move_holds_and_recovery_says_why_not(robot, experiment_1):
     cell = new_cell(robot)
     execution = cell.execute(experiment_1.steps)
-    while execution.index < 5 or execution.segment is None or execution.tick_in_step < 3:  # step 5: the move
+    while execution.index < MOVE or execution.segment is None or execution.tick_in_step < 3:
         cell.tick()
     winch = cell.sim.attached()[0]
     known = {w.winch_id: w.connection for w in cell.sim.attached()}
@@ -213,3 +215,18 @@ def test_tension_checks_allow_no_state_worse_than_the_start(robot):
     assert tension_violation(robot, cables, [f_min - 2.0, 100.0], None, 1e-6) is not None
     assert tension_violation(robot, cables, [f_min - 2.0, 100.0], None, 1e-6, slack=2.0) is None
     assert tension_violation(robot, cables, [100.0, f_max + 2.5], None, 1e-6, slack=2.0) is not None
+
+
+def test_the_cell_refuses_to_detach_a_jammed_winchs_cable(robot, experiment_1):
+    steps = experiment_1.steps
+    cell = new_cell(robot)
+    cell.execute(steps[: MOVE + 1])
+    assert run(cell) == DONE
+    detach = steps[MOVE + 1]
+    assert detach.action == DETACH
+    winch = cell.sim.winch_of(detach.cable)
+    cell.inject(winch.winch_id, WINCH_JAM)
+    resumed = cell.execute([dataclasses.replace(steps[MOVE], action=START), *steps[MOVE + 1 :]])
+    assert run(cell) == REFUSED
+    assert f"is on jammed winch {winch.winch_id}: its tension cannot ramp to 0 N" in resumed.message
+    assert cfg.as_set(cell.sim.configuration()) == cfg.as_set(steps[MOVE].configuration)  # nothing changed
