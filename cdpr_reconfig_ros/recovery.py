@@ -33,6 +33,7 @@ from .forces import distribute, wrench_of
 from .kinematics import Pose, cable_geometry, external_wrench, quaternion_to_matrix
 from .plans import ATTACH, DETACH, START, Plan, PlanStep
 from .robot import RobotModel
+from .setpoints import violation
 from .solvability import solvability
 from .state_input import measured_state
 from .stiffness import eigenvalues, stiffness_matrix
@@ -77,6 +78,7 @@ class HeldState:
     violation: float  # N: largest distance of a tension outside [f_min, f_max] (0 within, inf: unsolvable)
     held: bool  # solvable and no negative eigenvalue, limits aside
     reason: str | None  # None: minimal-stable
+    classification: str  # Classification label (infeasible: outside the limits or unsolvable)
     inside: float = 0.0  # N: smallest distance of a tension to a limit when within them
 
     @property
@@ -93,11 +95,6 @@ class HeldState:
         if not self.minimal_stable:
             return -np.inf
         return self.min_eigenvalue if objective == "eigenvalue-margin" else self.tension_margin
-
-    def classification(self) -> str:
-        if not self.held or self.violation > 0:
-            return Classification.INFEASIBLE.label if self.violation > 0 else Classification.UNSTABLE.label
-        return Classification.STABLE.label if self.min_eigenvalue > 0 else Classification.LABILE.label
 
 
 def held_states(robot: RobotModel, sets, pose: Pose, fixed: dict, slack: float = 0.0) -> list[HeldState]:
@@ -157,19 +154,20 @@ def _held(robot: RobotModel, cables, f, lam, tol, solvable: bool) -> HeldState:
     tensions = tuple(float(x) for x in f)
     if not solvable:
         why = "the cables cannot balance the platform's weight at this pose (Eq. 10)"
-        return HeldState(cables, tensions, float("nan"), np.inf, False, why)
+        return HeldState(cables, tensions, float("nan"), np.inf, False, why, Classification.INFEASIBLE.label)
     below, above = robot.force_min - f, f - robot.force_max
-    violation = float(max(below.max(), above.max(), 0.0))
+    outside = violation(robot, f)
     held = bool(lam[0] >= -tol)
-    reason = None
-    if violation > 0:
+    reason, label = None, Classification.STABLE if lam[0] > tol else Classification.LABILE
+    if outside > 0:
+        label = Classification.INFEASIBLE
         j = int(np.argmax(np.maximum(below, above)))
         side = f"< f_min = {robot.force_min:g} N" if below[j] > above[j] else f"> f_max = {robot.force_max:g} N"
         reason = f"cable {cables[j][0]}:{cables[j][1]} needs {f[j]:.2f} N {side}"
     elif not held:
-        reason = f"unstable: stiffness eigenvalue {lam[0]:.6g} < 0 (Eq. 15)"
-    inside = float(min((-below).min(), (-above).min())) if violation == 0 else 0.0
-    return HeldState(cables, tensions, float(lam[0]), violation, held, reason, inside)
+        reason, label = f"unstable: stiffness eigenvalue {lam[0]:.6g} < 0 (Eq. 15)", Classification.UNSTABLE
+    inside = float(min((-below).min(), (-above).min())) if outside == 0 else 0.0
+    return HeldState(cables, tensions, float(lam[0]), outside, held, reason, label.label, inside)
 
 
 def pinned_plan(robot: RobotModel, plan: Plan, faults: CellFaults) -> tuple[Plan | None, str | None]:
@@ -207,7 +205,7 @@ def _step(action: str, cable, pose: Pose, state: HeldState) -> PlanStep:
         pose,
         state.cables,
         state.tensions,
-        state.classification(),
+        state.classification,
         state.min_eigenvalue,
         state.tension_margin,
     )
