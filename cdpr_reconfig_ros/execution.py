@@ -44,6 +44,7 @@ from .setpoints import (
     tension_violation,
     ticks,
     unstretched,
+    violation,
 )
 from .vocabulary import ExecutionState
 from .winch_sim import CABLE_BREAK, NO_FAULT, WINCH_JAM, WinchSimulation
@@ -158,6 +159,9 @@ class PlanExecution:
             return f"cable {cable[0]}:{cable[1]} is already attached"
         if step.action == DETACH and cable not in have:
             return f"cable {cable[0]}:{cable[1]} is not attached"
+        if step.action == DETACH and self.sim.winch_of(cable).fault == WINCH_JAM:
+            winch = self.sim.winch_of(cable).winch_id
+            return f"cable {cable[0]}:{cable[1]} is on jammed winch {winch}: its tension cannot ramp to 0 N"
         if after != expected:
             return (
                 f"its configuration {cfg.format_cables(cfg.canonical(after))} does not follow from "
@@ -185,7 +189,12 @@ class PlanExecution:
             *(start or (here.position, here.rotation)),
             self.sim.bounds(),
         )
-        return precheck(robot, step, eq, self.settings)
+        return precheck(robot, step, eq, self.settings, self._slack())
+
+    def _slack(self) -> float:
+        """How far [N] the planned state before this step lies outside the limits (0 but after a
+        fault: a recovery plan starts from the measured state): no state may be worse."""
+        return violation(self.sim.robot, self._planned.values())
 
     def _segment(self, step: PlanStep) -> Segment:
         if step.action == MOVE:  # the planned path starts at the previous step's pose
@@ -214,7 +223,7 @@ class PlanExecution:
             return
         have = self.sim.configuration()
         bad = tension_violation(
-            self.sim.robot, have, self.sim.tensions(have), seg.ramping, self.settings.tension_tolerance
+            self.sim.robot, have, self.sim.tensions(have), seg.ramping, self.settings.tension_tolerance, self._slack()
         )
         dp = float(np.linalg.norm(eq.position - seg.positions[j]))
         dq = orientation_error(seg.rotations[j], eq.rotation)
