@@ -15,15 +15,8 @@ from cdpr_reconfig_ros.budget import Budget
 from cdpr_reconfig_ros.current_state import MeasuredState, assess
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.request import (
-    ERROR_GOAL_NOT_STABLE,
-    ERROR_INVALID_REQUEST,
-    ERROR_NO_PLAN,
-    ERROR_NONE,
-    Request,
-    answer,
-    validate,
-)
+from cdpr_reconfig_ros.request import Request, answer, validate
+from cdpr_reconfig_ros.vocabulary import ErrorCode
 from cdpr_reconfig_ros.winch_sim import WinchSimulation
 
 UP = (0.0, 0.0, 0.0, 1.0)
@@ -33,7 +26,11 @@ HERE = Pose.of(R_INIT, (0.0, 0.0, 0.1, 0.99498743710662))  # the estimated curre
 @pytest.mark.parametrize(
     "request_, field, message",
     [
-        (Request((), None, None, 0, False), "goal_configuration", "is empty: name at least one cable"),
+        (
+            Request((), None, None, 0, False),
+            "goal_configuration",
+            "is empty: name at least one cable, or give a goal pose",
+        ),
         (
             Request(((99, 1),) + C_FIN[1:], None, None, 0, False),
             "goal_configuration",
@@ -108,7 +105,7 @@ def at_r_init(robot):
 
 def test_without_a_goal_pose_the_goal_is_checked_at_the_current_pose(robot, at_r_init):
     refused = answer(robot, Request(C_FIN, None, None, 0, False), at_r_init, 12)
-    assert refused.code == ERROR_GOAL_NOT_STABLE and refused.plan is None, refused.message
+    assert refused.code == ErrorCode.GOAL_NOT_STABLE and refused.plan is None, refused.message
     assert refused.message.startswith(
         "the goal configuration 8:1,4:2,5:3,7:4,16:5,12:6,13:7,15:8 is not minimal-stable"
     )
@@ -118,18 +115,18 @@ def test_the_goal_is_checked_at_its_orientation(robot, at_r_init):
     """C_fin holds the platform at r_fin turned 0.2 rad about z, not turned 0.3 rad."""
     turned = [tuple(Rotation.from_euler("z", a).as_quat()) for a in (0.2, 0.3)]
     ok = answer(robot, Request(C_FIN, R_FIN, turned[0], 12, False), at_r_init, 12)
-    assert ok.code == ERROR_NONE and ok.plan.steps[-1].pose.orientation == pytest.approx(turned[0]), ok.message
+    assert ok.code == ErrorCode.NONE and ok.plan.steps[-1].pose.orientation == pytest.approx(turned[0]), ok.message
     refused = answer(robot, Request(C_FIN, R_FIN, turned[1], 12, False), at_r_init, 12)
-    assert refused.code == ERROR_GOAL_NOT_STABLE and "no tensions in" in refused.message, refused.message
+    assert refused.code == ErrorCode.GOAL_NOT_STABLE and "no tensions in" in refused.message, refused.message
 
 
 def test_the_answer_carries_the_plan_made_with_the_given_objective_and_budget(robot, at_r_init):
     request = Request(C_FIN, R_FIN, UP, 12, False)
     ok = answer(robot, request, at_r_init, 12, objective="eigenvalue-margin")
-    assert ok.code == ERROR_NONE and ok.success and ok.message == ok.plan.message and ok.plan.success
+    assert ok.code == ErrorCode.NONE and ok.success and ok.message == ok.plan.message and ok.plan.success
     assert ok.plan.objective == "eigenvalue-margin" and not ok.plan.auto_pose and ok.plan.max_cables == 12
     starved = answer(robot, request, at_r_init, 12, budget=Budget(60.0, 100))
-    assert starved.code == ERROR_NO_PLAN and not starved.success and starved.plan is not None
+    assert starved.code == ErrorCode.NO_PLAN and not starved.success and starved.plan is not None
     assert starved.message == starved.plan.message and "planner.budget_evaluations" in starved.message
 
 
@@ -137,5 +134,5 @@ def test_a_current_state_that_breaks_a_planner_rule_is_an_invalid_request(robot,
     """Frame anchor 1 used twice in the measured set: the planner refuses it, the answer names it."""
     doubled = dataclasses.replace(at_r_init, cables=at_r_init.cables + ((1, 2),))
     refused = answer(robot, Request(C_FIN, R_FIN, UP, 12, False), doubled, 12)
-    assert refused.code == ERROR_INVALID_REQUEST and refused.plan is None
+    assert refused.code == ErrorCode.INVALID_REQUEST and refused.plan is None
     assert refused.message.startswith("cannot plan from the current state: initial: frame anchor 1 is used twice")

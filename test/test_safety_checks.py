@@ -23,16 +23,10 @@ from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.execution import DONE, HOLDING, REFUSED, Cell
 from cdpr_reconfig_ros.forward_kinematics import estimate_pose
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import MOVE, START, PlanStep
+from cdpr_reconfig_ros.plans import MOVE, START, PlanStep
 from cdpr_reconfig_ros.plant import UNSTABLE, CableSet, Load, gradient_hessian, solve_equilibrium, unstretched_for
-from cdpr_reconfig_ros.request import (
-    ERROR_GOAL_NOT_STABLE,
-    ERROR_INVALID_REQUEST,
-    ERROR_NONE,
-    ERROR_STATE_NOT_STABLE,
-    Request,
-    answer,
-)
+from cdpr_reconfig_ros.request import Request, answer
+from cdpr_reconfig_ros.vocabulary import ErrorCode
 from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
 
 
@@ -247,15 +241,15 @@ def test_request_is_refused_when_the_state_or_the_goal_is_not_minimal_stable(rob
     good = assessed(robot, sim, measured(sim))
     to_fin = Request(C_FIN, R_FIN, (0.0, 0.0, 0.0, 1.0), 12, False)
     ok = answer(robot, to_fin, good, 12)
-    assert ok.code == ERROR_NONE, ok.message
+    assert ok.code == ErrorCode.NONE, ok.message
     unobservable = assessed(robot, sim, measured(sim, drop=C_INIT[5:]))
     refused = answer(robot, to_fin, unobservable, 12)
-    assert refused.code == ERROR_STATE_NOT_STABLE and refused.plan is None and "not determined" in refused.message
+    assert refused.code == ErrorCode.STATE_NOT_STABLE and refused.plan is None and "not determined" in refused.message
     at_start = Request(C_FIN, R_INIT, (0.0, 0.0, 0.0, 1.0), 12, False)  # C_fin cannot hold the platform at r_init
     refused = answer(robot, at_start, good, 12)
-    assert refused.code == ERROR_GOAL_NOT_STABLE and refused.plan is None and "goal pose" in refused.message
+    assert refused.code == ErrorCode.GOAL_NOT_STABLE and refused.plan is None and "goal pose" in refused.message
     too_many = answer(robot, to_fin, good, 11)  # max_cables 12 but only 11 winches
-    assert too_many.code == ERROR_INVALID_REQUEST and "max_cables" in too_many.message
+    assert too_many.code == ErrorCode.INVALID_REQUEST and "max_cables" in too_many.message
 
 
 # -- the simulation's refusals (winch_sim) -----------------------------------------------------------
