@@ -250,9 +250,13 @@ def test_a_plan_whose_client_is_gone_is_not_published(planner, ros_node, service
         while not (plans and plans[-1].plan_id == last.plan.plan_id):
             assert time.monotonic() < deadline, "the latched plan"
             watching.spin_once(timeout_sec=0.05)
-        op.client.call_async(goal_request(C_FIN, R_FIN, auto_pose=True))  # sent at once; planned for 0.2-1 s
-        op.executor.spin_once(timeout_sec=0.05)
-        op.node.destroy_client(op.client)
+        asked = len(planner.lines)
+        op.client.call_async(goal_request(C_FIN, R_FIN, auto_pose=True))  # planned for 0.15-1 s
+        deadline = time.monotonic() + 30
+        while not any("auto_pose True" in line for line in planner.lines[asked:]):  # taken by the planner
+            assert time.monotonic() < deadline, planner.output()
+            op.executor.spin_once(timeout_sec=0.01)
+        op.node.destroy_client(op.client)  # gone while its request is planned
         planner.wait_for_line("not published: its client is gone", 30)
         for _ in range(20):
             watching.spin_once(timeout_sec=0.05)
