@@ -11,12 +11,31 @@ The way a cell tensions cables rather than teleporting them (every tick re-solve
   each intermediate pose.
 
 Both end points of a ramp balance the wrench at the same pose, so every f(s) does too and the
-platform stays put. Safety: before each step the state after it is solved in the plant's own
-physics (planned l0, jammed winches as they are) and must be held minimal-stably (Hessian >= 0)
-with tensions in [f_min, f_max] within ``max_pose_error`` of the planned pose, else the step is
-refused and the current state held. During a step the cell holds on a tension-limit violation
-or a pose error above the limits; a lost or unstable platform is a fault. The set-points and
-the checks are the functions of :mod:`.setpoints`; :class:`PlanExecution` is the state machine.
+platform stays put.
+
+The controller knows only the robot file and what the winches measure (encoder lengths l_meas,
+load-cell tensions f_meas); the cell may differ from the file (:mod:`.model_error`). Every tick,
+with the set-point (pose y_j, tensions f_j) and the pose y_est that forward kinematics reads from
+l_meas, each winch is commanded
+
+    l0 = E*A l / (E*A + f_j) + c,    l = l_meas + l*(y_j) - l*(y_est)
+
+(l* the file's lengths: a pose correction that moves the estimate to the set-point, and a
+tension set-point at the lengths as measured, so encoder offsets cancel), and after the plant
+has settled the trim c integrates the self-balanced part of the tension error,
+c += N N^T (f_meas - f_j) l0 / (E*A), N a basis of the null space of A^T at y_est (a change of
+the internal forces that moves no wrench). With an exact model l_meas = l*(y_est), c stays 0 and
+l0 is the feed-forward E*A l*(y_j) / (E*A + f_j). At the start of a plan c is set so that the
+law commands the winches' present l0 at the measured state (c = l0 - E*A l_meas / (E*A + f_meas)),
+which takes up an error of E*A at once.
+
+Safety: before each step the state after it is solved in the file's physics (planned l0,
+jammed winches as they are) and must be held minimal-stably (Hessian >= 0) with tensions in
+[f_min, f_max] within ``max_pose_error`` of the planned pose, else the step is refused and the
+current state held. During a step the cell holds when a measured tension leaves its limits or the
+estimated pose is off the set-point beyond the limits; a lost or unstable platform is a fault.
+The set-points and the checks are the functions of :mod:`.setpoints`; :class:`PlanExecution` is
+the state machine.
 """
 
 from __future__ import annotations
@@ -30,11 +49,15 @@ import numpy as np
 
 from . import configuration as cfg
 from .errors import InputError
+from .forward_kinematics import PoseEstimate
 from .kinematics import Pose, quaternion_to_matrix
 from .plans import ATTACH, DETACH, MOVE, START, PlanStep
-from .plant import CableSet, solve_equilibrium
+from .plant import CableSet, Load, solve_equilibrium, unstretched_for
 from .setpoints import (
     Segment,
+    closed_loop,
+    estimate,
+    internal_trim,
     move,
     off_pose,
     orientation_error,
@@ -82,7 +105,7 @@ class StepReport:
     configuration: cfg.Configuration
     tensions: tuple[float, ...]  # measured [N], order of ``configuration``
     planned_tensions: tuple[float, ...]  # the plan's [N]
-    position_error: float  # m
+    position_error: float  # m, estimated pose (forward kinematics) from the planned one
     orientation_error: float  # rad
 
 
@@ -115,6 +138,10 @@ class PlanExecution:
         self.cancel_requested = False
         self.segment: Segment | None = None
         self._planned: dict[cfg.Cable, float] = {}
+        eq = sim.equilibrium  # only the warm start of the first estimate
+        self.estimate = PoseEstimate(eq.position, eq.rotation, np.zeros(0), 0, 0, False)
+        self._measured: tuple[cfg.Configuration, np.ndarray] = ((), np.zeros(0))  # cables, their lengths [m]
+        self._trim = self._initial_trim()
         why = self._start_mismatch()
         if why:
             self.state, self.message = REFUSED, why
@@ -131,10 +158,10 @@ class PlanExecution:
             )
         dp, dq = self._pose_errors(first.pose)
         if off_pose(self.settings, dp, dq):
-            sim_pose = self.sim.pose
+            measured = Pose.of_matrix(self.estimate.position, self.estimate.rotation)
             return (
-                f"plan refused: its initial pose {_fmt_pose(first.pose)} is not the simulated pose "
-                f"{_fmt_pose(sim_pose)} (error {dp * 1000:.2f} mm, {math.degrees(dq):.3f} deg; "
+                f"plan refused: its initial pose {_fmt_pose(first.pose)} is not the measured pose "
+                f"{_fmt_pose(measured)} (error {dp * 1000:.2f} mm, {math.degrees(dq):.3f} deg; "
                 f"max_pose_error {self.settings.max_pose_error * 1000:g} mm)"
             )
         for i, step in enumerate(self.steps[1:], 1):
@@ -146,7 +173,30 @@ class PlanExecution:
         return None
 
     def _pose_errors(self, pose: Pose) -> tuple[float, float]:
-        return pose_errors(pose, self.sim.equilibrium.position, self.sim.equilibrium.rotation)
+        """Error of the estimated pose from ``pose`` [m, rad]."""
+        return pose_errors(pose, self.estimate.position, self.estimate.rotation)
+
+    def _measure(self, cables) -> None:
+        """Read the encoder lengths [m] of ``cables`` and update the pose estimate from them."""
+        lengths = self.sim.lengths(cables)
+        est = self.estimate
+        self.estimate = estimate(self.sim.robot, cables, lengths, est.position, est.rotation)
+        self._measured = (tuple(cables), lengths)
+
+    def _initial_trim(self) -> dict[int, float]:
+        """Trims c [m] with which the law's command at the measured state is the winches' l0 now:
+        the model's stiffness error as measured (0 with an exact model)."""
+        have = self.sim.configuration()
+        self._measure(have)
+        explained = unstretched_for(self._measured[1], self.sim.tensions(have), self.sim.robot.axial_stiffness)
+        winches = [self.sim.winch_of(c) for c in have]
+        return {w.winch_id: w.unstretched - float(x) for w, x in zip(winches, explained, strict=False)}
+
+    def _lengths(self, cables) -> np.ndarray:
+        """The last measured lengths [m] of ``cables`` (measured now if those were of other cables)."""
+        if self._measured[0] != tuple(cables):
+            self._measure(cables)
+        return self._measured[1]
 
     def _structure(self, step: PlanStep) -> str | None:
         """Bookkeeping of the step against the simulated set; None when consistent."""
@@ -168,8 +218,8 @@ class PlanExecution:
         return None
 
     def _physics(self, step: PlanStep) -> str | None:
-        """Solve the state after the step in the plant (jammed winches as they are); None when it
-        is held as planned (:func:`.setpoints.precheck`)."""
+        """Solve the state after the step in the file's physics (jammed winches as they are); None
+        when it is held as planned (:func:`.setpoints.precheck`)."""
         robot = self.sim.robot
         cables = tuple(map(tuple, step.configuration))
         l0 = unstretched(robot, cables, step.pose.position, quaternion_to_matrix(step.pose.orientation), step.tensions)
@@ -179,9 +229,9 @@ class PlanExecution:
                 l0[i] = winch.unstretched
         eq = solve_equilibrium(
             CableSet(*cfg.anchor_arrays(robot, cables), l0, robot.axial_stiffness),
-            self.sim.load(),
-            self.sim.equilibrium.position,
-            self.sim.equilibrium.rotation,
+            Load(robot.gravity_wrench(), robot.center_of_mass),
+            self.estimate.position,
+            self.estimate.rotation,
             self.sim.bounds(),
         )
         return precheck(robot, step, eq, self.settings)
@@ -203,20 +253,24 @@ class PlanExecution:
         step = self.steps[self.index]
         if self.segment is None and not self._begin(step):
             return
-        seg = self.segment
+        seg, robot = self.segment, self.sim.robot
         j = self.tick_in_step
-        l0 = unstretched(self.sim.robot, seg.cables, seg.positions[j], seg.rotations[j], seg.tensions[j])
-        eq = self.sim.command({self.sim.winch_of(c).winch_id: x for c, x in zip(seg.cables, l0, strict=False)})
+        ids = [self.sim.winch_of(c).winch_id for c in seg.cables]
+        lengths = self._lengths(seg.cables)
+        l0 = closed_loop(robot, seg.cables, seg.positions[j], seg.rotations[j], seg.tensions[j], lengths, self.estimate)
+        l0 += np.array([self._trim.get(i, 0.0) for i in ids])
+        eq = self.sim.command(dict(zip(ids, l0, strict=False)))
         self.tick_in_step += 1
         if not eq.held:
             self._stop(FAULT, f"step {self.index} ({_describe(step)}): {eq.status} platform: {eq.message}")
             return
-        have = self.sim.configuration()
-        bad = tension_violation(
-            self.sim.robot, have, self.sim.tensions(have), seg.ramping, self.settings.tension_tolerance
-        )
-        dp = float(np.linalg.norm(eq.position - seg.positions[j]))
-        dq = orientation_error(seg.rotations[j], eq.rotation)
+        measured = self.sim.tensions(seg.cables)
+        self._measure(seg.cables)
+        trim = internal_trim(robot, seg.cables, self.estimate, l0, measured - seg.tensions[j])
+        self._trim = {i: self._trim.get(i, 0.0) + float(c) for i, c in zip(ids, trim, strict=False)}
+        bad = tension_violation(robot, seg.cables, measured, seg.ramping, self.settings.tension_tolerance)
+        dp = float(np.linalg.norm(self.estimate.position - seg.positions[j]))
+        dq = orientation_error(seg.rotations[j], self.estimate.rotation)
         if bad or off_pose(self.settings, dp, dq):
             why = bad or f"platform {dp * 1000:.2f} mm / {math.degrees(dq):.3f} deg from the planned pose"
             self._stop(HOLDING, f"holding in step {self.index} ({_describe(step)}): {why}")
@@ -235,12 +289,15 @@ class PlanExecution:
             return False
         if step.action == ATTACH:
             self.sim.connect(step.cable)
+            self._measure(self.sim.configuration())
         self.segment, self.tick_in_step = segment, 0
         return True
 
     def _finish(self, step: PlanStep) -> None:
         if step.action == DETACH:
+            self._trim.pop(self.sim.winch_of(step.cable).winch_id, None)
             self.sim.release(step.cable)
+            self._measure(self.sim.configuration())
         self._record(self.index, step)
         self.segment = None
         self.index += 1
@@ -285,8 +342,8 @@ class PlanExecution:
         if seg is not None and self.tick_in_step > 0:
             j = self.tick_in_step - 1
             planned = dict(zip(seg.cables, seg.tensions[j], strict=False))
-            dp = float(np.linalg.norm(self.sim.equilibrium.position - seg.positions[j]))
-            dq = orientation_error(seg.rotations[j], self.sim.equilibrium.rotation)
+            dp = float(np.linalg.norm(self.estimate.position - seg.positions[j]))
+            dq = orientation_error(seg.rotations[j], self.estimate.rotation)
         elif step is not None:
             dp, dq = self._pose_errors(self.steps[max(self.completed - 1, 0)].pose)
         return Status(

@@ -1,7 +1,9 @@
 """Set-points and checks of one plan step on the simulated cell (pure functions, arrays in and out).
 
 A :class:`Segment` holds per control tick the planned pose and the tensions of its cables; the
-winches follow l0 = E*A l* / (E*A + f) with l* the lengths at that pose (:func:`unstretched`).
+winches follow l0 = E*A l* / (E*A + f) with l* the lengths at that pose (:func:`unstretched`),
+closed over the measurements by :func:`closed_loop` and :func:`internal_trim` (see
+:mod:`.execution` for the control law).
 :func:`ramp` builds an attach/detach (tensions linear from the previous step's plan to this one's
 at a fixed pose), :func:`move` a straight path with the library's force distribution at each tick.
 The checks word what is wrong, or return None: :func:`tension_violation` (limits),
@@ -19,10 +21,11 @@ from scipy.spatial.transform import Rotation
 
 from . import configuration as cfg
 from .criterion import evaluate_poses
-from .kinematics import Pose, quaternion_to_matrix
+from .forward_kinematics import PoseEstimate, estimate_pose
+from .kinematics import Pose, cable_geometry, cables_at, quaternion_to_matrix
 from .motion import along
 from .plans import PlanStep
-from .plant import Equilibrium, unstretched_at
+from .plant import Equilibrium, unstretched_at, unstretched_for
 from .robot import RobotModel
 
 if TYPE_CHECKING:
@@ -69,6 +72,33 @@ def unstretched(robot: RobotModel, cables, position, rotation: np.ndarray, tensi
     """l0 [m] per cable of ``cables`` that pulls ``tensions`` [N] at the pose (position [m], rotation matrix)."""
     a, b = cfg.anchor_arrays(robot, cables)
     return unstretched_at(a, b, position, rotation, tensions, robot.axial_stiffness)
+
+
+def estimate(robot: RobotModel, cables, lengths, position, rotation: np.ndarray) -> PoseEstimate:
+    """The pose forward kinematics in the robot file reads from the measured ``lengths`` [m] of
+    ``cables`` (warm start: position [m], rotation matrix)."""
+    return estimate_pose(*cfg.anchor_arrays(robot, cables), lengths, position, rotation)
+
+
+def closed_loop(robot: RobotModel, cables, position, rotation, tensions, lengths, est: PoseEstimate) -> np.ndarray:
+    """l0 [m] per cable that pulls ``tensions`` [N] at the set-point pose (position [m], rotation
+    matrix) from the measured ``lengths`` [m] at the estimated pose ``est``: l0 = E*A l / (E*A + f)
+    with l = l_meas + l*(set-point) - l*(est), the model's lengths l* moving the estimate to the set-point."""
+    a, b = cfg.anchor_arrays(robot, cables)
+    target = lengths + cables_at(a, b, position, rotation)[0] - cables_at(a, b, est.position, est.rotation)[0]
+    return unstretched_for(target, tensions, robot.axial_stiffness)
+
+
+def internal_trim(robot: RobotModel, cables, est: PoseEstimate, unstretched_now, tension_error) -> np.ndarray:
+    """Change of l0 [m] per cable that removes the self-balanced part of ``tension_error`` [N]
+    (measured minus set-point): its projection e on the null space of A^T at the estimated pose,
+    paid out by e / k with k = E*A / l0 (a change of the tensions by -e that moves no wrench)."""
+    geo = cable_geometry(*cfg.anchor_arrays(robot, cables), est.position[None], est.rotation)
+    _, sv, vt = np.linalg.svd(geo.structure_matrix[0])
+    rank = int(np.sum(sv > 1e-9 * sv[0])) if len(sv) and sv[0] > 0 else 0
+    null = vt[rank:].T
+    internal = null @ (null.T @ np.asarray(tension_error, dtype=float))
+    return internal * np.asarray(unstretched_now, dtype=float) / robot.axial_stiffness
 
 
 def ramp(step: PlanStep, before: dict, attached: cfg.Configuration, n: int) -> Segment:

@@ -6,6 +6,11 @@ unstretched length l0 [m]. The platform pose is always the static equilibrium of
 tensions come out of that physics only. Faults: a broken cable leaves its connection and
 carries nothing; a jammed winch keeps its l0 whatever it is commanded. A winch keeps the code of
 its cable break (a jam on it is refused).
+
+Model error (:mod:`.model_error`): the physics uses the true cell (perturbed anchors, mass, E*A)
+while ``robot`` stays the robot file. Each winch's encoder reads l + offset for its free length and
+its l0; commands are in those encoder units (true l0 = commanded - offset). Tensions are measured
+exactly (load cells). With no model error the true cell is ``robot`` and every offset 0.0.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from . import configuration as cfg
 from .criterion import check
 from .errors import InputError
 from .kinematics import Pose, cables_at, quaternion_to_matrix
+from .model_error import EXACT, ModelError, TrueCell, start_pose, true_cell
 from .plant import CableSet, Equilibrium, Load, solve_equilibrium, unstretched_at
 from .robot import RobotModel
 from .vocabulary import Fault
@@ -38,7 +44,7 @@ class Winch:
 
 @dataclass(frozen=True)
 class WinchReading:
-    """What a winch reports: free length l [m], its rate [m/s], tension [N]."""
+    """What a winch reports: free length l [m] and l0 [m] as its encoder reads them, the rate [m/s], tension [N]."""
 
     winch_id: int
     connection: cfg.Cable | None
@@ -53,16 +59,18 @@ class WinchReading:
 class WinchSimulation:
     """The simulated cell: winches plus the platform's equilibrium (see module doc)."""
 
-    robot: RobotModel
+    robot: RobotModel  # the robot file
     winches: list[Winch]
     equilibrium: Equilibrium
+    truth: TrueCell  # the cell the physics uses
     _previous_lengths: dict = field(default_factory=dict)
 
     @classmethod
-    def start(cls, robot: RobotModel, n_winches: int, cables, pose: Pose) -> WinchSimulation:
+    def start(cls, robot: RobotModel, n_winches: int, cables, pose: Pose, error: ModelError = EXACT) -> WinchSimulation:
         """Winches 1..m hold ``cables`` at ``pose`` with l0 set so that the tensions are the
         library's force distribution there; raises InputError if that state is not minimal-stable
-        or does not fit the winches."""
+        or does not fit the winches. With model ``error``, the true platform rests where forward
+        kinematics of the encoders reads ``pose``, with the true cell's force distribution there."""
         cables = cfg.validate(robot, cables, "initial_configuration")
         cfg.require_one_cable_per_frame_anchor(robot, cables, "initial_configuration")
         if len(cables) > n_winches:
@@ -75,13 +83,20 @@ class WinchSimulation:
                 f"{cfg.format_cables(cables)} is not minimal-stable at {list(pose.position)}: {state.reason}",
             )
         winches = [Winch(i + 1) for i in range(n_winches)]
-        rot = quaternion_to_matrix(pose.orientation)
-        a, b = cfg.anchor_arrays(robot, cables)
-        l0 = unstretched_at(a, b, pose.position, rot, state.tensions, robot.axial_stiffness)
-        for winch, cable, length in zip(winches, cables, l0, strict=False):
+        truth = true_cell(robot, n_winches, error)
+        position, rot = start_pose(
+            robot, truth, cables, range(1, len(cables) + 1), pose.position, quaternion_to_matrix(pose.orientation)
+        )
+        if truth.robot is not robot:
+            state = check(truth.robot, cables, position, Pose.of_matrix(position, rot).orientation)
+            if not state.minimal_stable:
+                raise InputError("model_error", f"the true cell is not minimal-stable at the start: {state.reason}")
+        a, b = cfg.anchor_arrays(truth.robot, cables)
+        l0 = unstretched_at(a, b, position, rot, state.tensions, truth.robot.axial_stiffness)
+        for winch, cable, length in zip(winches, cables, l0 + truth.offsets[: len(cables)], strict=False):
             winch.connection, winch.unstretched = cable, float(length)
-        sim = cls(robot, winches, equilibrium=None)  # type: ignore[arg-type]
-        sim.equilibrium = sim.solve(np.asarray(pose.position, dtype=float), rot)
+        sim = cls(robot, winches, equilibrium=None, truth=truth)  # type: ignore[arg-type]
+        sim.equilibrium = sim.solve(position, rot)
         sim._previous_lengths = sim._lengths()
         return sim
 
@@ -104,15 +119,20 @@ class WinchSimulation:
         """Measured tensions [N] of ``cables`` (order given)."""
         return np.array([self.tension(c) for c in cables])
 
+    def _offsets(self, winches) -> np.ndarray:
+        return self.truth.offsets[[w.winch_id - 1 for w in winches]]
+
     def cable_set(self, unstretched: dict | None = None) -> CableSet:
-        """The attached cables, with l0 overridden per winch id by ``unstretched``."""
-        att = self.attached()
-        a, b = cfg.anchor_arrays(self.robot, [w.connection for w in att]) if att else (np.zeros((0, 3)),) * 2
+        """The attached cables of the true cell, with l0 overridden per winch id by ``unstretched``
+        (encoder units, as commanded)."""
+        att, true = self.attached(), self.truth.robot
+        a, b = cfg.anchor_arrays(true, [w.connection for w in att]) if att else (np.zeros((0, 3)),) * 2
         l0 = [(unstretched or {}).get(w.winch_id, w.unstretched) for w in att]
-        return CableSet(a, b, np.array(l0, dtype=float), self.robot.axial_stiffness)
+        return CableSet(a, b, np.array(l0, dtype=float) - self._offsets(att), true.axial_stiffness)
 
     def load(self) -> Load:
-        return Load(self.robot.gravity_wrench(), self.robot.center_of_mass)
+        """The true platform's weight."""
+        return Load(self.truth.robot.gravity_wrench(), self.truth.robot.center_of_mass)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return self.robot.bounds_min - LOST_MARGIN, self.robot.bounds_max + LOST_MARGIN
@@ -136,10 +156,10 @@ class WinchSimulation:
         winch = next((w for w in self.winches if w.connection is None and w.fault == NO_FAULT), None)
         if winch is None:
             raise InputError("cable", f"no free winch for {cable[0]}:{cable[1]}")
-        a, b = cfg.anchor_arrays(self.robot, [tuple(cable)])
+        a, b = cfg.anchor_arrays(self.truth.robot, [tuple(cable)])
         eq = self.equilibrium
         winch.connection = tuple(cable)
-        winch.unstretched = float(cables_at(a, b, eq.position, eq.rotation)[0][0])
+        winch.unstretched = float(cables_at(a, b, eq.position, eq.rotation)[0][0] + self._offsets([winch])[0])
         self.settle()
         return winch
 
@@ -172,7 +192,15 @@ class WinchSimulation:
 
     # -- readings -----------------------------------------------------------------------------
     def _lengths(self) -> dict[int, float]:
-        return {w.winch_id: float(length) for w, length in zip(self.attached(), self.equilibrium.lengths, strict=False)}
+        """Free length [m] per attached winch id, as its encoder reads it."""
+        att = self.attached()
+        read = self.equilibrium.lengths + self._offsets(att)
+        return {w.winch_id: float(length) for w, length in zip(att, read, strict=False)}
+
+    def lengths(self, cables) -> np.ndarray:
+        """Measured (encoder) free lengths [m] of ``cables`` (order given)."""
+        read = self._lengths()
+        return np.array([read[self.winch_of(c).winch_id] for c in cables])
 
     def readings(self, dt: float) -> list[WinchReading]:
         """Every winch's reading; velocities are differences over the last ``dt`` [s]."""

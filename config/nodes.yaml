@@ -32,3 +32,9 @@
                                # taken before and a header.stamp after this node started, unless ...
     execute_latched_on_start: false  # ... true: also the latched plan of an earlier run
     single_instance_wait: 1.5  # s: exit 2 if another /cdpr/winch_sim_node runs in the domain (0: off)
+    model_error_anchor: 0.0    # m: sigma of each frame anchor coordinate of the simulated "true" cell (0: exact)
+    model_error_platform_anchor: 0.0  # m: the same for the platform anchors
+    model_error_mass: 0.0      # relative sigma of the platform mass
+    model_error_stiffness: 0.0 # relative sigma of the cables' E*A
+    model_error_length_offset: 0.0  # m: sigma of each winch's encoder offset
+    model_error_seed: 0        # seed of the model error's draw

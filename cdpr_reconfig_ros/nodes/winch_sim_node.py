@@ -34,6 +34,7 @@ from .. import names
 from ..errors import InputError
 from ..execution import DONE, EXECUTING, Cell, ExecutionSettings, PlanExecution
 from ..kinematics import Pose, unit_quaternion
+from ..model_error import FIELDS, ModelError, sigma_problem
 from ..robot import load_robot
 from ..scenario import load_scenario
 from ..vocabulary import ExecutionState, Fault
@@ -92,6 +93,27 @@ PARAMETERS = [
         read_only=True,
     ),
     graph.SINGLE_INSTANCE_WAIT,
+    *(
+        ParamSpec(
+            f"model_error_{name}",
+            0.0,
+            f"model error: {what} (0 = the cell is its robot file)",
+            read_only=True,
+            check=lambda v, name=name: sigma_problem(name, v),
+        )
+        for name, what in zip(
+            FIELDS,
+            (
+                "sigma of every frame anchor coordinate [m]",
+                "sigma of every platform anchor coordinate [m]",
+                "relative sigma of the platform mass",
+                "relative sigma of the cables' E*A",
+                "sigma of each winch's encoder offset [m]",
+            ),
+            strict=True,
+        )
+    ),
+    ParamSpec("model_error_seed", 0, "seed of the model error's draw", 0, 2**31 - 1, read_only=True),
 ]
 
 
@@ -173,7 +195,9 @@ class WinchSimNode(Node):
         )
         n = self.params["max_cables"] or robot.max_cables
         self.dt = 1.0 / self.params["rate"]
-        self.cell = Cell(WinchSimulation.start(robot, n, cables, pose), self._settings(self.params), self.dt)
+        error = ModelError(**{name: self.params[f"model_error_{name}"] for name in (*FIELDS, "seed")})
+        sim = WinchSimulation.start(robot, n, cables, pose, error)
+        self.cell = Cell(sim, self._settings(self.params), self.dt)
         self.taken: dict[str, PlanExecution] = {}  # plan_id -> the execution this cell made of it (at most once)
         self.plan_id = ""  # the plan being or last executed
         self.plan_topic = self.resolve_topic_name(names.RECONFIGURATION_PLAN)
