@@ -15,8 +15,11 @@ platform stays put.
 
 The controller knows only the robot file and what the winches measure (encoder lengths l_meas,
 load-cell tensions f_meas); the cell may differ from the file (:mod:`.model_error`). Every tick,
-with the set-point (pose y_j, tensions f_j) and the pose y_est that forward kinematics reads from
-l_meas, each winch is commanded
+with the set-point (pose y_j, tensions f_j) and the measured pose y_est (what forward kinematics
+reads from l_meas, less the jumps of that estimate when a cable is attached or released: with an
+inexact model a new set of lengths reads another pose though the platform did not move; a jump
+is taken out by a share dt / ramp_time per tick, so the platform is brought back smoothly and no
+offset accumulates over the steps), each winch is commanded
 
     l0 = E*A l / (E*A + f_j) + c,    l = l_meas + l*(y_j) - l*(y_est)
 
@@ -46,11 +49,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from . import configuration as cfg
 from .errors import InputError
 from .forward_kinematics import PoseEstimate
-from .kinematics import Pose, quaternion_to_matrix
+from .kinematics import Pose, quaternion_to_matrix, rotation_vector_matrix
 from .plans import ATTACH, DETACH, MOVE, START, PlanStep
 from .plant import CableSet, Load, solve_equilibrium, unstretched_for
 from .setpoints import (
@@ -140,6 +144,7 @@ class PlanExecution:
         self._planned: dict[cfg.Cable, float] = {}
         eq = sim.equilibrium  # only the warm start of the first estimate
         self.estimate = PoseEstimate(eq.position, eq.rotation, np.zeros(0), 0, 0, False)
+        self._jump = np.zeros(6)  # of the estimate at cable-set changes, not yet taken out [m, rotation vector rad]
         self._measured: tuple[cfg.Configuration, np.ndarray] = ((), np.zeros(0))  # cables, their lengths [m]
         self._trim = self._initial_trim()
         why = self._start_mismatch()
@@ -158,7 +163,7 @@ class PlanExecution:
             )
         dp, dq = self._pose_errors(first.pose)
         if off_pose(self.settings, dp, dq):
-            measured = Pose.of_matrix(self.estimate.position, self.estimate.rotation)
+            measured = Pose.of_matrix(*self.measured_pose)
             return (
                 f"plan refused: its initial pose {_fmt_pose(first.pose)} is not the measured pose "
                 f"{_fmt_pose(measured)} (error {dp * 1000:.2f} mm, {math.degrees(dq):.3f} deg; "
@@ -173,8 +178,27 @@ class PlanExecution:
         return None
 
     def _pose_errors(self, pose: Pose) -> tuple[float, float]:
-        """Error of the estimated pose from ``pose`` [m, rad]."""
-        return pose_errors(pose, self.estimate.position, self.estimate.rotation)
+        """Error of the measured pose from ``pose`` [m, rad]."""
+        return pose_errors(pose, *self.measured_pose)
+
+    @property
+    def measured_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """The estimate (position [m], rotation matrix) less the part of its jumps at cable-set
+        changes not yet taken out."""
+        est = self.estimate
+        return est.position - self._jump[:3], rotation_vector_matrix(-self._jump[3:]) @ est.rotation
+
+    def _remeasure(self) -> None:
+        """Measure after the cable set changed: the estimate's jump is the new set of lengths, not a
+        motion; the pose loop takes it out gradually (:meth:`_bleed`)."""
+        old = self.estimate
+        self._measure(self.sim.configuration())
+        turn = Rotation.from_matrix(self.estimate.rotation @ old.rotation.T).as_rotvec()
+        self._jump = self._jump + np.concatenate([self.estimate.position - old.position, turn])
+
+    def _bleed(self) -> None:
+        """Take out a share dt / ramp_time of the remaining jump (all of it within about a ramp time)."""
+        self._jump = self._jump * max(0.0, 1.0 - self.dt / self.settings.ramp_time)
 
     def _measure(self, cables) -> None:
         """Read the encoder lengths [m] of ``cables`` and update the pose estimate from them."""
@@ -257,7 +281,9 @@ class PlanExecution:
         j = self.tick_in_step
         ids = [self.sim.winch_of(c).winch_id for c in seg.cables]
         lengths = self._lengths(seg.cables)
-        l0 = closed_loop(robot, seg.cables, seg.positions[j], seg.rotations[j], seg.tensions[j], lengths, self.estimate)
+        l0 = closed_loop(
+            robot, seg.cables, seg.positions[j], seg.rotations[j], seg.tensions[j], lengths, self.measured_pose
+        )
         l0 += np.array([self._trim.get(i, 0.0) for i in ids])
         eq = self.sim.command(dict(zip(ids, l0, strict=False)))
         self.tick_in_step += 1
@@ -266,11 +292,13 @@ class PlanExecution:
             return
         measured = self.sim.tensions(seg.cables)
         self._measure(seg.cables)
-        trim = internal_trim(robot, seg.cables, self.estimate, l0, measured - seg.tensions[j])
+        self._bleed()
+        pose = self.measured_pose
+        trim = internal_trim(robot, seg.cables, pose, l0, measured - seg.tensions[j])
         self._trim = {i: self._trim.get(i, 0.0) + float(c) for i, c in zip(ids, trim, strict=False)}
         bad = tension_violation(robot, seg.cables, measured, seg.ramping, self.settings.tension_tolerance)
-        dp = float(np.linalg.norm(self.estimate.position - seg.positions[j]))
-        dq = orientation_error(seg.rotations[j], self.estimate.rotation)
+        dp = float(np.linalg.norm(pose[0] - seg.positions[j]))
+        dq = orientation_error(seg.rotations[j], pose[1])
         if bad or off_pose(self.settings, dp, dq):
             why = bad or f"platform {dp * 1000:.2f} mm / {math.degrees(dq):.3f} deg from the planned pose"
             self._stop(HOLDING, f"holding in step {self.index} ({_describe(step)}): {why}")
@@ -289,7 +317,7 @@ class PlanExecution:
             return False
         if step.action == ATTACH:
             self.sim.connect(step.cable)
-            self._measure(self.sim.configuration())
+            self._remeasure()
         self.segment, self.tick_in_step = segment, 0
         return True
 
@@ -297,7 +325,7 @@ class PlanExecution:
         if step.action == DETACH:
             self._trim.pop(self.sim.winch_of(step.cable).winch_id, None)
             self.sim.release(step.cable)
-            self._measure(self.sim.configuration())
+            self._remeasure()
         self._record(self.index, step)
         self.segment = None
         self.index += 1
@@ -342,8 +370,9 @@ class PlanExecution:
         if seg is not None and self.tick_in_step > 0:
             j = self.tick_in_step - 1
             planned = dict(zip(seg.cables, seg.tensions[j], strict=False))
-            dp = float(np.linalg.norm(self.estimate.position - seg.positions[j]))
-            dq = orientation_error(seg.rotations[j], self.estimate.rotation)
+            position, rotation = self.measured_pose
+            dp = float(np.linalg.norm(position - seg.positions[j]))
+            dq = orientation_error(seg.rotations[j], rotation)
         elif step is not None:
             dp, dq = self._pose_errors(self.steps[max(self.completed - 1, 0)].pose)
         return Status(

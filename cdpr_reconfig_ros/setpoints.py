@@ -80,20 +80,23 @@ def estimate(robot: RobotModel, cables, lengths, position, rotation: np.ndarray)
     return estimate_pose(*cfg.anchor_arrays(robot, cables), lengths, position, rotation)
 
 
-def closed_loop(robot: RobotModel, cables, position, rotation, tensions, lengths, est: PoseEstimate) -> np.ndarray:
+def closed_loop(robot: RobotModel, cables, position, rotation, tensions, lengths, measured: tuple) -> np.ndarray:
     """l0 [m] per cable that pulls ``tensions`` [N] at the set-point pose (position [m], rotation
-    matrix) from the measured ``lengths`` [m] at the estimated pose ``est``: l0 = E*A l / (E*A + f)
-    with l = l_meas + l*(set-point) - l*(est), the model's lengths l* moving the estimate to the set-point."""
+    matrix) from the measured ``lengths`` [m] at the ``measured`` pose (position, rotation matrix):
+    l0 = E*A l / (E*A + f) with l = l_meas + l*(set-point) - l*(measured), the model's lengths l*
+    moving the measured pose to the set-point."""
     a, b = cfg.anchor_arrays(robot, cables)
-    target = lengths + cables_at(a, b, position, rotation)[0] - cables_at(a, b, est.position, est.rotation)[0]
+    target = lengths + cables_at(a, b, position, rotation)[0] - cables_at(a, b, *measured)[0]
     return unstretched_for(target, tensions, robot.axial_stiffness)
 
 
-def internal_trim(robot: RobotModel, cables, est: PoseEstimate, unstretched_now, tension_error) -> np.ndarray:
+def internal_trim(robot: RobotModel, cables, measured: tuple, unstretched_now, tension_error) -> np.ndarray:
     """Change of l0 [m] per cable that removes the self-balanced part of ``tension_error`` [N]
-    (measured minus set-point): its projection e on the null space of A^T at the estimated pose,
-    paid out by e / k with k = E*A / l0 (a change of the tensions by -e that moves no wrench)."""
-    geo = cable_geometry(*cfg.anchor_arrays(robot, cables), est.position[None], est.rotation)
+    (measured minus set-point): its projection e on the null space of A^T at the ``measured`` pose
+    (position, rotation matrix), paid out by e / k with k = E*A / l0 (a change of the tensions by
+    -e that moves no wrench)."""
+    position, rotation = measured
+    geo = cable_geometry(*cfg.anchor_arrays(robot, cables), np.asarray(position)[None], rotation)
     _, sv, vt = np.linalg.svd(geo.structure_matrix[0])
     rank = int(np.sum(sv > 1e-9 * sv[0])) if len(sv) and sv[0] > 0 else 0
     null = vt[rank:].T
