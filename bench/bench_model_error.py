@@ -20,7 +20,7 @@ import time
 from multiprocessing import Pool
 
 import numpy as np
-from common import ROOT, ROBOT_FILE, SCENARIOS_FILE
+from common import ROBOT_FILE, ROOT, SCENARIOS_FILE
 
 from cdpr_reconfig_ros.execution import DONE, Cell, ExecutionSettings
 from cdpr_reconfig_ros.model_error import ModelError
@@ -120,7 +120,7 @@ def plot(rows: list[dict]) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, len(SWEEPS), figsize=(4 * len(SWEEPS), 6.5), squeeze=False)
-    for k, (sweep, (_, levels, scale, unit)) in enumerate(SWEEPS.items()):
+    for k, (sweep, (_, _, scale, unit)) in enumerate(SWEEPS.items()):
         for objective, style in zip(OBJECTIVES, ("o-", "s--"), strict=True):
             sel = [r for r in rows if r["sweep"] == sweep and r["objective"] == objective]
             x = [r["level"] * scale for r in sel]
