@@ -243,6 +243,7 @@ class WinchSimNode(Node):
         self.get_logger().info(
             f"winch_sim_node ready: {self.fq_name}, {n} winches, {cfg.format_cables(cfg.canonical(cables))} at "
             f"{list(pose.position)} m, {self.params['rate']:g} Hz"
+            + ("" if error.exact else f", model error {error} (the cell is not its robot file)")
         )
 
     # -- guarded callbacks ----------------------------------------------------------------------
