@@ -35,8 +35,10 @@ which takes up an error of E*A at once.
 Safety: before each step the state after it is solved in the file's physics (planned l0,
 jammed winches as they are) and must be held minimal-stably (Hessian >= 0) with tensions in
 [f_min, f_max] within ``max_pose_error`` of the planned pose, else the step is refused and the
-current state held. During a step the cell holds when a measured tension leaves its limits or the
-estimated pose is off the set-point beyond the limits; a lost or unstable platform is a fault.
+current state held. During a step the cell holds when a measured tension leaves its limits (the
+cable being attached or detached [0, f_max], the attached one [f_min, f_max] at the end of its
+ramp) or the estimated pose is off the set-point beyond the limits; a lost or unstable platform
+is a fault.
 The set-points and the checks are the functions of :mod:`.setpoints`; :class:`PlanExecution` is
 the state machine.
 """
@@ -296,7 +298,9 @@ class PlanExecution:
         pose = self.measured_pose
         trim = internal_trim(robot, seg.cables, pose, l0, measured - seg.tensions[j])
         self._trim = {i: self._trim.get(i, 0.0) + float(c) for i, c in zip(ids, trim, strict=False)}
-        bad = tension_violation(robot, seg.cables, measured, seg.ramping, self.settings.tension_tolerance)
+        ending = self.tick_in_step == len(seg) and step.action == ATTACH  # the attached cable must be in limits
+        ramping = None if ending else seg.ramping
+        bad = tension_violation(robot, seg.cables, measured, ramping, self.settings.tension_tolerance)
         dp = float(np.linalg.norm(pose[0] - seg.positions[j]))
         dq = orientation_error(seg.rotations[j], pose[1])
         if bad or off_pose(self.settings, dp, dq):
