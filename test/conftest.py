@@ -90,7 +90,7 @@ def pytest_report_header(config):
 
 
 #: The fixtures of DDS tests and of tests starting ROS processes: their users are marked ``ros``.
-ROS_FIXTURES = frozenset({"ros_env", "ros_process", "ros_node", "spin_until", "service_caller"})
+ROS_FIXTURES = frozenset({"ros_env", "ros_process", "ros_node", "spin_until", "service_caller", "cell"})
 
 
 def pytest_collection_modifyitems(config, items):
@@ -323,3 +323,19 @@ def experiment_1(robot):
     from execution_cases import experiment_1_plan
 
     return experiment_1_plan(robot)
+
+
+@pytest.fixture(scope="module")
+def cell():
+    """winch_sim_node (experiment 1's C_init at r_init, fast ramps) and planner_node as processes
+    for the module (one start-up cost); the command lines are ``test_planner_node``'s."""
+    from test_planner_node import PLANNER, SIM
+
+    procs = [RosProcess(SIM), RosProcess(PLANNER)]
+    try:
+        procs[0].wait_for_line("winch_sim_node ready", 30)
+        procs[1].wait_for_line("planner_node ready", 30)
+        yield procs
+    finally:
+        for p in procs:
+            p.stop()

@@ -13,28 +13,13 @@ from test_planner import verify
 
 rclpy = pytest.importorskip("rclpy")
 from cdpr_reconfig_interfaces.msg import ExecutionStatus  # noqa: E402
-from test_planner_node import BIN, PLANNER, SIM, Operator, R, goal_request, plan_dict  # noqa: E402
+from test_planner_node import BIN, Operator, R, goal_request, plan_dict  # noqa: E402
 
 from cdpr_reconfig_ros.nodes import conversions as conv  # noqa: E402
 
 ACROSS = (4.5, 1.0, 1.0)  # m: across the frame from r_init, low
 NOWHERE = (5.3, 0.1, 3.6)  # m: no generated configuration of <= 12 cables holds it
 CLI = str(BIN / "cdpr-reconfig")
-
-
-@pytest.fixture(scope="module")
-def cell():
-    """winch_sim_node (experiment 1's C_init at r_init) and planner_node for the module."""
-    from conftest import RosProcess
-
-    procs = [RosProcess(SIM), RosProcess(PLANNER)]
-    try:
-        procs[0].wait_for_line("winch_sim_node ready", 30)
-        procs[1].wait_for_line("planner_node ready", 30)
-        yield procs
-    finally:
-        for p in procs:
-            p.stop()
 
 
 def _runs(steps) -> int:

@@ -131,21 +131,6 @@ def plan_dict(msg: ReconfigurationPlan) -> dict:
     return {"success": msg.success, "message": msg.message, "steps": steps}
 
 
-@pytest.fixture(scope="module")
-def cell():
-    """winch_sim_node and planner_node for the module (one start-up cost)."""
-    from conftest import RosProcess
-
-    procs = [RosProcess(SIM), RosProcess(PLANNER)]
-    try:
-        procs[0].wait_for_line("winch_sim_node ready", 30)
-        procs[1].wait_for_line("planner_node ready", 30)
-        yield procs
-    finally:
-        for p in procs:
-            p.stop()
-
-
 def test_experiment_1_round_trip_then_back_from_where_it_left(cell, ros_node, service_caller):
     robot = reference_robot()
     op = Operator(ros_node, "round_trip")
