@@ -203,7 +203,13 @@ def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_proce
         assert f"another node {SIM_FQN} is running" in wait_line(sim, "plans are refused while it is there")
     _, handle = send_goal(obs, plan_with_id(experiment_1, "twice-1", obs.node), lambda m: None)
     result = wait_result(obs, handle, 20).result
-    assert not result.success and "(both would execute it)" in result.message, result.message
+    assert not result.success, result.message
+    # each matched server takes the goal; which one's (or an unknown-goal) result the client gets
+    # first is a race of the two servers, so the refusal is read from the nodes' logs
+    deadline = time.monotonic() + 20
+    while not any("(both would execute it)" in line for sim in (first, late) for line in sim.lines):
+        assert time.monotonic() < deadline, first.output() + late.output()
+        time.sleep(0.1)
     late.stop()
     assert late.popen.returncode == 0, late.output()
     wait_line(first, "left the graph; plans are accepted again")
