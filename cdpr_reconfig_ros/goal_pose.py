@@ -36,8 +36,7 @@ candidate reachable from the current station, and the search goes on from there 
 from __future__ import annotations
 
 import itertools
-import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -46,8 +45,8 @@ from .auto_pose import AutoPose
 from .budget import Budget, BudgetExhausted
 from .kinematics import Pose, quaternion_to_matrix
 from .motion import along
-from .planner import Planner, _checked_request
-from .plans import ATTACH, DETACH, MOVE, Move, Plan, PlanStep, Reconfigure, Route, same_pose, steps_of
+from .planner import Attempt, Planner, ends_failure
+from .plans import ATTACH, DETACH, Move, Plan, PlanStep, Reconfigure, Route, same_pose, step_counts, steps_of
 from .robot import RobotModel
 from .sequence import StateInfo
 
@@ -255,27 +254,14 @@ def plan_to_pose(
 
     Raises InputError for malformed input (as :func:`.planner.plan`); no holding candidate, none
     reachable or an exhausted budget give ``success=False`` with the reason."""
-    t0 = time.perf_counter()
     # the planner's checks of the initial side and both poses (the final set is the initial one here)
-    initial, _, m_max, objective = _checked_request(
-        robot, initial, initial, initial_pose, goal_pose, max_cables, objective
-    )
-    budget = budget or Budget.of(robot.planner)
-    planner = Planner(robot, m_max, objective, budget)
-    base = Plan(False, "", m_max, initial, initial, initial_pose, goal_pose, objective, False)
-
-    def failed(message: str) -> Plan:
-        return replace(
-            base, message=message, states_explored=planner.explored, planning_time_s=time.perf_counter() - t0
-        )
-
-    if len(initial) > m_max:
-        return failed(f"the initial configuration has {len(initial)} cables, more than max_cables={m_max}")
+    run = Attempt(robot, initial, initial, initial_pose, goal_pose, max_cables, objective, budget, False)
+    planner, initial, m_max, failed = run.planner, run.initial, run.planner.max_cables, run.failed
     try:
+        blocked = ends_failure(planner, (("initial", initial, initial_pose),))
+        if blocked:
+            return failed(blocked)
         start = planner.state(initial, initial_pose)
-        if not start.minimal_stable:
-            why = planner.evaluator(initial_pose).reason(frozenset(initial))
-            return failed(f"the initial configuration is not minimal-stable at the initial pose: {why}")
         found = candidates(planner, goal_pose, [initial, *known])
         holding = [c for c in found if c.holds]
         if not holding:
@@ -291,12 +277,10 @@ def plan_to_pose(
             f"(margin {best.info.margin:.1f}): {why}"
         )
     steps = steps_of(start, initial_pose, [leg for route in legs for leg in route.legs])
-    n_cable = sum(s.action in (ATTACH, DETACH) for s in steps)
-    n_move = sum(s.action == MOVE for s in steps)
+    n_cable, n_move = step_counts(steps)
     transitions = [t for route in legs for t in route.transitions] + [s.cables for s in stations]
-    return replace(
-        base,
-        success=True,
+    return run.succeeded(
+        steps,
         final=chosen,
         auto_pose=auto,
         message=(
@@ -305,10 +289,7 @@ def plan_to_pose(
             f"{n_move} moves, {len(stations)} intermediate station(s)"
         ),
         transitions=tuple(transitions),
-        steps=tuple(steps),
         bottleneck=min(route.score for route in legs),
-        states_explored=planner.explored,
-        planning_time_s=time.perf_counter() - t0,
     )
 
 

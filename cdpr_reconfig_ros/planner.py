@@ -37,7 +37,7 @@ from .budget import Budget, BudgetExhausted
 from .errors import InputError
 from .kinematics import Pose
 from .motion import PathCheck, check_path, midpoint, path_samples
-from .plans import ATTACH, DETACH, MOVE, Move, Plan, Reconfigure, Route, same_pose, steps_of
+from .plans import Move, Plan, Reconfigure, Route, same_pose, step_counts, steps_of
 from .robot import OBJECTIVES, RobotModel
 from .sequence import StateEvaluator, StateInfo, StepSequence, search_many
 from .transition import transition_candidates
@@ -218,6 +218,35 @@ def _checked_request(
     return initial, final, m_max, objective
 
 
+class Attempt:
+    """One planning call: the checked request (InputError for malformed input), its
+    :class:`Planner` and clock; builds the call's :class:`.plans.Plan` answers."""
+
+    def __init__(
+        self, robot: RobotModel, initial, final, initial_pose, final_pose, max_cables, objective, budget, auto_pose
+    ):
+        self.t0 = time.perf_counter()
+        self.initial, self.final, m_max, objective = _checked_request(
+            robot, initial, final, initial_pose, final_pose, max_cables, objective
+        )
+        self.planner = Planner(robot, m_max, objective, budget or Budget.of(robot.planner))
+        self.base = Plan(False, "", m_max, self.initial, self.final, initial_pose, final_pose, objective, auto_pose)
+
+    def failed(self, message: str) -> Plan:
+        return self.answer(message=message)
+
+    def succeeded(self, steps, message: str, **fields) -> Plan:
+        return self.answer(success=True, message=message, steps=tuple(steps), **fields)
+
+    def answer(self, **fields) -> Plan:
+        return replace(
+            self.base,
+            states_explored=self.planner.explored,
+            planning_time_s=time.perf_counter() - self.t0,
+            **fields,
+        )
+
+
 def plan(
     robot: RobotModel,
     initial,
@@ -236,48 +265,32 @@ def plan(
     max_cables or objective); a request that is well formed but has no plan, or exhausts the
     ``budget`` (default: the robot's planner.budget_s / budget_evaluations), returns ``success=False``.
     """
-    t0 = time.perf_counter()
-    initial, final, m_max, objective = _checked_request(
-        robot, initial, final, initial_pose, final_pose, max_cables, objective
-    )
-    budget = budget or Budget.of(robot.planner)
-    planner = Planner(robot, m_max, objective, budget)
-    base = Plan(False, "", m_max, initial, final, initial_pose, final_pose, objective, auto_pose)
-
-    def failed(message: str) -> Plan:
-        return replace(
-            base, message=message, states_explored=planner.explored, planning_time_s=time.perf_counter() - t0
-        )
-
+    run = Attempt(robot, initial, final, initial_pose, final_pose, max_cables, objective, budget, auto_pose)
+    planner, initial, final = run.planner, run.initial, run.final
     try:
-        blocked = _ends_failure(planner, initial, final, initial_pose, final_pose)
+        blocked = ends_failure(planner, (("initial", initial, initial_pose), ("final", final, final_pose)))
         if blocked:
-            return failed(blocked)
+            return run.failed(blocked)
         route, failures = _search(planner, initial, final, initial_pose, final_pose, auto_pose)
     except BudgetExhausted as exc:
         differ = len(set(initial) ^ set(final))
-        return failed(exc.budget.message(exc, f" (C_init and C_fin differ by {differ} cables)"))
+        return run.failed(exc.budget.message(exc, f" (C_init and C_fin differ by {differ} cables)"))
     if route is None:
         shown = failures[:3] + ([f"... and {len(failures) - 3} more options fail"] if len(failures) > 3 else [])
-        return failed("no stable reconfiguration sequence: " + "; ".join(shown))
+        return run.failed("no stable reconfiguration sequence: " + "; ".join(shown))
     steps = steps_of(planner.state(initial, initial_pose), initial_pose, route.legs)
-    n_cable = sum(s.action in (ATTACH, DETACH) for s in steps)
-    n_move = sum(s.action == MOVE for s in steps)
-    return replace(
-        base,
-        success=True,
-        message=f"{n_cable} cable steps, {n_move} moves, {len(route.transitions)} transition configuration(s)",
+    n_cable, n_move = step_counts(steps)
+    return run.succeeded(
+        steps,
+        f"{n_cable} cable steps, {n_move} moves, {len(route.transitions)} transition configuration(s)",
         transitions=tuple(route.transitions),
-        steps=tuple(steps),
         bottleneck=route.score,
-        states_explored=planner.explored,
-        planning_time_s=time.perf_counter() - t0,
     )
 
 
-def _ends_failure(planner: Planner, initial, final, initial_pose: Pose, final_pose: Pose) -> str | None:
-    """Why no plan can start or end (too many cables, an end not minimal-stable), or None."""
-    ends = (("initial", initial, initial_pose), ("final", final, final_pose))
+def ends_failure(planner: Planner, ends) -> str | None:
+    """Why no plan can start or end at the (name, cables, pose) ``ends`` (too many cables, an end not
+    minimal-stable), or None."""
     for name, cables, _ in ends:
         if len(cables) > planner.max_cables:
             return f"the {name} configuration has {len(cables)} cables, more than max_cables={planner.max_cables}"

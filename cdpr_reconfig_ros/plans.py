@@ -147,6 +147,11 @@ def move_step(move: Move) -> PlanStep:
     )
 
 
+def step_counts(steps) -> tuple[int, int]:
+    """(cable steps, moves) of a plan's steps."""
+    return sum(s.action in (ATTACH, DETACH) for s in steps), sum(s.action == MOVE for s in steps)
+
+
 def steps_of(start: StateInfo, initial_pose: Pose, legs: list) -> list[PlanStep]:
     """Expand a route's legs into steps after START (the set of ``start`` at ``initial_pose``);
     a move that does not leave its pose is no step."""
