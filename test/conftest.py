@@ -113,6 +113,17 @@ def pytest_collection_finish(session):
 
 
 # ----------------------------------------------------------------------------- environment
+CLI = str(Path(sys.executable).parent / "cdpr-reconfig")
+
+
+def run_cli(ros_env: dict, *args, timeout: float = 90, stdout=subprocess.PIPE) -> subprocess.CompletedProcess:
+    """``cdpr-reconfig ARGS`` in the test's ROS environment without stdin (text output captured)."""
+    return subprocess.run(
+        [CLI, *args], env=ros_env, stdout=stdout, stderr=subprocess.PIPE, text=True, timeout=timeout,
+        stdin=subprocess.DEVNULL,
+    )  # fmt: skip
+
+
 def ros_subprocess_env(extra: dict | None = None) -> dict:
     """Environment for a ROS subprocess: this process's isolated env (+ ``extra``)."""
     env = dict(os.environ)

@@ -25,3 +25,12 @@ def experiment_1_plan(robot):
 def new_cell(robot, settings=FAST):
     """The cell with 12 winches, C_init at r_init."""
     return Cell(WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT)), settings, DT)
+
+
+def run(cell, limit=100000):
+    """Tick ``cell`` until its execution ends; the state it ended in."""
+    for _ in range(limit):
+        if not cell.busy:
+            return cell.execution.state if cell.execution else None
+        cell.tick()
+    raise AssertionError("execution did not end")

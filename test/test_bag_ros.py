@@ -5,12 +5,13 @@ plan), a bag written by ``rosbags``' writer replayed, a SIGKILLed recording reco
 ``reindex``, and the bad-input cases."""
 
 import signal
-import subprocess
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import yaml
+from conftest import run_cli
 
 from cdpr_reconfig_ros import names
 
@@ -22,10 +23,7 @@ PLAN_TOPIC, POSE_TOPIC, ROBOT_TOPIC = (
 )
 
 
-def cli(ros_env, *args, timeout=30):
-    return subprocess.run(
-        [CLI, *args], env=ros_env, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL
-    )
+cli = partial(run_cli, timeout=30)
 
 
 def _plan():

@@ -5,7 +5,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from execution_cases import DT, FAST, new_cell
+from execution_cases import DT, FAST, new_cell, run
 from physics_cases import C_FIN, C_INIT, R_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
@@ -14,14 +14,6 @@ from cdpr_reconfig_ros.execution import DONE, FAULT, HOLDING, IDLE, REFUSED, Exe
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.plans import DETACH, PlanStep
 from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM
-
-
-def run(cell, limit=100000):
-    for _ in range(limit):
-        if not cell.busy:
-            return
-        cell.tick()
-    raise AssertionError("execution did not end")
 
 
 def test_experiment_1_executes_to_c_fin_keeping_poses_and_tensions(robot, experiment_1):

@@ -11,9 +11,11 @@ import socket
 import subprocess
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import pytest
+from conftest import run_cli
 from foxglove_client import FoxgloveClient
 from physics_cases import C_FIN
 from websockets.exceptions import InvalidStatus
@@ -41,10 +43,7 @@ PARAMS = """\
 """
 
 
-def cli(ros_env, *args, timeout=90):
-    return subprocess.run(
-        [CLI, *args], env=ros_env, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL
-    )
+cli = partial(run_cli, timeout=90)
 
 
 # ----------------------------------------------------------------------------- no ROS

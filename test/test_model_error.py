@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from execution_cases import DT, FAST, new_cell
+from execution_cases import DT, FAST, new_cell, run
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
@@ -22,14 +22,6 @@ MIXED = ModelError(anchor=0.002, platform_anchor=0.002, mass=0.02, stiffness=0.0
 
 def start(robot, error):
     return WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT), error)
-
-
-def run(cell, limit=100000):
-    for _ in range(limit):
-        if not cell.busy:
-            return
-        cell.tick()
-    raise AssertionError("execution did not end")
 
 
 @pytest.mark.parametrize(

@@ -5,10 +5,12 @@ parameters refused at start (exit 2, one line)."""
 import json
 import subprocess
 import sys
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import run_cli
 from physics_cases import C_FIN, C_INIT, R_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
@@ -33,10 +35,7 @@ PARAMS = """\
 """
 
 
-def cli(ros_env, *args, timeout=120):
-    return subprocess.run(
-        [CLI, *args], env=ros_env, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL
-    )
+cli = partial(run_cli, timeout=120)
 
 
 def test_experiment_1_is_planned_and_executed_to_c_fin_on_a_cell_that_is_not_its_model(ros_process, ros_env, tmp_path):

@@ -3,10 +3,11 @@
 the run, and ``bringup`` stopping both nodes cleanly."""
 
 import json
-import subprocess
 import sys
+from functools import partial
 from pathlib import Path
 
+from conftest import run_cli
 from physics_cases import C_FIN, C_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
@@ -25,10 +26,7 @@ PARAMS = """\
 """
 
 
-def cli(ros_env, *args, timeout=90):
-    return subprocess.run(
-        [CLI, *args], env=ros_env, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL
-    )
+cli = partial(run_cli, timeout=90)
 
 
 def test_status_request_execute_and_the_cell_controller(ros_process, ros_env, tmp_path):

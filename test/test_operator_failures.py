@@ -10,13 +10,14 @@ import json
 import os
 import re
 import signal
-import subprocess
 import sys
 import threading
 import time
+from functools import partial
 from pathlib import Path
 
 import pytest
+from conftest import run_cli
 from physics_cases import C_FIN, ROBOT_FILE
 
 from cdpr_reconfig_ros import configuration as cfg
@@ -39,11 +40,7 @@ GOAL = ["--goal", cfg.format_cables(C_FIN), "--goal-position", "4.05,2,1.83", "-
 BROKEN_PIPE = 141
 
 
-def cli(ros_env, *args, timeout=120, stdout=subprocess.PIPE):
-    return subprocess.run(
-        [CLI, *args], env=ros_env, stdout=stdout, stderr=subprocess.PIPE, text=True, timeout=timeout,
-        stdin=subprocess.DEVNULL,
-    )  # fmt: skip
+cli = partial(run_cli, timeout=120)
 
 
 def into_closed_pipe(ros_env, *args, timeout=120):

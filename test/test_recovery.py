@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from execution_cases import DT, new_cell
+from execution_cases import DT, new_cell, run
 from physics_cases import C_FIN, R_FIN
 
 from cdpr_reconfig_ros import configuration as cfg
@@ -25,14 +25,6 @@ WINCHES = 12
 LEVEL = (0.0, 0.0, 0.0, 1.0)
 RECOVER = Request((), None, None, 0, False, True)
 MOVE = 5  # experiment 1's move
-
-
-def run(cell, limit=100000):
-    for _ in range(limit):
-        if not cell.busy:
-            return cell.execution.state
-        cell.tick()
-    raise AssertionError("execution did not end")
 
 
 def faulted(robot, plan, steps_done: int, index: int, fault: str):

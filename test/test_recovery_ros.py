@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import run_cli
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 from test_planner_node import PLANNER, Operator
 
@@ -29,9 +30,7 @@ GOAL = ["--goal", cfg.format_cables(C_FIN), "--goal-position", ",".join(map(str,
 
 def cli(ros_env, *args, timeout=120):
     """(exit code, the JSON answer) of ``cdpr-reconfig <args> --json``; no traceback ever."""
-    done = subprocess.run(
-        [CLI, *args, "--json"], env=ros_env, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL
-    )
+    done = run_cli(ros_env, *args, "--json", timeout=timeout)
     assert "Traceback" not in done.stdout + done.stderr, done.stdout + done.stderr
     return done.returncode, json.loads(done.stdout) if done.stdout.strip() else done.stderr
 
