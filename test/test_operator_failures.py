@@ -22,6 +22,7 @@ from physics_cases import C_FIN, ROBOT_FILE
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros import names
+from cdpr_reconfig_ros.errors import NoAnswer
 from cdpr_reconfig_ros.nodes.operator import VANISHED_AFTER
 
 BIN = Path(sys.executable).parent
@@ -98,6 +99,35 @@ def test_a_request_is_sent_once_and_an_id_out_of_range_never(slow_planner, ros_e
         time.sleep(0.2)
     assert len(slow_planner) == 1, slow_planner
     assert "not re-sent" in res.stderr and "may still answer" in res.stderr
+
+
+def test_ctrl_c_while_a_request_waits_for_its_answer_ends_it_with_one_line(slow_planner, ros_process):
+    request = ros_process([CLI, "request", "--goal", "1:1", "--timeout", "30"])
+    deadline = time.monotonic() + 60
+    while not slow_planner and time.monotonic() < deadline:  # the call arrived: the client spins for its answer
+        time.sleep(0.05)
+    assert slow_planner, request.output()
+    request.popen.send_signal(signal.SIGINT)
+    assert request.wait(20) == 130, request.output()
+    assert request.output().strip() == "cdpr-reconfig: interrupted"
+
+
+def test_a_signal_sets_the_stop_flag_and_the_spin_loop_raises_between_callbacks(ros_node):
+    """The handler only sets the flag (an exception raised by a handler while rclpy's C++ layer
+    runs a callback comes out as a TypeError traceback); spin_until turns it into KeyboardInterrupt."""
+    from cdpr_reconfig_ros.cli.common import stop_requested
+    from cdpr_reconfig_ros.nodes.operator import spin_until
+
+    _, executor = ros_node("test_stop_flag")
+    before = signal.getsignal(signal.SIGTERM)
+    with stop_requested() as stop:
+        os.kill(os.getpid(), signal.SIGTERM)
+        assert stop  # set, nothing raised
+        with pytest.raises(KeyboardInterrupt):
+            spin_until(executor, lambda: False, time.monotonic() + 5, "nothing", stop=stop)
+    assert signal.getsignal(signal.SIGTERM) is before
+    with pytest.raises(NoAnswer):  # unset: the deadline ends the wait as before
+        spin_until(executor, lambda: False, time.monotonic() + 0.2, "nothing", stop=[])
 
 
 # ------------------------------------------------------------------ the cell, with nodes going away

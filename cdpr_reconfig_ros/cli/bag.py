@@ -12,14 +12,12 @@ from __future__ import annotations
 
 import math
 import re
-import signal
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
 from .. import names
 from ..errors import InputError
+from .common import stop_requested
 from .operate import REFUSED
 
 #: s that replay looks for live nodes on the graph before it publishes: discovering a running node took
@@ -77,18 +75,6 @@ def add_parser(sub) -> None:
     p.set_defaults(handler=run_replay)
 
 
-@contextmanager
-def _stop_requested() -> Iterator[list]:
-    """A flag set by SIGINT or SIGTERM (the spin loops stop between callbacks, never inside one)."""
-    flag: list = []
-    previous = {sig: signal.signal(sig, lambda *_: flag.append(True)) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield flag
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-
-
 def _open_bag(path: str, field: str):
     from ..bag.reader import Bag, BagError
 
@@ -115,7 +101,7 @@ def run_record(args):
     except OSError as exc:
         raise InputError("--output", f"cannot create {str(out)!r}: {exc.strerror}") from None
     started = time.monotonic()
-    with _stop_requested() as stop, writer, client_node(names.RECORDER_NODE) as (node, executor):
+    with stop_requested() as stop, writer, client_node(names.RECORDER_NODE) as (node, executor):
         recorder = Recorder(node, writer, args.topics, echo=lambda line: print(line, flush=True))
         what = "topics " + " ".join(args.topics) if args.topics else "every /cdpr/* topic"
         print(f"record: recording to {out} ({what}); Ctrl-C stops", flush=True)
@@ -180,7 +166,7 @@ def run_replay(args):
 
     options = ReplayOptions(args.rate, args.start, args.topics, args.loop, args.clock, args.delay, args.namespace)
     payload = {"bag": args.bag, "message_count": 0, "topics": {}, "stopped": False}
-    with _stop_requested() as stop, client_node(names.REPLAY_NODE) as (node, _):
+    with stop_requested() as stop, client_node(names.REPLAY_NODE) as (node, _):
         payload["live_nodes"] = live = live_cell_nodes(node, args.namespace, LIVE_NODES_WAIT, lambda: bool(stop))
         where = f"in {args.namespace}" if args.namespace else "on the graph"
         if live and not args.force:

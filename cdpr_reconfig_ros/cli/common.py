@@ -6,9 +6,25 @@ import argparse
 import json
 import math
 import re
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 from ..errors import InputError
 from ..numfmt import general
+
+
+@contextmanager
+def stop_requested() -> Iterator[list]:
+    """A flag (a list, set when non-empty) that SIGINT and SIGTERM set instead of raising: the spin
+    loops look at it between callbacks and stop there, never inside one."""
+    flag: list = []
+    previous = {sig: signal.signal(sig, lambda *_: flag.append(True)) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield flag
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def parse_vector(text: str, size: int, field: str):

@@ -78,13 +78,14 @@ def start_server(host: str, port: int):
 def run(args):
     from ..nodes.live import LiveRelay
     from ..nodes.operator import client_node
-    from .bag import _counts_table, _stop_requested
+    from .bag import _counts_table
+    from .common import stop_requested
 
     pattern = check_args(args.port, args.host, args.topics)
     server = start_server(args.host, args.port)
     url = f"ws://{args.host}:{server.port}"
     try:
-        with _stop_requested() as stop, client_node(names.LIVE_NODE) as (node, executor):
+        with stop_requested() as stop, client_node(names.LIVE_NODE) as (node, executor):
             LiveRelay(node, server, pattern, echo=lambda line: print(line, flush=True))
             if args.host != "localhost" and not ipaddress.ip_address(args.host).is_loopback:
                 print(f"live: warning: listening on {args.host}, reachable from other machines", flush=True)

@@ -11,12 +11,10 @@ execution at the end of its current step).
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
-from contextlib import contextmanager
 
 from ..errors import InputError
-from .common import UINT16_MAX, fields, parse_cable_ids, parse_orientation, parse_vector, vector
+from .common import UINT16_MAX, fields, parse_cable_ids, parse_orientation, parse_vector, stop_requested, vector
 
 ANSWERED, REFUSED, NO_ANSWER = 0, 3, 4
 
@@ -82,7 +80,8 @@ def run_request(args):
     if args.goal_position:
         q = parse_orientation(args.goal_orientation, "--goal-orientation")
         pose = Pose.of(parse_vector(args.goal_position, 3, "--goal-position"), q)
-    reply = operator.request_plan(goal, pose, args.max_cables, args.auto_pose, _timeout(args), args.recover)
+    with stop_requested() as stop:
+        reply = operator.request_plan(goal, pose, args.max_cables, args.auto_pose, _timeout(args), args.recover, stop)
     code = _code_name(reply.error_code)
     steps = [
         {
@@ -128,7 +127,8 @@ def run_status(args):
     from ..nodes.conversions import name_of
     from ..vocabulary import ExecutionState
 
-    snap = operator.snapshot(_timeout(args))
+    with stop_requested() as stop:
+        snap = operator.snapshot(_timeout(args), stop)
     winches = (
         []
         if snap.winch_states is None
@@ -191,29 +191,15 @@ def run_status(args):
     return payload, "\n".join(lines), NO_ANSWER if snap.missing else ANSWERED
 
 
-@contextmanager
-def _sigterm_as_interrupt():
-    """SIGTERM raises KeyboardInterrupt, as Ctrl-C does (``execute`` then cancels at the step's end)."""
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def run_execute(args):
     from ..nodes import operator
 
     timeout = _timeout(args)
-    with _sigterm_as_interrupt():
-        return _execute(operator.latest_plan(min(timeout, operator.DISCOVERY_TIMEOUT)), timeout)
+    with stop_requested() as stop:
+        return _execute(operator.latest_plan(min(timeout, operator.DISCOVERY_TIMEOUT), stop), timeout, stop)
 
 
-def _execute(plan, timeout: float):
+def _execute(plan, timeout: float, stop: list):
     """Send ``plan`` and follow it to its result (a line per step on stderr)."""
     from .. import configuration as cfg
     from ..nodes import operator
@@ -236,7 +222,7 @@ def _execute(plan, timeout: float):
                 flush=True,
             )
 
-    result = operator.execute(plan, timeout, progress, lambda line: print(line, file=sys.stderr, flush=True))
+    result = operator.execute(plan, timeout, progress, lambda line: print(line, file=sys.stderr, flush=True), stop)
     final = cfg.format_cables(cfg.canonical(cables_of(result.final_configuration)))
     payload = {
         "success": result.success,

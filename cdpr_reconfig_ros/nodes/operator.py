@@ -36,6 +36,9 @@ PLAN_SERVICE = names.absolute(names.PLAN_RECONFIGURATION)
 EXECUTE_ACTION = names.absolute(names.EXECUTE_RECONFIGURATION)
 WINCH_STATES_TOPIC = names.absolute(names.WINCH_STATES)
 
+#: A stop request: a list a signal handler appends to (set when non-empty); ``()`` is never set.
+Flag = list | tuple
+
 
 @contextmanager
 def client_node(name: str):
@@ -55,9 +58,13 @@ def client_node(name: str):
         rclpy.try_shutdown(context=context)
 
 
-def spin_until(executor, done: Callable[[], bool], deadline: float, what: str, watch=None) -> None:
-    """Spin until ``done()``; NoAnswer after ``deadline`` (or from ``watch.check()``, if given)."""
+def spin_until(executor, done: Callable[[], bool], deadline: float, what: str, watch=None, stop: Flag = ()) -> None:
+    """Spin until ``done()``; NoAnswer after ``deadline`` (or from ``watch.check()``, if given),
+    KeyboardInterrupt once ``stop`` is set (raised here, between callbacks: an exception raised by a
+    signal handler inside a callback that rclpy's C++ layer called is turned into a TypeError)."""
     while not done():
+        if stop:
+            raise KeyboardInterrupt
         if time.monotonic() > deadline:
             raise NoAnswer(f"no {what} within the timeout")
         executor.spin_once(timeout_sec=0.05)
@@ -65,7 +72,7 @@ def spin_until(executor, done: Callable[[], bool], deadline: float, what: str, w
             watch.check()
 
 
-def wait_until_matched(executor, client, deadline: float, what: str) -> None:
+def wait_until_matched(executor, client, deadline: float, what: str, stop: Flag = ()) -> None:
     """Wait until ``client``'s service has been available for :data:`MATCH_SETTLE` s without a break.
 
     ``service_is_ready`` turns true once the client sees the server's endpoints; the server may
@@ -74,6 +81,8 @@ def wait_until_matched(executor, client, deadline: float, what: str) -> None:
     single call is not sent into that gap."""
     ready_since = None
     while True:
+        if stop:
+            raise KeyboardInterrupt
         now = time.monotonic()
         if not client.service_is_ready():
             ready_since = None
@@ -87,11 +96,17 @@ def wait_until_matched(executor, client, deadline: float, what: str) -> None:
 
 
 def request_plan(
-    goal, goal_pose: Pose | None, max_cables: int, auto_pose: bool, timeout: float, recover: bool = False
+    goal,
+    goal_pose: Pose | None,
+    max_cables: int,
+    auto_pose: bool,
+    timeout: float,
+    recover: bool = False,
+    stop: Flag = (),
 ) -> PlanReconfiguration.Response:
     """Call the planning service once: wait for the service (at most :data:`DISCOVERY_TIMEOUT`
     s), send the request, wait ``timeout`` s for its answer; never re-sent. ``recover``: a
-    recovery request (``goal`` empty)."""
+    recovery request (``goal`` empty). ``stop`` set: KeyboardInterrupt (as for each call here)."""
     req = PlanReconfiguration.Request(
         goal_configuration=conv.cables_msg(goal),
         use_goal_pose=goal_pose is not None,
@@ -108,10 +123,11 @@ def request_plan(
             client,
             time.monotonic() + DISCOVERY_TIMEOUT,
             f"service {PLAN_SERVICE} (is {names.PLANNER_NODE} up?)",
+            stop,
         )
         future = client.call_async(req)
         try:
-            spin_until(executor, future.done, time.monotonic() + timeout, "answer")
+            spin_until(executor, future.done, time.monotonic() + timeout, "answer", stop=stop)
         except NoAnswer:
             client.remove_pending_request(future)
             raise NoAnswer(
@@ -144,7 +160,7 @@ STATUS_TOPICS = (
 )
 
 
-def snapshot(timeout: float) -> Snapshot:
+def snapshot(timeout: float, stop: Flag = ()) -> Snapshot:
     """Wait up to ``timeout`` for one message of each topic (the plan only briefly once the others
     are in); ``missing`` names each node whose topics did not come. Raises NoAnswer when nothing came."""
     snap = Snapshot()
@@ -157,8 +173,8 @@ def snapshot(timeout: float) -> Snapshot:
 
         essential = [t[2] for t in STATUS_TOPICS[:4]]
         try:
-            spin_until(executor, lambda: got(essential), time.monotonic() + timeout, "")
-            spin_until(executor, lambda: got(["plan"]), time.monotonic() + 0.5, "")
+            spin_until(executor, lambda: got(essential), time.monotonic() + timeout, "", stop=stop)
+            spin_until(executor, lambda: got(["plan"]), time.monotonic() + 0.5, "", stop=stop)
         except NoAnswer:
             pass
         running = {name for name, _ in node.get_node_names_and_namespaces()}
@@ -185,13 +201,13 @@ def _missing(snap: Snapshot, running: set[str], timeout: float) -> list[str]:
     return lines
 
 
-def latest_plan(timeout: float) -> ReconfigurationPlan:
+def latest_plan(timeout: float, stop: Flag = ()) -> ReconfigurationPlan:
     """The plan last published on the plan topic (transient local)."""
     got = []
     topic = names.absolute(names.RECONFIGURATION_PLAN)
     with client_node(names.PLAN_LISTENER_NODE) as (node, executor):
         node.create_subscription(ReconfigurationPlan, topic, got.append, LATCHED)
-        spin_until(executor, lambda: got, time.monotonic() + timeout, f"plan on {topic}")
+        spin_until(executor, lambda: got, time.monotonic() + timeout, f"plan on {topic}", stop=stop)
     return got[-1]
 
 
@@ -233,10 +249,11 @@ def execute(
     timeout: float,
     on_feedback: Callable[[ExecuteReconfiguration.Feedback], None],
     on_cancel: Callable[[str], None],
+    stop: Flag = (),
 ) -> ExecuteReconfiguration.Result:
     """Send the plan to the execute action and wait for the result, watching the server.
-    KeyboardInterrupt cancels the goal (effective at the end of the current step), waits for the
-    result (``on_cancel`` gets a line) and is raised again."""
+    ``stop`` set while the plan runs cancels the goal (effective at the end of the current step),
+    waits for the result (``on_cancel`` gets a line) and raises KeyboardInterrupt."""
     with client_node(names.EXECUTE_NODE) as (node, executor):
         client = ActionClient(node, ExecuteReconfiguration, EXECUTE_ACTION, feedback_sub_qos_profile=FEEDBACK)
         watch = ServerWatch(node, client)
@@ -245,19 +262,20 @@ def execute(
             client.server_is_ready,
             time.monotonic() + DISCOVERY_TIMEOUT,
             f"action server {EXECUTE_ACTION} (is {names.WINCH_SIM_NODE} up?)",
+            stop=stop,
         )
         watch.restart()
         deadline = time.monotonic() + timeout
         sent = client.send_goal_async(
             ExecuteReconfiguration.Goal(plan=plan), feedback_callback=lambda m: on_feedback(m.feedback)
         )
-        spin_until(executor, sent.done, deadline, "goal response", watch)
+        spin_until(executor, sent.done, deadline, "goal response", watch)  # a goal sent is cancelled, not left
         handle = sent.result()
         if not handle.accepted:
             raise NoAnswer("the goal was rejected")
         result = handle.get_result_async()
         try:
-            spin_until(executor, result.done, deadline, "execution result", watch)
+            spin_until(executor, result.done, deadline, "execution result", watch, stop)
         except KeyboardInterrupt:
             on_cancel("cancelling: the execution stops at the end of the current step")
             cancel = handle.cancel_goal_async()
