@@ -185,6 +185,17 @@ def test_bad_plan_messages_are_refused_naming_the_field_and_the_node_keeps_servi
 
 
 # -- one instance per name ------------------------------------------------------------------------------
+def start_undiscovering(ros_process, attempts=5):
+    """A sim whose start-up check (0.01 s) is too short to discover the first one. Under load discovery
+    can be that quick: such a start is refused (also right) and tried again."""
+    for _ in range(attempts):
+        try:
+            return start_sim(ros_process, "-p", "single_instance_wait:=0.01")
+        except RuntimeError as exc:
+            assert "exited (2)" in str(exc) and "start refused: another node" in str(exc), exc
+    raise AssertionError(f"every one of {attempts} sims discovered the first within 0.01 s")
+
+
 def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_process, experiment_1):
     first = start_sim(ros_process)
     elsewhere = start_sim(ros_process, "-r", "__ns:=/other_cell")  # another namespace is another cell
@@ -198,7 +209,7 @@ def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_proce
     obs.spin_until(lambda: len(obs.states) > seen + 10, 10, "the first sim still publishing")
     assert first.popen.poll() is None and elsewhere.popen.poll() is None
 
-    late = start_sim(ros_process, "-p", "single_instance_wait:=0.01")  # too short to discover the first
+    late = start_undiscovering(ros_process)
     for sim in (first, late):  # both see the other later and refuse every plan meanwhile
         assert f"another node {SIM_FQN} is running" in wait_line(sim, "plans are refused while it is there")
     _, handle = send_goal(obs, plan_with_id(experiment_1, "twice-1", obs.node), lambda m: None)
