@@ -94,8 +94,8 @@ def page_of(out: Path) -> Page:
 
 
 def distinct_colours(png: Path) -> int:
-    pixels = imread(png)[..., :3].reshape(-1, 3)
-    return len(np.unique((pixels * 255).round().astype(np.uint8), axis=0))
+    rgb = (imread(png)[..., :3].reshape(-1, 3) * 255).round().astype(np.uint32)
+    return len(np.unique(rgb[:, 0] << 16 | rgb[:, 1] << 8 | rgb[:, 2]))  # one integer per colour
 
 
 def test_the_independent_writers_bag_is_a_ros2_mcap_bag_that_mcap_ros2_decodes(recorded, experiment_1):
@@ -161,6 +161,31 @@ def test_step_ends_are_where_the_steps_finished_in_time(recorded_report, experim
     # ramps take 5 ticks; the 2.7 m move at 2 m/s takes 68 ticks
     assert ends[1] - ends[0] == pytest.approx(5 * DT)
     assert ends[move] - ends[move - 1] == pytest.approx(68 * DT)
+
+
+def test_a_step_view_is_its_step_alone_and_agrees_with_a_full_drawing(recorded, tmp_path):
+    """The blitted views: a view drawn after others has nothing of theirs (the background is
+    restored), and it matches a full drawing of the same figure with the step's artists added."""
+    from cdpr_reconfig_ros.report import figures
+    from cdpr_reconfig_ros.report.run import read_run
+
+    run = read_run(recorded)
+    move = next(i for i, s in enumerate(run.plan.steps) if s.action == "move")
+    fresh = figures.StepViews(run.robot, run.plan, figures.tension_norm(run.plan))
+    fresh.save(move, tmp_path / "fresh.png")
+    after = figures.StepViews(run.robot, run.plan, figures.tension_norm(run.plan))
+    for i in (1, len(run.plan.steps) - 1, move):  # 9 cables, then 8, then the 12 of the move
+        after.save(i, tmp_path / f"after_{i}.png")
+    assert np.array_equal(imread(tmp_path / "fresh.png"), imread(tmp_path / f"after_{move}.png"))
+    assert not np.array_equal(imread(tmp_path / "after_1.png"), imread(tmp_path / f"after_{move}.png"))
+    for artist in fresh._lines(move):  # the same artists drawn the ordinary way (depth-sorted)
+        fresh.ax.add_line(artist)
+    fresh.fig.savefig(tmp_path / "full.png", dpi=figures.DPI)
+    figures.close_all()
+    blit, full = imread(tmp_path / "fresh.png")[..., :3], imread(tmp_path / "full.png")[..., :3]
+    assert blit.shape == full.shape
+    differs = np.abs(blit - full).max(axis=2) > 0.1
+    assert differs.mean() < 0.005  # where lines cross in another depth order
 
 
 def test_measured_vs_planned_shows_a_tension_the_cell_did_not_reach(robot, experiment_1, bags):

@@ -41,49 +41,94 @@ def tension_norm(plan: RecordedPlan) -> Normalize:
     return Normalize(lo, hi if hi > lo else lo + 1.0)
 
 
-def step_view(robot: RobotModel, plan: RecordedPlan, index: int, norm: Normalize, path: Path) -> None:
-    """3D view of plan step ``index``: frame box, anchors, platform box at the step's pose, the
-    cables coloured by planned tension (a detached cable dotted grey, an attached one thick)."""
-    step = plan.steps[index]
-    rot = quaternion_to_matrix(step.orientation)
-    fig = plt.figure(figsize=(7.5, 6.0))
-    ax = fig.add_subplot(projection="3d")
-    lo, hi = robot.frame_anchors.min(axis=0), robot.frame_anchors.max(axis=0)
-    for a, b in _box_edges(lo, hi):
-        ax.plot(*np.transpose([a, b]), color="0.55", linewidth=1.0)
-    fa = robot.frame_anchors
-    ax.scatter(fa[:, 0], fa[:, 1], fa[:, 2], color="black", s=12, depthshade=False)
-    for anchor_id, p in zip(robot.frame_ids, fa, strict=False):
-        ax.text(p[0], p[1], p[2] + 0.08, str(anchor_id), fontsize=7, color="0.25")
-    pa_lo, pa_hi = robot.platform_anchors.min(axis=0), robot.platform_anchors.max(axis=0)
-    for a, b in _box_edges(pa_lo, pa_hi):
-        ax.plot(*np.transpose([step.position + rot @ a, step.position + rot @ b]), color="tab:red", linewidth=1.5)
+class StepViews:
+    """3D views of the plan steps on one figure: frame box, anchors, labels, axes and colour bar
+    (the same in every view) are drawn once; each view restores that background and draws the
+    platform box at the step's pose, the cables coloured by planned tension (the cable being
+    attached thick, the one being detached dotted grey) and the title over it (Agg blitting,
+    about ten times faster than a figure per step)."""
 
-    def ends(cable):
-        return robot.frame_anchor(cable[0]), step.position + rot @ robot.platform_anchors[
-            robot.platform_index(cable[1])
+    def __init__(self, robot: RobotModel, plan: RecordedPlan, norm: Normalize):
+        self.robot, self.plan, self.norm = robot, plan, norm
+        self.fig = plt.figure(figsize=(7.5, 6.0), dpi=DPI)
+        ax = self.ax = self.fig.add_subplot(projection="3d")
+        lo, hi = robot.frame_anchors.min(axis=0), robot.frame_anchors.max(axis=0)
+        for a, b in _box_edges(lo, hi):
+            ax.plot(*np.transpose([a, b]), color="0.55", linewidth=1.0)
+        fa = robot.frame_anchors
+        ax.scatter(fa[:, 0], fa[:, 1], fa[:, 2], color="black", s=12, depthshade=False)
+        for anchor_id, p in zip(robot.frame_ids, fa, strict=False):
+            ax.text(p[0], p[1], p[2] + 0.08, str(anchor_id), fontsize=7, color="0.25")
+        ax.set_box_aspect(tuple(np.maximum(hi - lo, 1e-3)))
+        ax.set(
+            xlabel="x [m]",
+            ylabel="y [m]",
+            zlabel="z [m]",
+            xlim=(lo[0], hi[0]),
+            ylim=(lo[1], hi[1]),
+            zlim=(lo[2], hi[2]),
+        )
+        ax.view_init(elev=22, azim=-62)
+        bar = self.fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=CMAP), ax=ax, shrink=0.6, pad=0.08)
+        bar.set_label("planned cable tension [N]")
+        self.title = ax.set_title("step\nplatform", fontsize=10, alpha=0.0)  # placed as a real one, unseen
+        self.fig.canvas.draw()  # fixes the projection the step artists are drawn with
+        self.background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+        self.title.set_alpha(1.0)
+        self.platform_box = [(a, b) for a, b in _box_edges(*self._platform_bounds())]
+
+    def _platform_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        pa = self.robot.platform_anchors
+        return pa.min(axis=0), pa.max(axis=0)
+
+    def _lines(self, index: int) -> list:
+        """The step's artists (not added to the axes' own draw list)."""
+        step, robot, ax = self.plan.steps[index], self.robot, self.ax
+        rot = quaternion_to_matrix(step.orientation)
+
+        def line(a, b, **style):
+            (artist,) = ax.plot(*np.transpose([a, b]), **style)
+            artist.remove()  # drawn by hand over the background, then gone
+            artist.axes, artist.figure = ax, self.fig
+            return artist
+
+        def ends(cable):
+            return robot.frame_anchor(cable[0]), step.position + rot @ robot.platform_anchors[
+                robot.platform_index(cable[1])
+            ]
+
+        lines = [
+            line(step.position + rot @ a, step.position + rot @ b, color="tab:red", linewidth=1.5)
+            for a, b in self.platform_box
         ]
+        for cable, f in zip(step.configuration, step.tensions, strict=False):
+            width = 3.2 if step.action == "attach" and cable == step.cable else 1.6
+            lines.append(line(*ends(cable), color=CMAP(self.norm(f)), linewidth=width))
+        if step.action == "detach":
+            lines.append(line(*ends(step.cable), color="0.5", linewidth=1.4, linestyle=":"))
+        return lines
 
-    for cable, f in zip(step.configuration, step.tensions, strict=False):
-        width = 3.2 if step.action == "attach" and cable == step.cable else 1.6
-        ax.plot(*np.transpose(ends(cable)), color=CMAP(norm(f)), linewidth=width)
-    if step.action == "detach":
-        ax.plot(*np.transpose(ends(step.cable)), color="0.5", linewidth=1.4, linestyle=":")
-    ax.set_box_aspect(tuple(np.maximum(hi - lo, 1e-3)))
-    ax.set(
-        xlabel="x [m]", ylabel="y [m]", zlabel="z [m]", xlim=(lo[0], hi[0]), ylim=(lo[1], hi[1]), zlim=(lo[2], hi[2])
-    )
-    ax.view_init(elev=22, azim=-62)
-    what = "" if step.cable is None else f" {step.cable[0]}:{step.cable[1]}"
-    p = step.position
-    ax.set_title(
-        f"step {index}: {step.action}{what} — {len(step.configuration)} cables, {step.classification}\n"
-        f"platform at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m",
-        fontsize=10,
-    )
-    bar = fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=CMAP), ax=ax, shrink=0.6, pad=0.08)
-    bar.set_label("planned cable tension [N]")
-    _save(fig, path)
+    def save(self, index: int, path: Path) -> None:
+        """Write the view of plan step ``index`` as a PNG."""
+        from PIL import Image
+
+        step, p = self.plan.steps[index], self.plan.steps[index].position
+        what = "" if step.cable is None else f" {step.cable[0]}:{step.cable[1]}"
+        canvas = self.fig.canvas
+        canvas.restore_region(self.background)
+        for artist in self._lines(index):
+            self.ax.draw_artist(artist)
+        self.title.set_text(
+            f"step {index}: {step.action}{what} — {len(step.configuration)} cables, {step.classification}\n"
+            f"platform at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m"
+        )
+        self.fig.draw_artist(self.title)
+        Image.fromarray(np.asarray(canvas.buffer_rgba())).save(path)
+
+
+def close_all() -> None:
+    """Close the figures still open (the step views' one)."""
+    plt.close("all")
 
 
 def _ends_label(ends: dict[int, StepEnd]) -> str:

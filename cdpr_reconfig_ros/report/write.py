@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -81,11 +82,11 @@ def _tasks(run: RecordedRun, out: Path) -> tuple[list, list[Figure], list[Figure
         if run.robot is None:
             notes.append("no robot model (/cdpr/robot_description) in the bag: no 3D step views, no tension margins")
         else:
-            norm = fig.tension_norm(plan)
+            views = functools.cache(lambda: fig.StepViews(run.robot, plan, fig.tension_norm(plan)))
             width = len(str(len(plan.steps) - 1))
             for i, step in enumerate(plan.steps):
                 name = f"{STEP_PREFIX}{i:0{width}d}.png"
-                tasks.append(lambda i=i, name=name: fig.step_view(run.robot, plan, i, norm, out / name))
+                tasks.append(lambda i=i, name=name: views().save(i, out / name))
                 what = "" if step.cable is None else f" {step.cable[0]}:{step.cable[1]}"
                 steps.append(Figure(name, f"step {i}: {step.action}{what}"))
     return tasks, steps, plots, notes
@@ -98,8 +99,14 @@ def write_report(bag_dir: str | Path, out: str | Path, force: bool = False, prog
     run = read_run(bag_dir)
     out = prepare_output(out, force)
     tasks, steps, plots, notes = _tasks(run, out)
-    for task in tqdm(tasks, desc="rendering report", unit="figure", file=sys.stderr, disable=not progress):
-        task()
+    try:
+        for task in tqdm(tasks, desc="rendering report", unit="figure", file=sys.stderr, disable=not progress):
+            task()
+    finally:
+        if tasks:
+            from .figures import close_all
+
+            close_all()
     rows = step_rows(run)
     v = verdict(run)
     index = out / INDEX
