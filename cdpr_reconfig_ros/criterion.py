@@ -27,6 +27,8 @@ from functools import cached_property
 import numpy as np
 
 from . import configuration as cfg
+from . import kernel
+from .choices import FORCE_METHODS
 from .forces import distribute
 from .kinematics import cable_geometry, external_wrench, quaternion_to_matrix
 from .linalg import positive_definite
@@ -106,9 +108,72 @@ def evaluate(
     rotations: np.ndarray,
     method: str | None = None,
 ) -> BatchEvaluation:
-    """Criterion for N pairs: anchors (N, m, 3) or (m, 3), mask (N, m), r (N, 3) [m], R (N, 3, 3) or (3, 3)."""
+    """Criterion for N pairs: anchors (N, m, 3) or (m, 3), mask (N, m), r (N, 3) [m], R (N, 3, 3) or (3, 3).
+
+    The fast path runs in the compiled kernel when it is built (:mod:`.kernel`), the rows it hands
+    back and the exact reference path in numpy."""
+    method = method or robot.criterion.force_method
+    lib = None if robot.criterion.exact or method not in FORCE_METHODS else kernel.library()
+    if lib is None:
+        return _evaluate_numpy(robot, frame_anchors, platform_anchors, mask, positions, rotations, method)
+    r = np.atleast_2d(np.asarray(positions, dtype=float))
+    n = r.shape[0]
+    mask = np.broadcast_to(mask, (n, np.shape(mask)[-1]))
+    rows = kernel.evaluate_rows(
+        lib, robot, frame_anchors, platform_anchors, mask, r, rotations, newton=method == "nearest-feasible"
+    )
+    code, sym, tensions = rows.code.astype(int), rows.stiffness, rows.tensions
+    unclear = np.flatnonzero(code == kernel.CODE_EIGENVALUES)
+    if unclear.size:
+        code[unclear] = _classify(sym[unclear], robot.criterion.eigenvalue_tolerance, exact=True)
+    rank, rank_extended, degenerate, lp_fallbacks = np.full(n, 6), np.full(n, 6), np.zeros(n, bool), 0
+    feasible = code != Classification.INFEASIBLE
+    idx = np.flatnonzero(code == kernel.CODE_DEFER)
+    if idx.size:  # a zero-length cable, rank not certified by G, the LP: the numpy path, at the batch's scale
+        a, b, rot = _take(frame_anchors, idx), _take(platform_anchors, idx), _take(rotations, idx)
+        rest = _evaluate_numpy(robot, a, b, mask[idx], r[idx], rot, method, rows.scale)
+        rank[idx], rank_extended[idx], degenerate[idx] = rest.rank, rest.rank_extended, rest.degenerate
+        tensions[idx], feasible[idx], sym[idx], code[idx] = (
+            rest.tensions,
+            rest.tensions_feasible,
+            rest.stiffness,
+            rest.code,
+        )
+        lp_fallbacks = rest.lp_fallbacks
+    return BatchEvaluation(
+        mask=mask,
+        rank=rank,
+        rank_extended=rank_extended,
+        solvable=rank == rank_extended,
+        degenerate=degenerate,
+        tensions=tensions,
+        tensions_feasible=feasible,
+        stiffness=sym,
+        code=code,
+        force_min=robot.force_min,
+        force_max=robot.force_max,
+        lp_fallbacks=lp_fallbacks,
+    )
+
+
+def _take(x, idx: np.ndarray) -> np.ndarray:
+    """Rows idx of per-row anchors or rotations (N, k, 3); shared ones (k, 3) as they are."""
+    x = np.asarray(x)
+    return x[idx] if x.ndim == 3 else x
+
+
+def _evaluate_numpy(
+    robot: RobotModel,
+    frame_anchors: np.ndarray,
+    platform_anchors: np.ndarray,
+    mask: np.ndarray,
+    positions: np.ndarray,
+    rotations: np.ndarray,
+    method: str,
+    scale: float | None = None,
+) -> BatchEvaluation:
+    """:func:`evaluate` in numpy; ``scale`` [N]: the tolerance scale of a larger batch (``forces.distribute``)."""
     settings = robot.criterion
-    method = method or settings.force_method
     geo = cable_geometry(frame_anchors, platform_anchors, positions, rotations, mask)
     n = geo.lengths.shape[0]
     rot = np.broadcast_to(rotations, (n, 3, 3))
@@ -125,6 +190,7 @@ def evaluate(
         robot.force_max * present,
         robot.reference_tension * present,
         method,
+        scale,
     )
     feasible = forces.feasible & ~geo.degenerate
     code_infeasible = int(Classification.INFEASIBLE)

@@ -69,12 +69,16 @@ def distribute(
     upper: np.ndarray,
     f_ref: np.ndarray,
     method: str = "nearest-feasible",
+    scale: float | None = None,
 ) -> ForceDistribution:
     """Tensions for N systems A^T (N, 6, m), w (N, 6) with per-cable limits lower/upper (N, m) [N].
 
     Padded cables have lower = upper = f_ref = 0. Unsolvable systems (Eq. 10 false) are infeasible.
+    The tolerances scale with max(f_max, |w|, 1 N) of the batch; ``scale`` [N] gives that of a
+    larger batch these systems were taken from (the rows the compiled kernel hands back).
     """
-    scale = max(float(np.max(upper, initial=0.0)), float(np.max(np.linalg.norm(wrench, axis=1), initial=0.0)), 1.0)
+    if scale is None:
+        scale = max(float(np.max(upper, initial=0.0)), float(np.max(np.linalg.norm(wrench, axis=1), initial=0.0)), 1.0)
     w_r = solv.project(wrench)
     f_cf, y = closed_form(structure, w_r, solv, f_ref)
     solvable = solv.solvable

@@ -1,14 +1,20 @@
-"""The fast criterion path (Gram-matrix rank, 6 x 6 solve) against the exact reference (SVD ranks
-for every system) on thousands of random cable sets, m = 1 ... 12, including rank-deficient
-(planar) and degenerate (zero-length cable) ones."""
+"""The fast criterion path (Gram-matrix rank, 6 x 6 solve), in the compiled kernel and in numpy,
+against the exact reference (SVD ranks for every system) and against each other on thousands of
+random cable sets, m = 1 ... 12, including rank-deficient (planar) and degenerate (zero-length
+cable) ones; the kernel's loading and its fallback."""
 
 import dataclasses
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
+from kernel_paths import criterion_path  # noqa: F401 - the fixture
 from physics_cases import planar_robot, point_platform_robot, reference_robot
 from scipy.spatial.transform import Rotation
 
+from cdpr_reconfig_ros import criterion, kernel
 from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.criterion import _classify, evaluate, pad_configurations
 from cdpr_reconfig_ros.kinematics import cable_geometry, external_wrench
@@ -58,6 +64,7 @@ def _structure_and_wrench(robot, sets, positions, rotations):
     return geo.structure_matrix, external_wrench(robot.gravity_wrench(), rotations, robot.center_of_mass)
 
 
+@pytest.mark.usefixtures("criterion_path")
 def test_fast_path_equals_reference_on_random_sets():
     robot = reference_robot()
     rng = np.random.default_rng(20)
@@ -72,6 +79,7 @@ def test_fast_path_equals_reference_on_random_sets():
     assert ref.degenerate.sum() > 50 and 300 < ref.tensions_feasible.sum() < len(sets)
 
 
+@pytest.mark.usefixtures("criterion_path")
 def test_fast_path_equals_reference_for_hanging_platforms():
     """One to three vertical cables to the centre (labile), above it (labile) or below it
     (unstable) of a point-like platform, hanging under their frame anchors."""
@@ -88,6 +96,7 @@ def test_fast_path_equals_reference_for_hanging_platforms():
     assert set(np.unique(ref.code)) >= {1, 2}
 
 
+@pytest.mark.usefixtures("criterion_path")
 def test_fast_path_equals_reference_on_rank_deficient_sets():
     """A planar robot: every structure matrix has rank <= 3, whatever m, so all take the SVD path."""
     robot = planar_robot()
@@ -100,6 +109,7 @@ def test_fast_path_equals_reference_on_rank_deficient_sets():
     assert ref.rank.max() <= 3 and ref.solvable.sum() > 100 and ref.tensions_feasible.sum() > 10
 
 
+@pytest.mark.usefixtures("criterion_path")
 @pytest.mark.parametrize("count", [1, 7])
 def test_small_batches_agree(count):
     """The planner's batches are small; one and a few systems per call take the same paths."""
@@ -152,3 +162,64 @@ def test_stability_certificate_agrees_with_the_eigenvalues():
     fast, ref = _classify(mats, tol, exact=False), _classify(mats, tol, exact=True)
     np.testing.assert_array_equal(fast, ref)
     assert set(np.unique(ref)) == {0, 1, 2}
+
+
+def test_kernel_equals_numpy_and_decides_most_rows():
+    """The compiled kernel against the numpy fast path on random sets, with the reference cables
+    and with cables 1000 times softer (unstable sets: the eigenvalues decide): the same classes,
+    ranks and feasibility, tensions within 1e-6 N, sym(K) within 1e-12 of its norm; and the kernel
+    itself decides every branch (closed form, Farkas proof, Newton solve, stability certificate,
+    eigenvalues), handing back to numpy only the rows it must (zero-length cable, rank unclear, LP)."""
+    lib = kernel.library()
+    if lib is None:
+        pytest.skip("no compiled kernel") if os.environ.get(kernel.ENV) == "numpy" else pytest.fail("run make venv")
+    robot = reference_robot()
+    codes = []
+    for model in (robot, dataclasses.replace(robot, youngs_modulus=robot.youngs_modulus * 1e-3)):
+        sets, positions, rotations = random_cases(model, np.random.default_rng(26), 4000, sizes=np.arange(1, 13))
+        a, b, mask = pad_configurations(model, sets)
+        both = evaluate(model, a, b, mask, positions, rotations)
+        numpy_only = criterion._evaluate_numpy(model, a, b, mask, positions, rotations, model.criterion.force_method)
+        for name in FIELDS:
+            np.testing.assert_array_equal(getattr(both, name), getattr(numpy_only, name), err_msg=name)
+        np.testing.assert_allclose(both.tensions, numpy_only.tensions, rtol=0, atol=1e-6)
+        norm = np.maximum(np.abs(numpy_only.stiffness).max(axis=(1, 2)), 1.0)[:, None, None]
+        np.testing.assert_allclose(both.stiffness / norm, numpy_only.stiffness / norm, rtol=0, atol=1e-12)
+
+        rows = kernel.evaluate_rows(lib, model, a, b, mask, positions, rotations, newton=True)
+        closed = kernel.evaluate_rows(lib, model, a, b, mask, positions, rotations, newton=False)
+        full = solvability(*_structure_and_wrench(model, sets, positions, rotations)).full & ~both.degenerate
+        decided = rows.code != kernel.CODE_DEFER
+        assert not (decided & ~full).any() and decided.sum() > 0.99 * full.sum() and rows.scale == model.force_max
+        newton = decided & (rows.code != 3) & (closed.code == 3)  # feasible only by the Newton solve
+        codes.append((rows.code, newton.sum(), both.code))
+    (stiff, newton_stiff, _), (soft, newton_soft, soft_classes) = codes
+    assert newton_stiff > 20 and newton_soft > 20 and (stiff == 3).sum() > 500 and (stiff == 0).sum() > 150
+    assert (soft == kernel.CODE_EIGENVALUES).sum() > 50 and (soft == 0).sum() > 50
+    assert (soft_classes[soft == kernel.CODE_EIGENVALUES] == 2).sum() > 50  # unstable, by the eigenvalues
+
+
+def _kernel_in_child(choice: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, kernel.ENV: choice}
+    code = "from cdpr_reconfig_ros import kernel; print(kernel.library() is not None)"
+    return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=False)
+
+
+def test_kernel_switch_and_fallback(monkeypatch):
+    """CDPR_RECONFIG_KERNEL: "numpy" never loads the kernel, an unknown value is an error naming
+    the variable; a library of another source version (or none) is not loaded: numpy, unless
+    "compiled" asks for the kernel, which then fails with what to do."""
+    assert _kernel_in_child("numpy").stdout.strip() == "False"
+    bad = _kernel_in_child("fortran")
+    assert bad.returncode != 0 and f"{kernel.ENV}: expected one of auto, compiled, numpy" in bad.stderr
+    monkeypatch.setattr(kernel, "library_path", lambda: kernel.SOURCE.with_name("criterion_kernel-stale.so"))
+    kernel.library.cache_clear()
+    try:
+        monkeypatch.setenv(kernel.ENV, "auto")
+        assert kernel.library() is None
+        kernel.library.cache_clear()
+        monkeypatch.setenv(kernel.ENV, "compiled")
+        with pytest.raises(RuntimeError, match="cannot load the kernel.*run make venv"):
+            kernel.library()
+    finally:
+        kernel.library.cache_clear()

@@ -1,0 +1,112 @@
+"""The compiled kernel of the criterion's fast path (``criterion_kernel.c``), loaded with ctypes.
+
+``tools/bootstrap.sh`` (``make venv``) compiles the C file into the venv as
+``lib/cdpr_reconfig_ros/criterion_kernel-<hash of the source>.so``; a library built from another
+version of the source is never loaded. Nothing compiles at run time: without the library (not
+built, another prefix, a failed build) or with ``CDPR_RECONFIG_KERNEL=numpy`` the criterion runs
+its numpy path, which gives the same answers (``test/test_criterion_paths.py``).
+``CDPR_RECONFIG_KERNEL=compiled`` makes a missing library an error instead.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import sys
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+SOURCE = Path(__file__).with_name("criterion_kernel.c")
+ENV = "CDPR_RECONFIG_KERNEL"
+CHOICES = ("auto", "compiled", "numpy")
+CODE_EIGENVALUES, CODE_DEFER = -1, -2  # rows the numpy code decides: by eigenvalues, or all of it
+PARAMETERS = 12  # force_min, force_max, f_ref, E*A, eigenvalue tolerance, Newton, load (3), centre of mass (3)
+
+
+@dataclass(frozen=True)
+class KernelRows:
+    """The kernel's answer for N rows: tensions (N, m) [N], sym(K) (N, 6, 6) (zero where
+    infeasible), code (N,) (a Classification value, CODE_EIGENVALUES or CODE_DEFER) and the
+    batch's force scale [N] (``forces.distribute``)."""
+
+    tensions: np.ndarray
+    stiffness: np.ndarray
+    code: np.ndarray
+    scale: float
+
+
+def library_path() -> Path:
+    """Where ``tools/bootstrap.sh`` puts the library built from this version of the source."""
+    digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:16]
+    return Path(sys.prefix) / "lib" / "cdpr_reconfig_ros" / f"criterion_kernel-{digest}.so"
+
+
+@cache
+def library() -> ctypes.CDLL | None:
+    """The loaded kernel, or None for the numpy path (see the module docstring)."""
+    choice = os.environ.get(ENV, "auto")
+    if choice not in CHOICES:
+        raise ValueError(f"{ENV}: expected one of {', '.join(CHOICES)}, got {choice!r}")
+    if choice == "numpy":
+        return None
+    path = library_path()
+    try:
+        lib = ctypes.CDLL(str(path))
+        if lib.cdpr_kernel_parameters() != PARAMETERS:
+            raise OSError(f"{path} expects {lib.cdpr_kernel_parameters()} parameters, not {PARAMETERS}")
+    except OSError as exc:
+        if choice == "compiled":
+            raise RuntimeError(f"{ENV}=compiled: cannot load the kernel ({exc}); run make venv") from exc
+        return None
+    c_long, c_void = ctypes.c_long, ctypes.c_void_p
+    lib.cdpr_criterion.restype = ctypes.c_double
+    lib.cdpr_criterion.argtypes = [c_long, c_long] + [c_void, c_long] * 3 + [c_void, c_void, c_long] + [c_void] * 4
+    return lib
+
+
+def _rows(x: np.ndarray, n: int, dtype, row_shape: tuple) -> tuple[np.ndarray, int]:
+    """A contiguous array of one row (shared, stride 0) or of n rows, and its row stride in items."""
+    x = np.ascontiguousarray(x, dtype=dtype)
+    if x.shape == row_shape:
+        return x, 0
+    return np.ascontiguousarray(np.broadcast_to(x, (n,) + row_shape)), int(np.prod(row_shape))
+
+
+def evaluate_rows(
+    lib: ctypes.CDLL, robot, frame_anchors, platform_anchors, mask, positions, rotations, newton: bool
+) -> KernelRows:
+    """The kernel on N rows: anchors (N, m, 3) or (m, 3) [m], mask (N, m) or (m,), positions
+    (N, 3) [m], rotations (N, 3, 3) or (3, 3); ``newton``: the nearest-feasible tensions, else the closed form."""
+    pos = np.ascontiguousarray(positions, dtype=float)
+    n, m = pos.shape[0], np.shape(mask)[-1]
+    a, a_stride = _rows(frame_anchors, n, float, (m, 3))
+    b, b_stride = _rows(platform_anchors, n, float, (m, 3))
+    present, mask_stride = _rows(mask, n, np.uint8, (m,))
+    rot, rot_stride = _rows(rotations, n, float, (3, 3))
+    par = np.empty(PARAMETERS)
+    par[:4] = robot.force_min, robot.force_max, robot.reference_tension, robot.axial_stiffness
+    par[4:6] = robot.criterion.eigenvalue_tolerance, float(newton)
+    par[6:9], par[9:12] = robot.gravity_wrench(), robot.center_of_mass
+    tensions, sym, code = np.empty((n, m)), np.empty((n, 6, 6)), np.empty(n, np.int8)
+    scale = lib.cdpr_criterion(
+        n,
+        m,
+        a.ctypes.data,
+        a_stride,
+        b.ctypes.data,
+        b_stride,
+        present.ctypes.data,
+        mask_stride,
+        pos.ctypes.data,
+        rot.ctypes.data,
+        rot_stride,
+        par.ctypes.data,
+        tensions.ctypes.data,
+        sym.ctypes.data,
+        code.ctypes.data,
+    )
+    return KernelRows(tensions, sym, code, scale)
