@@ -23,6 +23,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from itertools import chain
 
 import numpy as np
 
@@ -118,7 +119,8 @@ def evaluate(
         return _evaluate_numpy(robot, frame_anchors, platform_anchors, mask, positions, rotations, method)
     r = np.atleast_2d(np.asarray(positions, dtype=float))
     n = r.shape[0]
-    mask = np.broadcast_to(mask, (n, np.shape(mask)[-1]))
+    mask = np.asarray(mask, dtype=bool)
+    mask = mask if mask.ndim == 2 else np.broadcast_to(mask, (n, mask.shape[-1]))
     rows = kernel.evaluate_rows(
         lib, robot, frame_anchors, platform_anchors, mask, r, rotations, newton=method == "nearest-feasible"
     )
@@ -279,7 +281,8 @@ def pad_configurations(
     sizes = np.array([len(c) for c in configurations])
     mask = np.arange(sizes.max()) < sizes[:, None]
     a, b = np.zeros(mask.shape + (3,)), np.zeros(mask.shape + (3,))
-    a[mask], b[mask] = cfg.anchor_arrays(robot, [c for cables in configurations for c in cables])
+    ids = chain.from_iterable(chain.from_iterable(configurations))  # a1, b1, a2, b2, ...
+    a[mask], b[mask] = cfg.anchor_arrays(robot, np.fromiter(ids, dtype=int, count=2 * int(sizes.sum())))
     return a, b, mask
 
 

@@ -68,25 +68,24 @@ def library() -> ctypes.CDLL | None:
     return lib
 
 
-def _rows(x: np.ndarray, n: int, dtype, row_shape: tuple) -> tuple[np.ndarray, int]:
-    """A contiguous array of one row (shared, stride 0) or of n rows, and its row stride in items."""
+def _rows(x, dtype, row_ndim: int) -> tuple[np.ndarray, int]:
+    """A contiguous array of one row shared by all (row_ndim dimensions: stride 0) or of N rows,
+    and its row stride in items."""
     x = np.ascontiguousarray(x, dtype=dtype)
-    if x.shape == row_shape:
-        return x, 0
-    return np.ascontiguousarray(np.broadcast_to(x, (n,) + row_shape)), int(np.prod(row_shape))
+    return x, 0 if x.ndim == row_ndim else x[0].size
 
 
 def evaluate_rows(
     lib: ctypes.CDLL, robot, frame_anchors, platform_anchors, mask, positions, rotations, newton: bool
 ) -> KernelRows:
-    """The kernel on N rows: anchors (N, m, 3) or (m, 3) [m], mask (N, m) or (m,), positions
+    """The kernel on N rows: anchors (N, m, 3) or (m, 3) [m], mask (N, m) or (m,) bool, positions
     (N, 3) [m], rotations (N, 3, 3) or (3, 3); ``newton``: the nearest-feasible tensions, else the closed form."""
     pos = np.ascontiguousarray(positions, dtype=float)
     n, m = pos.shape[0], np.shape(mask)[-1]
-    a, a_stride = _rows(frame_anchors, n, float, (m, 3))
-    b, b_stride = _rows(platform_anchors, n, float, (m, 3))
-    present, mask_stride = _rows(mask, n, np.uint8, (m,))
-    rot, rot_stride = _rows(rotations, n, float, (3, 3))
+    a, a_stride = _rows(frame_anchors, float, 2)
+    b, b_stride = _rows(platform_anchors, float, 2)
+    present, mask_stride = _rows(mask, bool, 1)
+    rot, rot_stride = _rows(rotations, float, 2)
     par = np.empty(PARAMETERS)
     par[:4] = robot.force_min, robot.force_max, robot.reference_tension, robot.axial_stiffness
     par[4:6] = robot.criterion.eigenvalue_tolerance, float(newton)

@@ -39,6 +39,7 @@ from .robot import RobotModel
 from .vocabulary import Classification
 
 State = frozenset  # of (frame anchor, platform anchor)
+LABELS = {int(c): c.label for c in Classification}
 
 
 @dataclass(frozen=True)
@@ -48,13 +49,21 @@ class StateInfo:
     cables: cfg.Configuration
     classification: str
     tensions: tuple[float, ...]
-    min_eigenvalue: float
     tension_margin: float  # N; negative when a tension violates a limit
     margin: float  # objective's margin, -inf when not minimal-stable
+    stiffness: np.ndarray = field(compare=False, repr=False)  # (6, 6) sym(K); zero where infeasible
 
     @property
     def minimal_stable(self) -> bool:
         return self.margin > -np.inf
+
+    @cached_property
+    def min_eigenvalue(self) -> float:
+        """Smallest eigenvalue of sym(K); NaN where infeasible (on first access: the plan's states
+        read it, the many states a search only ranks do not)."""
+        if self.classification == Classification.INFEASIBLE.label:
+            return float("nan")
+        return float(np.linalg.eigvalsh(self.stiffness)[0])
 
 
 @dataclass
@@ -102,16 +111,17 @@ def _evaluate_part(evs: list[StateEvaluator], sets: list[State]) -> None:
         [ev.pose.position for ev in evs],
         quats[0] if (quats == quats[0]).all() else quats,
     )
-    margin, lam = batch.margin(evs[0].objective).tolist(), batch.min_eigenvalue.tolist()
+    margin = batch.margin(evs[0].objective).tolist()
     tension_margin = np.where(batch.solvable, batch.tension_margin, -np.inf).tolist()
-    for i, (ev, s, c, code) in enumerate(zip(evs, sets, configs, batch.code.tolist(), strict=False)):
+    rows = zip(evs, sets, configs, batch.code.tolist(), batch.tensions.tolist(), strict=True)
+    for i, (ev, s, c, code, tensions) in enumerate(rows):
         ev.cache[s] = StateInfo(
             cables=c,
-            classification=Classification(code).label,
-            tensions=tuple(batch.tensions[i, : len(c)].tolist()),
-            min_eigenvalue=lam[i],
+            classification=LABELS[code],
+            tensions=tuple(tensions[: len(c)]),
             tension_margin=tension_margin[i],
             margin=margin[i],
+            stiffness=batch.stiffness[i],
         )
 
 

@@ -207,7 +207,7 @@ if [ ! -e "$VENV/.stamp-kernel-$KERNEL_HASH" ]; then
   KERNEL_SO=$("$VPY" -c 'from cdpr_reconfig_ros.kernel import library_path; print(library_path())')
   say "compiling the criterion kernel -> $KERNEL_SO (log: $LOGDIR/kernel.log)"
   mkdir -p "$(dirname "$KERNEL_SO")"
-  run_logged kernel cc -O2 -ffp-contract=off -fPIC -shared -Wall -Werror \
+  run_logged kernel cc -O3 -ffp-contract=off -fPIC -shared -Wall -Werror \
     -o "$KERNEL_SO.tmp" cdpr_reconfig_ros/criterion_kernel.c -lm
   mv "$KERNEL_SO.tmp" "$KERNEL_SO"
   STEP="load the criterion kernel in a fresh interpreter"
