@@ -4,7 +4,8 @@ Robot: a 12 x 8 x 6 m frame with 24 frame anchors (the corners and edge midpoint
 rectangle at z = 0, 3 and 6 m), the reference platform (8 anchors, 20 kg) and cable limits.
 Scenarios: a random minimal-stable C_init of 8 cables at a random y_init, and C_fin = C_init with
 k/2 cables swapped for others (|C_init delta C_fin| = k = 4 ... 16), minimal-stable at a y_fin
-2-6 m away; m_max = min(8 + k/2, 16). Each plan (given poses, and --auto-pose) runs in a child
+2-6 m away; m_max = min(8 + k/2, 16). Each plan (given poses, --auto-pose, and the goal given as
+the pose y_fin: the planner chooses the final set, ``goal_pose.plan_to_pose``) runs in a child
 process, stopped after CAP_S seconds. Then the hull of one C_init against the icosphere depth.
 
 Prints one row per case and per k the median over the scenarios. Run: .venv/bin/python
@@ -19,6 +20,7 @@ import numpy as np
 from common import ROBOT_FILE, pin_one_core
 
 from cdpr_reconfig_ros.criterion import evaluate, pad_configurations
+from cdpr_reconfig_ros.goal_pose import plan_to_pose
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import plan
 from cdpr_reconfig_ros.robot import load_robot, robot_from_dict
@@ -29,6 +31,7 @@ SCENARIOS_PER_SWAP = 8
 CAP_S = 20.0  # s per plan
 DEPTHS = (2, 3, 4, 5)
 SEED = 7
+MODES = ("given poses", "auto-pose", "goal by pose")
 
 
 def large_robot():
@@ -105,18 +108,21 @@ def swap(robot, rng, cables, n):
     return tuple(keep + new)
 
 
-def _run(queue, robot, case, m_max, auto):
+def _run(queue, robot, case, m_max, mode):
     c0, c1, y0, y1 = case
     t0 = time.process_time()
-    result = plan(robot, c0, c1, y0, y1, m_max, auto)
+    if mode == "goal by pose":
+        result = plan_to_pose(robot, c0, y0, y1, m_max)
+    else:
+        result = plan(robot, c0, c1, y0, y1, m_max, mode == "auto-pose")
     queue.put((time.process_time() - t0, result.states_explored, result.success))
 
 
-def capped_plan(robot, case, m_max, auto):
-    """(CPU time [s], evaluations, success) of one plan, or (None, None, None) after CAP_S."""
+def capped_plan(robot, case, m_max, mode):
+    """(CPU time [s], evaluations, success) of one plan (a mode of MODES), or (None, None, None) after CAP_S."""
     ctx = multiprocessing.get_context("fork")
     queue = ctx.Queue()
-    child = ctx.Process(target=_run, args=(queue, robot, case, m_max, auto))
+    child = ctx.Process(target=_run, args=(queue, robot, case, m_max, mode))
     child.start()
     child.join(CAP_S)
     if child.is_alive():
@@ -156,21 +162,15 @@ def main() -> None:
     first = None
     for k in SWAPS:
         m_max = min(8 + k // 2, 16)
-        rows = {False: ([], [], []), True: ([], [], [])}
+        rows = {mode: ([], [], []) for mode in MODES}
         for _ in range(SCENARIOS_PER_SWAP):
             case = scenario(robot, rng, k)
             first = first or case
-            for auto in (False, True):
-                for column, value in zip(rows[auto], capped_plan(robot, case, m_max, auto), strict=False):
+            for mode in MODES:
+                for column, value in zip(rows[mode], capped_plan(robot, case, m_max, mode), strict=True):
                     column.append(value)
-            print(
-                f"  k = {k:2d}: "
-                + "; ".join(
-                    f"{'auto-pose' if auto else 'given poses'} {_case(*(c[-1] for c in rows[auto]))}"
-                    for auto in (False, True)
-                )
-            )
-        print(f"k = {k:2d}, m_max {m_max}, median: given poses {_cell(*rows[False])}; auto-pose {_cell(*rows[True])}")
+            print(f"  k = {k:2d}: " + "; ".join(f"{mode} {_case(*(c[-1] for c in rows[mode]))}" for mode in MODES))
+        print(f"k = {k:2d}, m_max {m_max}, median: " + "; ".join(f"{mode} {_cell(*rows[mode])}" for mode in MODES))
     for depth in DEPTHS:
         t0 = time.process_time()
         ws = compute_workspace(robot, first[0], depth=depth, start=first[2].position)

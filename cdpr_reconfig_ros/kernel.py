@@ -1,7 +1,7 @@
 """The compiled kernel of the criterion's fast path (``criterion_kernel.c``), loaded with ctypes.
 
 ``tools/bootstrap.sh`` (``make venv``) compiles the C file into the venv as
-``lib/cdpr_reconfig_ros/criterion_kernel-<hash of the source>.so``; a library built from another
+``lib/cdpr_reconfig_ros/criterion_kernel-<CRC-32 of the source>.so``; a library built from another
 version of the source is never loaded. Nothing compiles at run time: without the library (not
 built, another prefix, a failed build) or with ``CDPR_RECONFIG_KERNEL=numpy`` the criterion runs
 its numpy path, which gives the same answers (``test/test_criterion_paths.py``).
@@ -11,9 +11,9 @@ its numpy path, which gives the same answers (``test/test_criterion_paths.py``).
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
 import sys
+import zlib
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -41,8 +41,8 @@ class KernelRows:
 
 def library_path() -> Path:
     """Where ``tools/bootstrap.sh`` puts the library built from this version of the source."""
-    digest = hashlib.sha256(SOURCE.read_bytes()).hexdigest()[:16]
-    return Path(sys.prefix) / "lib" / "cdpr_reconfig_ros" / f"criterion_kernel-{digest}.so"
+    digest = zlib.crc32(SOURCE.read_bytes())  # zlib, not hashlib: OpenSSL's import is 10 ms of start-up
+    return Path(sys.prefix) / "lib" / "cdpr_reconfig_ros" / f"criterion_kernel-{digest:08x}.so"
 
 
 @cache

@@ -32,7 +32,7 @@ hash_files() {  # hash of the names and contents of the given files/dirs (sorted
 PIP_INPUTS=(requirements.txt constraints.txt)
 MSG_INPUTS=(msg_defs)
 PKG_INPUTS=(setup.py setup.cfg package.xml resource)
-KERNEL_INPUTS=(cdpr_reconfig_ros/criterion_kernel.c)
+KERNEL_INPUTS=(cdpr_reconfig_ros/criterion_kernel.c cdpr_reconfig_ros/kernel.py)  # the source, and the code naming its library
 py_id=$("$PYTHON" -c 'import sys; print(sys.implementation.cache_tag, sys.version.split()[0])' 2>/dev/null || echo "no-python")
 PIP_HASH=$( { echo "$py_id"; hash_files "${PIP_INPUTS[@]}"; } | sha256sum | cut -c1-16)
 MSG_HASH=$( { echo "$PIP_HASH"; hash_files "${MSG_INPUTS[@]}"; } | sha256sum | cut -c1-16)
@@ -198,7 +198,7 @@ if [ ! -e "$VENV/.stamp-pkg-$PKG_HASH" ] || [ ! -x "$VENV/bin/cdpr-reconfig" ]; 
 fi
 
 # ---------------------------------------------------------------- 6. the criterion's compiled kernel
-# cdpr_reconfig_ros/criterion_kernel.c -> $VENV/lib/cdpr_reconfig_ros/criterion_kernel-<source hash>.so,
+# cdpr_reconfig_ros/criterion_kernel.c -> $VENV/lib/cdpr_reconfig_ros/criterion_kernel-<CRC-32 of the source>.so,
 # loaded by cdpr_reconfig_ros/kernel.py (which computes the name); nothing compiles at run time.
 # No fused multiply-adds (-ffp-contract=off): the numpy path's rounding, to round-off.
 STEP="compile the criterion kernel (cdpr_reconfig_ros/criterion_kernel.c)"
