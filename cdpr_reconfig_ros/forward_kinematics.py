@@ -11,15 +11,17 @@ start along the unobservable directions and says so.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .kinematics import cables_at, rotation_vector_matrix
+from .kinematics import cables_at, cross, rotation_vector_matrix
 
 MAX_ITERATIONS = 50
 STEP_TOLERANCE = 1e-12  # m / rad: converged when the step is this small
 RANK_TOLERANCE = 1e-9  # singular values of the Jacobian below this times the largest do not count
+_EYE6 = np.eye(6)
 
 
 @dataclass(frozen=True)
@@ -44,7 +46,9 @@ class PoseEstimate:
 
 def _residuals_jacobian(frame_anchors, platform_anchors, lengths, position, rotation):
     model, u, arms = cables_at(frame_anchors, platform_anchors, position, rotation)
-    jac = -np.concatenate([u, np.cross(arms, u)], axis=1)  # d(model)/dy, (m, 6)
+    jac = np.empty((len(u), 6))  # d(model)/dy = -[u_i; p_i x u_i]^T, (m, 6)
+    np.negative(u, out=jac[:, :3])
+    np.negative(cross(arms, u), out=jac[:, 3:])
     return model - lengths, jac
 
 
@@ -65,7 +69,7 @@ def estimate_pose(
         jtj, jtr = jac.T @ jac, jac.T @ res
         scale = max(float(np.trace(jtj)), 1e-12)
         while True:
-            step = -np.linalg.solve(jtj + damping * scale * np.eye(6), jtr)
+            step = -np.linalg.solve(jtj + damping * scale * _EYE6, jtr)
             r_t, rot_t = r + step[:3], rotation_vector_matrix(step[3:]) @ rot
             res_t, jac_t = _residuals_jacobian(frame_anchors, platform_anchors, lengths, r_t, rot_t)
             if res_t @ res_t <= cost or damping > 1e6:
@@ -73,7 +77,7 @@ def estimate_pose(
             damping *= 10.0
         r, rot, res, jac, cost = r_t, rot_t, res_t, jac_t, float(res_t @ res_t)
         damping = max(damping / 10.0, 1e-12)
-        if np.linalg.norm(step) < STEP_TOLERANCE:
+        if math.sqrt(step @ step) < STEP_TOLERANCE:  # np.linalg.norm(step) without its overhead
             converged = True
             break
     sv = np.linalg.svd(jac, compute_uv=False) if len(lengths) else np.zeros(0)

@@ -92,7 +92,7 @@ def cables_at(frame_anchors: np.ndarray, platform_anchors: np.ndarray, position,
     frame anchor, and moment arms p = R b (m, 3) [m] of anchors a (m, 3) in K0 and b (m, 3) in KP."""
     arms = platform_anchors @ np.asarray(rotation).T
     vec = frame_anchors - np.asarray(position, dtype=float) - arms
-    lengths = np.linalg.norm(vec, axis=1)
+    lengths = np.sqrt((vec * vec).sum(axis=1))  # np.linalg.norm(vec, axis=1) without its overhead
     return lengths, vec / np.maximum(lengths, 1e-12)[:, None], arms
 
 
