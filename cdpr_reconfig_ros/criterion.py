@@ -82,9 +82,9 @@ class BatchEvaluation:
     def min_eigenvalue(self) -> np.ndarray:
         return self.eigenvalues[:, 0]
 
-    @property
+    @cached_property
     def tension_margin(self) -> np.ndarray:
-        """Smallest distance [N] of a tension to f_min or f_max (negative: violated)."""
+        """Smallest distance [N] of a tension to f_min or f_max (negative: violated; computed once)."""
         d = np.minimum(self.tensions - self.force_min, self.force_max - self.tensions)
         return np.where(self.mask, d, np.inf).min(axis=1)
 
