@@ -53,8 +53,8 @@ def library() -> ctypes.CDLL | None:
         raise ValueError(f"{ENV}: expected one of {', '.join(CHOICES)}, got {choice!r}")
     if choice == "numpy":
         return None
-    path = library_path()
-    try:
+    try:  # an install without the C source (a wheel, colcon) has no library of it either
+        path = library_path()
         lib = ctypes.CDLL(str(path))
         if lib.cdpr_kernel_parameters() != PARAMETERS:
             raise OSError(f"{path} expects {lib.cdpr_kernel_parameters()} parameters, not {PARAMETERS}")

@@ -208,10 +208,12 @@ def _kernel_in_child(choice: str) -> subprocess.CompletedProcess:
 def test_kernel_switch_and_fallback(monkeypatch):
     """CDPR_RECONFIG_KERNEL: "numpy" never loads the kernel, an unknown value is an error naming
     the variable; a library of another source version (or none) is not loaded: numpy, unless
-    "compiled" asks for the kernel, which then fails with what to do."""
+    "compiled" asks for the kernel, which then fails with what to do; an install without the C
+    source loads none."""
     assert _kernel_in_child("numpy").stdout.strip() == "False"
     bad = _kernel_in_child("fortran")
     assert bad.returncode != 0 and f"{kernel.ENV}: expected one of auto, compiled, numpy" in bad.stderr
+    library_path = kernel.library_path
     monkeypatch.setattr(kernel, "library_path", lambda: kernel.SOURCE.with_name("criterion_kernel-stale.so"))
     kernel.library.cache_clear()
     try:
@@ -221,5 +223,10 @@ def test_kernel_switch_and_fallback(monkeypatch):
         monkeypatch.setenv(kernel.ENV, "compiled")
         with pytest.raises(RuntimeError, match="cannot load the kernel.*run make venv"):
             kernel.library()
+        kernel.library.cache_clear()
+        monkeypatch.setenv(kernel.ENV, "auto")
+        monkeypatch.setattr(kernel, "SOURCE", kernel.SOURCE.with_name("no_such_kernel.c"))  # installed without it
+        monkeypatch.setattr(kernel, "library_path", library_path)
+        assert kernel.library() is None
     finally:
         kernel.library.cache_clear()
