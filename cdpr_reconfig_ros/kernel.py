@@ -5,7 +5,8 @@
 version of the source is never loaded. Nothing compiles at run time: without the library (not
 built, another prefix, a failed build) or with ``CDPR_RECONFIG_KERNEL=numpy`` the criterion runs
 its numpy path, which gives the same answers (``test/test_criterion_paths.py``).
-``CDPR_RECONFIG_KERNEL=compiled`` makes a missing library an error instead.
+``CDPR_RECONFIG_KERNEL=compiled`` makes a missing library an error instead; another value is refused
+(:class:`.errors.InputError` naming the variable: the CLI prints it, exit code 2).
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ from functools import cache
 from pathlib import Path
 
 import numpy as np
+
+from .errors import InputError
 
 SOURCE = Path(__file__).with_name("criterion_kernel.c")
 ENV = "CDPR_RECONFIG_KERNEL"
@@ -50,7 +53,7 @@ def library() -> ctypes.CDLL | None:
     """The loaded kernel, or None for the numpy path (see the module docstring)."""
     choice = os.environ.get(ENV, "auto")
     if choice not in CHOICES:
-        raise ValueError(f"{ENV}: expected one of {', '.join(CHOICES)}, got {choice!r}")
+        raise InputError(ENV, f"expected one of {', '.join(CHOICES)}, got {choice!r}")
     if choice == "numpy":
         return None
     try:  # an install without the C source (a wheel, colcon) has no library of it either
@@ -60,7 +63,7 @@ def library() -> ctypes.CDLL | None:
             raise OSError(f"{path} expects {lib.cdpr_kernel_parameters()} parameters, not {PARAMETERS}")
     except OSError as exc:
         if choice == "compiled":
-            raise RuntimeError(f"{ENV}=compiled: cannot load the kernel ({exc}); run make venv") from exc
+            raise InputError(ENV, f"compiled, but the kernel cannot be loaded ({exc}); run make venv") from exc
         return None
     c_long, c_void = ctypes.c_long, ctypes.c_void_p
     lib.cdpr_criterion.restype = ctypes.c_double

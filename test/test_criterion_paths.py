@@ -4,6 +4,7 @@ random cable sets, m = 1 ... 12, including rank-deficient (planar) and degenerat
 cable) ones; the kernel's loading and its fallback."""
 
 import dataclasses
+import json
 import os
 import subprocess
 import sys
@@ -11,12 +12,13 @@ import sys
 import numpy as np
 import pytest
 from kernel_paths import criterion_path  # noqa: F401 - the fixture
-from physics_cases import planar_robot, point_platform_robot, reference_robot
+from physics_cases import ROBOT_FILE, planar_robot, point_platform_robot, reference_robot
 from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros import criterion, kernel
 from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.criterion import _classify, evaluate, pad_configurations
+from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import cable_geometry, external_wrench
 from cdpr_reconfig_ros.linalg import positive_definite
 from cdpr_reconfig_ros.solvability import solvability
@@ -199,20 +201,42 @@ def test_kernel_equals_numpy_and_decides_most_rows():
     assert (soft_classes[soft == kernel.CODE_EIGENVALUES] == 2).sum() > 50  # unstable, by the eigenvalues
 
 
-def _kernel_in_child(choice: str) -> subprocess.CompletedProcess:
-    env = {**os.environ, kernel.ENV: choice}
-    code = "from cdpr_reconfig_ros import kernel; print(kernel.library() is not None)"
-    return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=False)
+CHECK = ["check", "--robot", str(ROBOT_FILE), "--cables", "1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8", "--json"]
+
+
+def _check_in_child(choice: str, position: str) -> subprocess.CompletedProcess:
+    """``cdpr-reconfig check --json`` at ``position`` in a child with CDPR_RECONFIG_KERNEL=choice."""
+    return subprocess.run(
+        [sys.executable, "-m", "cdpr_reconfig_ros.cli", *CHECK, "--position", position],
+        env={**os.environ, kernel.ENV: choice},
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+
+
+@pytest.mark.parametrize("position", ["1.35,2,1.83", "4.6,0.4,3.2"])
+def test_check_command_gives_the_same_answer_without_the_kernel(position):
+    """The user's command on the numpy path (a machine without the kernel, or the switch) answers
+    as with it: the same classification and ranks, tensions and eigenvalues to round-off."""
+    answers = {choice: _check_in_child(choice, position) for choice in ("auto", "numpy")}
+    assert all(a.returncode == 0 for a in answers.values()), [a.stderr for a in answers.values()]
+    auto, numpy_only = (json.loads(answers[c].stdout) for c in ("auto", "numpy"))
+    for key in ("classification", "rank", "rank_extended", "solvable", "tensions_feasible", "reason"):
+        assert auto[key] == numpy_only[key], key
+    np.testing.assert_allclose(auto["tensions"], numpy_only["tensions"], rtol=1e-9)
+    if auto["eigenvalues"] is not None:
+        np.testing.assert_allclose(auto["eigenvalues"], numpy_only["eigenvalues"], rtol=1e-9, atol=1e-6)
 
 
 def test_kernel_switch_and_fallback(monkeypatch):
-    """CDPR_RECONFIG_KERNEL: "numpy" never loads the kernel, an unknown value is an error naming
-    the variable; a library of another source version (or none) is not loaded: numpy, unless
-    "compiled" asks for the kernel, which then fails with what to do; an install without the C
-    source loads none."""
-    assert _kernel_in_child("numpy").stdout.strip() == "False"
-    bad = _kernel_in_child("fortran")
-    assert bad.returncode != 0 and f"{kernel.ENV}: expected one of auto, compiled, numpy" in bad.stderr
+    """CDPR_RECONFIG_KERNEL: an unknown value is an error naming the variable (the CLI prints it,
+    exit code 2, no traceback); a library of another source version (or none) is not loaded:
+    numpy, unless "compiled" asks for the kernel, which then fails with what to do; an install
+    without the C source loads none; "numpy" never loads it."""
+    bad = _check_in_child("fortran", "1.35,2,1.83")
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+    assert f"error: {kernel.ENV}: expected one of auto, compiled, numpy, got 'fortran'" in bad.stderr
     library_path = kernel.library_path
     monkeypatch.setattr(kernel, "library_path", lambda: kernel.SOURCE.with_name("criterion_kernel-stale.so"))
     kernel.library.cache_clear()
@@ -221,12 +245,16 @@ def test_kernel_switch_and_fallback(monkeypatch):
         assert kernel.library() is None
         kernel.library.cache_clear()
         monkeypatch.setenv(kernel.ENV, "compiled")
-        with pytest.raises(RuntimeError, match="cannot load the kernel.*run make venv"):
+        with pytest.raises(InputError, match=f"{kernel.ENV}: compiled, but the kernel cannot be loaded.*run make venv"):
             kernel.library()
         kernel.library.cache_clear()
         monkeypatch.setenv(kernel.ENV, "auto")
         monkeypatch.setattr(kernel, "SOURCE", kernel.SOURCE.with_name("no_such_kernel.c"))  # installed without it
         monkeypatch.setattr(kernel, "library_path", library_path)
+        assert kernel.library() is None
+        kernel.library.cache_clear()
+        monkeypatch.setattr(kernel, "library_path", lambda: pytest.fail("numpy: no library looked for"))
+        monkeypatch.setenv(kernel.ENV, "numpy")
         assert kernel.library() is None
     finally:
         kernel.library.cache_clear()
