@@ -6,7 +6,7 @@ Target: >= 300,000 poses/s batched on one core (20,000 poses; issue 19). Run: ma
 """
 
 import numpy as np
-from common import C_INIT, ROBOT_FILE, exact, median_time, pin_one_core, side_by_side
+from common import C_INIT, ROBOT_FILE, exact, fast_path, median_time, pin_one_core, side_by_side
 
 from cdpr_reconfig_ros.criterion import evaluate_poses
 from cdpr_reconfig_ros.robot import load_robot
@@ -16,6 +16,7 @@ N_BATCH, N_SINGLE = 20_000, 500
 
 def main() -> None:
     pin_one_core()
+    print(fast_path())
     robot = load_robot(ROBOT_FILE)
     rng = np.random.default_rng(0)
     # poses around r_init (mostly feasible) and over the whole frame (mostly infeasible)

@@ -6,7 +6,7 @@ Targets on one core (issue 19): experiment 1 at the paper's poses < 0.01 s, expe
 --auto-pose < 0.05 s, every case < 1 s. Run: make bench
 """
 
-from common import ROBOT_FILE, SCENARIOS_FILE, exact, median_time, pin_one_core, side_by_side
+from common import ROBOT_FILE, SCENARIOS_FILE, exact, fast_path, median_time, pin_one_core, side_by_side
 
 from cdpr_reconfig_ros.planner import plan
 from cdpr_reconfig_ros.robot import load_robot
@@ -18,6 +18,7 @@ TARGETS = {("experiment_1", False): "< 0.01 s", ("experiment_2", True): "< 0.05 
 
 def main() -> None:
     pin_one_core()
+    print(fast_path())
     robot = load_robot(ROBOT_FILE)
     for name, paper in PAPER_SECONDS.items():
         sc = load_scenario(robot, SCENARIOS_FILE, name)

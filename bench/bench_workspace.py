@@ -5,7 +5,7 @@ Target: < 0.06 s on one core (issue 19), volume 19.858 m^3 (642 directions, Eq. 
 Run: make bench (or .venv/bin/python bench/bench_workspace.py)
 """
 
-from common import C_INIT, ROBOT_FILE, exact, median_time, pin_one_core, side_by_side
+from common import C_INIT, ROBOT_FILE, exact, fast_path, median_time, pin_one_core, side_by_side
 
 from cdpr_reconfig_ros.robot import load_robot
 from cdpr_reconfig_ros.workspace import compute_workspace
@@ -13,6 +13,7 @@ from cdpr_reconfig_ros.workspace import compute_workspace
 
 def main() -> None:
     pin_one_core()
+    print(fast_path())
     robot = load_robot(ROBOT_FILE)
     times, hulls = {}, {}
     for path, model in (("reference", exact(robot)), ("fast", robot)):

@@ -19,6 +19,15 @@ def pin_one_core() -> None:
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 
 
+def fast_path() -> str:
+    """Which fast path the criterion runs: the compiled kernel (built by make venv) or numpy."""
+    from cdpr_reconfig_ros import kernel
+
+    if kernel.library() is None:
+        return f"fast path: numpy ({kernel.ENV}=numpy, or the kernel is not built)"
+    return f"fast path: compiled kernel {kernel.library_path().name}"
+
+
 def median_time(fn, runs: int = RUNS):
     """(median CPU time [s] of the process over ``runs`` calls, last result). CPU time, not wall
     time: on a machine shared with other work it counts only this process's time on its core."""
