@@ -12,7 +12,7 @@ import sys
 import numpy as np
 import pytest
 from kernel_paths import criterion_path  # noqa: F401 - the fixture
-from physics_cases import ROBOT_FILE, planar_robot, point_platform_robot, reference_robot
+from physics_cases import C_INIT, R_INIT, ROBOT_FILE, planar_robot, point_platform_robot, reference_robot
 from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros import criterion, kernel
@@ -167,8 +167,9 @@ def test_stability_certificate_agrees_with_the_eigenvalues():
 
 
 def test_kernel_equals_numpy_and_decides_most_rows():
-    """The compiled kernel against the numpy fast path on random sets, with the reference cables
-    and with cables 1000 times softer (unstable sets: the eigenvalues decide): the same classes,
+    """The compiled kernel against the numpy fast path on random sets, both force methods, with the
+    reference cables, with cables 1000 times softer (unstable sets: the eigenvalues decide) and
+    with the centre of mass off the platform origin (the load's moment and stiffness): the same classes,
     ranks and feasibility, tensions within 1e-6 N, sym(K) within 1e-12 of its norm; and the kernel
     itself decides every branch (closed form, Farkas proof, Newton solve, stability certificate,
     eigenvalues), handing back to numpy only the rows it must (zero-length cable, rank unclear, LP)."""
@@ -177,16 +178,18 @@ def test_kernel_equals_numpy_and_decides_most_rows():
         pytest.skip("no compiled kernel") if os.environ.get(kernel.ENV) == "numpy" else pytest.fail("run make venv")
     robot = reference_robot()
     codes = []
-    for model in (robot, dataclasses.replace(robot, youngs_modulus=robot.youngs_modulus * 1e-3)):
+    off_centre = dataclasses.replace(robot, center_of_mass=np.array([0.04, -0.03, 0.08]))  # a load moment, K_W
+    for model in (robot, dataclasses.replace(robot, youngs_modulus=robot.youngs_modulus * 1e-3), off_centre):
         sets, positions, rotations = random_cases(model, np.random.default_rng(26), 4000, sizes=np.arange(1, 13))
         a, b, mask = pad_configurations(model, sets)
-        both = evaluate(model, a, b, mask, positions, rotations)
-        numpy_only = criterion._evaluate_numpy(model, a, b, mask, positions, rotations, model.criterion.force_method)
-        for name in FIELDS:
-            np.testing.assert_array_equal(getattr(both, name), getattr(numpy_only, name), err_msg=name)
-        np.testing.assert_allclose(both.tensions, numpy_only.tensions, rtol=0, atol=1e-6)
-        norm = np.maximum(np.abs(numpy_only.stiffness).max(axis=(1, 2)), 1.0)[:, None, None]
-        np.testing.assert_allclose(both.stiffness / norm, numpy_only.stiffness / norm, rtol=0, atol=1e-12)
+        for method in ("closed-form", "nearest-feasible"):
+            both = evaluate(model, a, b, mask, positions, rotations, method)
+            numpy_only = criterion._evaluate_numpy(model, a, b, mask, positions, rotations, method)
+            for name in FIELDS:
+                np.testing.assert_array_equal(getattr(both, name), getattr(numpy_only, name), err_msg=name)
+            np.testing.assert_allclose(both.tensions, numpy_only.tensions, rtol=0, atol=1e-6)
+            norm = np.maximum(np.abs(numpy_only.stiffness).max(axis=(1, 2)), 1.0)[:, None, None]
+            np.testing.assert_allclose(both.stiffness / norm, numpy_only.stiffness / norm, rtol=0, atol=1e-12)
 
         rows = kernel.evaluate_rows(lib, model, a, b, mask, positions, rotations, newton=True)
         closed = kernel.evaluate_rows(lib, model, a, b, mask, positions, rotations, newton=False)
@@ -195,7 +198,7 @@ def test_kernel_equals_numpy_and_decides_most_rows():
         assert not (decided & ~full).any() and decided.sum() > 0.99 * full.sum() and rows.scale == model.force_max
         newton = decided & (rows.code != 3) & (closed.code == 3)  # feasible only by the Newton solve
         codes.append((rows.code, newton.sum(), both.code))
-    (stiff, newton_stiff, _), (soft, newton_soft, soft_classes) = codes
+    (stiff, newton_stiff, _), (soft, newton_soft, soft_classes), _ = codes
     assert newton_stiff > 20 and newton_soft > 20 and (stiff == 3).sum() > 500 and (stiff == 0).sum() > 150
     assert (soft == kernel.CODE_EIGENVALUES).sum() > 50 and (soft == 0).sum() > 50
     assert (soft_classes[soft == kernel.CODE_EIGENVALUES] == 2).sum() > 50  # unstable, by the eigenvalues
@@ -258,3 +261,29 @@ def test_kernel_switch_and_fallback(monkeypatch):
         assert kernel.library() is None
     finally:
         kernel.library.cache_clear()
+
+
+@pytest.mark.parametrize("offset", [-1e-4, -1e-8, 1e-8, 1e-4])
+def test_kernel_equals_numpy_at_the_tension_limit(offset):
+    """The closed form's smallest tension placed just inside or outside f_min (by 1e-4 N, and
+    by 1e-8 N: within the 1e-9 * scale tolerance): the kernel and numpy take the same branch
+    (the closed form, or the Newton solve that lifts the cable to f_min) with the same tensions."""
+    if kernel.library() is None:
+        pytest.skip("no compiled kernel") if os.environ.get(kernel.ENV) == "numpy" else pytest.fail("run make venv")
+    robot = reference_robot()
+    fixed = dataclasses.replace(robot.criterion, reference_tension=robot.reference_tension)  # f_ref kept
+    robot = dataclasses.replace(robot, criterion=fixed)
+    positions = np.random.default_rng(27).normal(R_INIT, 0.2, (20, 3))
+    a, b = anchor_arrays(robot, C_INIT)
+    mask = np.ones((len(positions), len(C_INIT)), bool)
+    closed = criterion._evaluate_numpy(robot, a, b, mask, positions, np.eye(3), "closed-form")
+    assert closed.tensions_feasible.all()
+    for i in range(len(positions)):
+        model = dataclasses.replace(robot, force_min=float(closed.tensions[i].min()) - offset)
+        args = (a, b, mask[i : i + 1], positions[i : i + 1], np.eye(3))
+        both, numpy_only = evaluate(model, *args), criterion._evaluate_numpy(model, *args, "nearest-feasible")
+        for name in FIELDS:
+            np.testing.assert_array_equal(getattr(both, name), getattr(numpy_only, name), err_msg=name)
+        np.testing.assert_allclose(both.tensions, numpy_only.tensions, rtol=0, atol=1e-9)
+        moved = np.abs(numpy_only.tensions - closed.tensions[i]).max()
+        assert (moved > 1e-6) == (offset < -1e-6 and bool(numpy_only.tensions_feasible[0]))
