@@ -21,6 +21,8 @@ from cdpr_reconfig_ros.criterion import _classify, evaluate, pad_configurations
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import cable_geometry, external_wrench
 from cdpr_reconfig_ros.linalg import positive_definite
+from cdpr_reconfig_ros.planner import plan
+from cdpr_reconfig_ros.scenario import load_scenario
 from cdpr_reconfig_ros.solvability import solvability
 
 FIELDS = ("code", "rank", "rank_extended", "solvable", "degenerate", "tensions_feasible")
@@ -287,3 +289,41 @@ def test_kernel_equals_numpy_at_the_tension_limit(offset):
         np.testing.assert_allclose(both.tensions, numpy_only.tensions, rtol=0, atol=1e-9)
         moved = np.abs(numpy_only.tensions - closed.tensions[i]).max()
         assert (moved > 1e-6) == (offset < -1e-6 and bool(numpy_only.tensions_feasible[0]))
+
+
+def _same_numbers(a, b, path=""):
+    """Assert two plan dicts equal, floats within 1e-12 relative (round-off), planning time aside."""
+    if isinstance(a, dict):
+        assert a.keys() == b.keys(), path
+        for key in a.keys() - {"planning_time_s"}:
+            _same_numbers(a[key], b[key], f"{path}.{key}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _same_numbers(x, y, f"{path}[{i}]")
+    elif isinstance(a, float) and isinstance(b, float):
+        assert a == pytest.approx(b, rel=1e-12, abs=1e-9) or (np.isnan(a) and np.isnan(b)), path
+    else:
+        assert a == b, path
+
+
+@pytest.mark.parametrize("auto_pose", [False, True])
+def test_experiment_1_plans_alike_on_both_paths(monkeypatch, auto_pose):
+    """Experiment 1 (no exact ties of margins), paper poses and --auto-pose: the kernel and the
+    numpy path give the same steps, configurations, classes and evaluation counts, every number
+    within round-off, the weakest tension margin 144.434 N at the paper's poses."""
+    if kernel.library() is None:
+        pytest.skip("no compiled kernel") if os.environ.get(kernel.ENV) == "numpy" else pytest.fail("run make venv")
+    robot = reference_robot()
+    sc = load_scenario(robot, ROBOT_FILE.with_name("scenarios.yaml"), "experiment_1")
+
+    def planned():
+        return plan(robot, sc.initial, sc.final, sc.initial_pose, sc.final_pose, sc.max_cables, auto_pose).to_dict()
+
+    compiled = planned()
+    monkeypatch.setattr(kernel, "library", lambda: None)
+    numpy_only = planned()
+    _same_numbers(compiled, numpy_only)
+    assert compiled["success"] and compiled["states_explored"] == (8279 if auto_pose else 423)
+    if not auto_pose:
+        assert compiled["bottleneck"] == pytest.approx(144.434, abs=5e-4)
