@@ -56,6 +56,15 @@ def test_a_script_started_with_nothing_sourced_serves_and_stops_on_sigterm(scrip
         assert "exit codes planner_node 0, winch_sim_node 0" in proc.output()
 
 
+@pytest.mark.parametrize("script", ["planner_node", "winch_sim_node"])
+def test_a_node_with_a_bad_kernel_choice_exits_2_naming_the_variable(script):
+    env = {**bare_env(), "CDPR_RECONFIG_KERNEL": "fast"}
+    res = subprocess.run([BIN / script], env=env, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert res.stderr.strip() == f"{script}: CDPR_RECONFIG_KERNEL: expected one of auto, compiled, numpy, got 'fast'"
+    assert "ready" not in res.stdout + res.stderr
+
+
 @pytest.mark.parametrize("script", sorted(HELP))
 def test_help_with_nothing_sourced_exits_0(script):
     done = subprocess.run([BIN / script, "--help"], env=bare_env(), capture_output=True, text=True, timeout=60)

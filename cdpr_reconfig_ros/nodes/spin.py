@@ -7,11 +7,13 @@ import sys
 import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 
+from .. import kernel
 from ..errors import InputError
 
 
 def run(make_node, name: str, args=None, threads: int = 4) -> int:
-    """Spin ``make_node()`` until SIGINT/SIGTERM (exit 0); bad parameters or files exit 2 with one line.
+    """Spin ``make_node()`` until SIGINT/SIGTERM (exit 0); bad parameters, files or
+    ``CDPR_RECONFIG_KERNEL`` exit 2 with one line.
 
     ``threads`` 1 is a single-threaded executor (rclpy's multi-threaded one busy-waits while a
     mutually exclusive group is busy and starves the other threads of the GIL). A signal shuts the
@@ -22,6 +24,7 @@ def run(make_node, name: str, args=None, threads: int = 4) -> int:
     node = executor = None
     try:
         executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(num_threads=threads)
+        kernel.library()  # a bad CDPR_RECONFIG_KERNEL refuses the start, not each later request
         node = make_node()  # logs "<name> ready": a signal from then on finds the executor made
         executor.add_node(node)
         executor.spin()
