@@ -1,15 +1,17 @@
 """``cdpr-reconfig live``: the Foxglove WebSocket relay, seen from clients of the Foxglove protocol
 (``foxglove_client.py``). Without ROS: the drop-oldest queue, bytes relayed as given, latched
 messages sent to a late subscriber only. Over DDS, against ``bringup --live``: channels advertised
-with the bags' ``ros2msg`` schemas, WinchStates and MarkerArray decoded during an execution at
-50 Hz while another client reads nothing and a third vanishes, a late client gets the latched
-plan, the layout's paths resolve on the relayed messages; and the bad-input cases (exit 2)."""
+with the bags' ``ros2msg`` schemas, WinchStates and MarkerArray decoded during an execution,
+every winch state a DDS subscriber sees also relayed while another client reads nothing and a
+third vanishes, a late client gets the latched plan, the layout's paths resolve on the relayed
+messages; and the bad-input cases (exit 2)."""
 
 import json
 import re
 import socket
 import subprocess
 import sys
+import threading
 import time
 from functools import partial
 from pathlib import Path
@@ -180,16 +182,16 @@ def _line(proc, text: str, timeout: float) -> str:
     return found[0]
 
 
-def _rate(messages) -> float:
-    """Messages per second by their relay receive times [Hz]."""
-    span = (messages[-1].log_time_ns - messages[0].log_time_ns) / 1e9
-    return (len(messages) - 1) / span
+def _stamp(msg) -> int:
+    """A message's header stamp [ns]."""
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
 
 
 def test_a_run_watched_live(ros_process, ros_node, ros_env, tmp_path):
+    from cdpr_reconfig_interfaces.msg import WinchStates
     from std_msgs.msg import String
 
-    from cdpr_reconfig_ros.nodes.qos import LATCHED
+    from cdpr_reconfig_ros.nodes.qos import LATCHED, STATE
 
     params = tmp_path / "nodes.yaml"
     params.write_text(PARAMS)
@@ -224,8 +226,13 @@ def test_a_run_watched_live(ros_process, ros_node, ros_env, tmp_path):
     goal = cfg.format_cables(C_FIN)
     answered = cli(ros_env, "request", "--goal", goal, "--goal-position", "4.05,2,1.83", "--max-cables", "12")
     assert answered.returncode == 0, answered.stdout + answered.stderr
-    node, _ = ros_node("live_test_publisher")  # a topic that appears later is advertised then
+    node, executor = ros_node("live_test_publisher")  # a topic that appears later is advertised then
     node.create_publisher(String, LATER, LATCHED).publish(String(data="later"))
+    published = []  # the winch states' stamps as a DDS subscriber sees them, beside the relay
+    node.create_subscription(WinchStates, WINCH_STATES, lambda m: published.append(_stamp(m)), STATE)
+    stop = threading.Event()
+    spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.1) for _ in iter(stop.is_set, True)])
+    spinner.start()
     watcher.wait_for(lambda: LATER in watcher.topics(), 30, "the channel of a topic that appeared later")
     assert watcher.topics()[LATER]["schemaName"] == "std_msgs/msg/String"
     started = len(watcher.received(WINCH_STATES))
@@ -235,10 +242,15 @@ def test_a_run_watched_live(ros_process, ros_node, ros_env, tmp_path):
     watcher.wait_for(lambda: executed.poll() is not None, 120, "the end of the execution")
     assert executed.returncode == 0, executed.communicate()
     watcher.pump(1.0)
+    stop.set()
+    spinner.join(10)
 
-    during = watcher.received(WINCH_STATES)[started:]
-    assert len(during) > 100 and 45 < _rate(during) < 55, _rate(during)  # 50 Hz with a slow client attached
-    last = watcher.decode(during[-1])
+    during = [watcher.decode(m) for m in watcher.received(WINCH_STATES)[started:]]
+    relayed = [_stamp(m) for m in during]
+    assert len(during) > 100 and relayed == sorted(relayed)
+    seen = [t for t in published if relayed[0] <= t <= relayed[-1]]
+    assert len(seen) > 100 and set(seen) <= set(relayed)  # with a slow client attached the relay lost none
+    last = during[-1]
     assert len(last.winches) == 12
     attached = {(w.connection.frame_anchor, w.connection.platform_anchor) for w in last.winches if w.attached}
     assert attached == set(C_FIN) and all(w.tension > 0 for w in last.winches if w.attached)

@@ -110,8 +110,6 @@ class StepViews:
 
     def save(self, index: int, path: Path) -> None:
         """Write the view of plan step ``index`` as a PNG."""
-        from PIL import Image
-
         step, p = self.plan.steps[index], self.plan.steps[index].position
         what = "" if step.cable is None else f" {step.cable[0]}:{step.cable[1]}"
         canvas = self.fig.canvas
@@ -123,7 +121,7 @@ class StepViews:
             f"platform at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m"
         )
         self.fig.draw_artist(self.title)
-        Image.fromarray(np.asarray(canvas.buffer_rgba())).save(path)
+        plt.imsave(path, np.asarray(canvas.buffer_rgba()))  # the pixels as drawn, one to one
 
 
 def close_all() -> None:
