@@ -1,8 +1,8 @@
 """planner_node under bad input, over real DDS (the node in its own process, hand-made winch states
 from a test publisher): every malformed state is rejected naming the field while the node keeps
 serving, no estimated pose is non-finite or out of frame, a replay or a second publisher is
-refused, a jammed winch is never planned through, 50 concurrent calls from 5 clients are all
-answered while the state intake rate is kept, and SIGTERM during a long search exits 0 at once."""
+refused, a jammed winch is never planned through, waves of 50 concurrent calls from 5 clients for
+3 s are all answered while the state intake rate is kept, and SIGTERM during a long search exits 0 at once."""
 
 import math
 import threading
@@ -196,45 +196,57 @@ def test_a_replay_or_a_second_publisher_is_refused(planner, ros_node, service_ca
         cell.stop()
 
 
-def test_fifty_concurrent_calls_from_five_clients_are_all_answered(planner, ros_node, service_caller):
+LOAD_S = 3.0  # s of load at least: waves of 50 calls until then (one wave plans in under a second)
+
+
+def test_waves_of_fifty_concurrent_calls_from_five_clients_are_all_answered(planner, ros_node, service_caller):
     robot = reference_robot()
     cell = Cell(ros_node, "load_cell", readings(robot))
     clients = [Client(ros_node, f"load_client_{k}") for k in range(5)]
     try:
         for c in clients:  # discovery settled: each client has had one answer
             assert c.until(service_caller, HERE, ErrorCode.NONE).success
-        request = goal_request(C_FIN, R_FIN, auto_pose=True)  # about 0.15 s of planning each
+        request = goal_request(C_FIN, R_FIN, auto_pose=True)  # 0.05-0.15 s of planning each
         t0 = time.monotonic()
-        futures = [(c, c.client.call_async(request), time.monotonic()) for c in clients for _ in range(10)]
-        answered = {}
+        futures, answered, waves = [], {}, 0
         deadline = t0 + 120.0
-        while len(answered) < len(futures) and time.monotonic() < deadline:
+        while time.monotonic() < deadline:
+            if len(answered) == len(futures):  # the last wave answered: another, until LOAD_S is over
+                if waves and time.monotonic() - t0 >= LOAD_S:
+                    break
+                start = time.monotonic()
+                futures += [(c.client.call_async(request), start) for c in clients for _ in range(10)]
+                waves += 1
             for c in clients:
                 c.executor.spin_once(timeout_sec=0.01)
-            for i, (_, f, _) in enumerate(futures):
+            for i, (f, start) in enumerate(futures):
                 if f.done() and i not in answered:
-                    answered[i] = (f.result(), time.monotonic() - t0)
+                    answered[i] = (f.result(), time.monotonic() - start)
         t1 = time.monotonic()
     finally:
         cell.stop()
     got = [r.error_code for r, _ in answered.values()]
-    assert len(answered) == 50, f"{len(answered)} of 50 calls answered: {got}\n" + "\n".join(planner.lines[-40:])
+    assert waves and len(answered) == len(futures) == 50 * waves, (
+        f"{len(answered)} of {len(futures)} calls answered: {got}\n" + "\n".join(planner.lines[-40:])
+    )
     codes = [r.error_code for r, _ in answered.values()]
     assert set(codes) <= {ErrorCode.NONE, ErrorCode.BUSY}, codes
     busy = [r for r, _ in answered.values() if r.error_code == ErrorCode.BUSY]
     assert all(f"wait (queue_depth {QUEUE_DEPTH})" in r.message for r in busy)
-    assert codes.count(ErrorCode.NONE) >= QUEUE_DEPTH + 1
+    assert codes.count(ErrorCode.NONE) >= waves * (QUEUE_DEPTH + 1)  # each wave meets an idle planner
     assert len({r.plan.plan_id for r, _ in answered.values() if r.success}) == codes.count(ErrorCode.NONE)
     window = [s for s, t in cell.published if t0 <= t <= t1]
     seen = {s for s, _, _ in clients[0].estimated}
     kept = sum(s in seen for s in window) / len(window)
     times = sorted(t for _, t in answered.values())
     print(
-        f"\nload: 50 calls answered ({codes.count(ErrorCode.NONE)} plans, {len(busy)} ERROR_BUSY) in "
-        f"{t1 - t0:.2f} s, last answer at {times[-1]:.2f} s, median {times[len(times) // 2]:.2f} s; "
-        f"{kept:.0%} of {len(window)} winch states ({RATE:g} Hz) estimated meanwhile"
+        f"\nload: {waves} waves of 50 calls answered ({codes.count(ErrorCode.NONE)} plans, {len(busy)} "
+        f"ERROR_BUSY) in {t1 - t0:.2f} s, slowest answer {times[-1]:.2f} s after its wave, median "
+        f"{times[len(times) // 2]:.2f} s; {kept:.0%} of {len(window)} winch states ({RATE:g} Hz) estimated meanwhile"
     )
-    assert kept >= 0.9, f"only {kept:.0%} of the winch states published during the load were taken"
+    assert len(window) >= 0.8 * RATE * LOAD_S and kept >= 0.9, (
+        f"only {kept:.0%} of the {len(window)} winch states published during the load were taken"
+    )
 
 
 def test_a_plan_whose_client_is_gone_is_not_published(planner, ros_node, service_caller):
