@@ -10,10 +10,11 @@ from execution_cases import FAST, new_cell, run
 from physics_cases import C_INIT, R_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
+from cdpr_reconfig_ros.criterion import check
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.execution import DONE, EXECUTING, FAULT, IDLE, REFUSED
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.plans import DETACH, START, PlanStep
+from cdpr_reconfig_ros.plans import DETACH, MOVE, START, PlanStep
 from cdpr_reconfig_ros.setpoints import ticks
 from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM
 
@@ -150,3 +151,25 @@ def test_a_refused_cable_step_names_its_action_and_cable(robot, experiment_1):
     run(cell)
     assert ex.state == REFUSED and ex.completed == 1
     assert ex.message == "step 1 (detach 13:7) refused, holding the current state: cable 13:7 is not attached"
+
+
+def test_between_steps_the_errors_are_from_the_pose_of_the_last_finished_step(robot, experiment_1):
+    """Before the first tick that is START's pose (not the next move's end), after a move its end."""
+    steps = experiment_1.steps
+    cell = new_cell(robot)
+    start = steps[0]
+    there = Pose.of(np.asarray(R_INIT) + [0.1, 0.0, 0.0])
+    held = check(robot, start.configuration, there.position)
+    assert held.minimal_stable
+    move = PlanStep(MOVE, None, there, start.configuration, held.tensions, held.classification, 0.0, 0.0)
+    status = cell.execute([start, move]).status()
+    assert (status.steps_completed, status.action) == (0, START) and status.position_error < 1e-9
+    assert run(cell) == DONE
+    cell = new_cell(robot)
+    ex = cell.execute(steps)
+    end = next(i for i, s in enumerate(steps) if s.action == MOVE) + 1
+    for _ in range(1000):
+        if ex.completed == end:
+            break
+        cell.tick()
+    assert ex.completed == end and ex.segment is None and cell.status().position_error < 1e-6
