@@ -154,7 +154,8 @@ def test_a_refused_cable_step_names_its_action_and_cable(robot, experiment_1):
 
 
 def test_between_steps_the_errors_are_from_the_pose_of_the_last_finished_step(robot, experiment_1):
-    """Before the first tick that is START's pose (not the next move's end), after a move its end."""
+    """Before the first tick that is START's pose (not the next move's end) and nothing is planned yet;
+    after a move, the move's end."""
     steps = experiment_1.steps
     cell = new_cell(robot)
     start = steps[0]
@@ -164,6 +165,7 @@ def test_between_steps_the_errors_are_from_the_pose_of_the_last_finished_step(ro
     move = PlanStep(MOVE, None, there, start.configuration, held.tensions, held.classification, 0.0, 0.0)
     status = cell.execute([start, move]).status()
     assert (status.steps_completed, status.action) == (0, START) and status.position_error < 1e-9
+    assert status.planned_tensions == (0.0,) * len(start.configuration)  # no step reported yet
     assert run(cell) == DONE
     cell = new_cell(robot)
     ex = cell.execute(steps)
