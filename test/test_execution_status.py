@@ -166,7 +166,7 @@ def test_between_steps_the_errors_are_from_the_pose_of_the_last_finished_step(ro
     status = cell.execute([start, move]).status()
     assert (status.steps_completed, status.action) == (0, START) and status.position_error < 1e-9
     assert status.planned_tensions == (0.0,) * len(start.configuration)  # no step reported yet
-    assert run(cell) == DONE
+    assert run(cell) == DONE and cell.status().action == MOVE  # the last step, not the one before
     cell = new_cell(robot)
     ex = cell.execute(steps)
     end = next(i for i, s in enumerate(steps) if s.action == MOVE) + 1
