@@ -285,7 +285,9 @@ def test_a_move_through_an_unstable_middle_is_refused_before_it_starts(robot):
     before = cell.sim.equilibrium.position.copy()
     ex = cell.execute(steps)
     run(cell)
-    assert ex.state == REFUSED and "criterion fails along its path" in ex.message, ex.message
+    assert ex.state == REFUSED and ex.message.endswith("state: the library's criterion fails along its path"), (
+        ex.message
+    )
     assert ex.completed == 1 and ex.state != DONE
     np.testing.assert_allclose(cell.sim.equilibrium.position, before, atol=1e-9)
     assert cell.sim.equilibrium.held
