@@ -72,7 +72,8 @@ def test_after_the_plan_the_status_is_its_last_step(robot, experiment_1):
     assert status.position_error < 1e-6
     ex.fault("late fault")  # a finished execution is not faulted afterwards
     ex.cancel()
-    assert ex.state == DONE and ex.message.startswith("plan executed")
+    done = f"plan executed: {len(steps) - 1} steps after START, configuration "
+    assert ex.state == DONE and ex.message == done + cfg.format_cables(cell.sim.configuration())
 
 
 def test_a_plan_without_steps_is_refused_and_reports_no_step(robot):

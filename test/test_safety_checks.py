@@ -8,6 +8,8 @@ path (:class:`execution.Cell`). Each test names the check it guards.
 """
 
 import dataclasses
+import math
+import re
 
 import numpy as np
 import pytest
@@ -329,7 +331,12 @@ def test_a_tension_beyond_a_limit_during_a_move_makes_the_cell_hold(robot, exper
 def test_a_pose_error_during_a_move_makes_the_cell_hold(robot, experiment_1):
     """Guards the pose-error limit checked at every tick (tension limits out of the way)."""
     ex = jammed_run(robot, experiment_1, LOOSE_TENSION, during=True)
-    assert ex.state == HOLDING and "mm / " in ex.message and "from the planned pose" in ex.message, ex.message
+    found = re.search(r"platform (\d+\.\d+) mm / (\d+\.\d+) deg from the planned pose$", ex.message)
+    assert ex.state == HOLDING and found, ex.message
+    status = ex.status()  # the errors at the tick that tripped, as reported
+    assert float(found[1]) == pytest.approx(status.position_error * 1000, abs=0.006)
+    assert float(found[2]) == pytest.approx(math.degrees(status.orientation_error), abs=0.0006)
+    assert status.position_error > FAST.max_pose_error or status.orientation_error > FAST.max_orientation_error
 
 
 def test_a_step_whose_end_state_settles_off_the_planned_pose_is_refused(robot, experiment_1):
