@@ -92,6 +92,14 @@ def test_cancel_between_steps_stops_at_once_and_not_after_the_end(robot, experim
     ex.cancel()
     assert ex.state == IDLE and ex.message == f"cancelled before step 1 of {len(experiment_1.steps) - 1}"
     assert not cell.busy and cfg.as_set(cell.sim.configuration()) == cfg.as_set(C_INIT)
+    during = new_cell(robot).execute(experiment_1.steps)
+    for _ in range(2):  # START, then the first tick of step 1
+        during.tick()
+    during.cancel()  # the running ramp finishes first
+    assert during.state == EXECUTING and during.tick_in_step == 1
+    while during.state == EXECUTING:
+        during.tick()
+    assert during.message == f"cancelled after step 1 of {len(experiment_1.steps) - 1}"
     refused = cell.execute(experiment_1.steps[1:])  # no START: refused
     refused.cancel()
     assert refused.state == REFUSED and "first step must be START" in refused.message
