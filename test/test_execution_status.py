@@ -150,6 +150,7 @@ def test_a_plan_starting_elsewhere_is_refused_naming_both_poses(robot, experimen
     values = numbers(ex.message)
     np.testing.assert_allclose(values[:7], [*elsewhere.position, *elsewhere.orientation], atol=1e-4)
     np.testing.assert_allclose(values[7:14], [*R_INIT, 0.0, 0.0, 0.0, 1.0], atol=1e-4)
+    assert ex.message.endswith(f"max_pose_error {FAST.max_pose_error * 1000:g} mm)")
 
 
 def test_a_refused_cable_step_names_its_action_and_cable(robot, experiment_1):
@@ -184,3 +185,46 @@ def test_between_steps_the_errors_are_from_the_pose_of_the_last_finished_step(ro
             break
         cell.tick()
     assert ex.completed == end and ex.segment is None and cell.status().position_error < 1e-6
+
+
+def test_a_running_plan_says_executing_and_refuses_a_second_one_naming_its_step(robot, experiment_1):
+    steps = experiment_1.steps
+    cell = new_cell(robot)
+    ex = cell.execute(steps)
+    assert cell.status().message == "executing"
+    for _ in range(3):
+        cell.tick()
+    with pytest.raises(InputError) as refused:
+        cell.execute(steps)
+    assert refused.value.field == "plan" and cell.execution is ex
+    expected = f"another plan is executing (step 1 of {len(steps) - 1}); cancel it or wait until it ends"
+    assert refused.value.message == expected
+
+
+def test_each_finished_step_is_reported_with_its_index_action_and_plan(robot, experiment_1):
+    steps = experiment_1.steps
+    cell = new_cell(robot)
+    ex = cell.execute(steps)
+    run(cell)
+    assert [(r.index, r.action) for r in ex.reports] == [(i, s.action) for i, s in enumerate(steps)]
+    for report, step in zip(ex.reports, steps, strict=True):
+        assert report.planned_tensions == tuple(step.tensions)
+        assert report.position_error < 1e-6 and report.orientation_error < 1e-6
+
+
+@pytest.mark.parametrize("bad", ["first", "tensions", "action"])
+def test_a_malformed_plan_is_refused_before_anything_moves(robot, experiment_1, bad):
+    steps = list(experiment_1.steps)
+    if bad == "first":
+        steps = steps[1:]
+        expected = "plan refused: its first step must be START (the initial state)"
+    else:
+        step = steps[1]
+        change = {"tensions": step.tensions[:3]} if bad == "tensions" else {"action": "teleport"}
+        steps[1] = dataclasses.replace(step, **change)
+        n, m = len(step.configuration), len(steps[1].tensions)
+        expected = f"plan refused: step 1 is malformed ({steps[1].action}, {n} cables, {m} tensions)"
+    cell = new_cell(robot)
+    ex = cell.execute(steps)
+    assert (ex.state, ex.message) == (REFUSED, expected)
+    assert run(cell) == REFUSED and cfg.as_set(cell.sim.configuration()) == cfg.as_set(C_INIT)
