@@ -1,13 +1,15 @@
-"""The plant's Newton iteration away from a minimum (no ROS): where hess U is not positive
-definite it still descends, and the equilibrium it reports is the physical one."""
+"""The plant's Newton iteration away from a minimum (no ROS): bounded steps, descent where hess U
+is not positive definite, the potential it descends, and the class of the equilibrium it reports."""
 
 import numpy as np
 import pytest
-from physics_cases import point_platform_robot
+from physics_cases import C_INIT, R_INIT, point_platform_robot
 from scipy.spatial.transform import Rotation
-from test_plant import bounds, load_of
+from test_plant import bounds, load_of, planned
 
-from cdpr_reconfig_ros.plant import LABILE, CableSet, gradient_hessian, potential, solve_equilibrium
+from cdpr_reconfig_ros import plant
+from cdpr_reconfig_ros.kinematics import rotation_vector_matrix
+from cdpr_reconfig_ros.plant import LABILE, LOST, CableSet, Load, gradient_hessian, potential, solve_equilibrium
 
 
 @pytest.mark.parametrize("tilt", [0.05, 0.3, 1.0])
@@ -28,3 +30,49 @@ def test_an_inverted_pendulum_tipped_off_its_balance_swings_down_to_hang(tilt):
     np.testing.assert_allclose(eq.position + eq.rotation @ b[0], a[0] - [0.0, 0.0, length], atol=1e-9)
     assert eq.rotation[2, 2] == pytest.approx(-1.0, abs=1e-9)  # turned over: the centre of mass below
     assert potential(cables, load_of(robot), eq.position, eq.rotation) < potential(cables, load_of(robot), start, rot)
+
+
+def test_each_newton_iteration_moves_the_platform_at_most_max_step(robot, monkeypatch):
+    """0.8 m above its equilibrium the upper cables are slack and the full Newton step is longer
+    than MAX_STEP: the first iteration moves the platform exactly MAX_STEP; all of them converge."""
+    cables, _, rot = planned(robot, C_INIT, R_INIT)
+    start = np.asarray(R_INIT) + [0.0, 0.0, 0.8]
+    free = solve_equilibrium(cables, load_of(robot), start, rot, bounds(robot))
+    assert free.held and free.iterations > 3
+    np.testing.assert_allclose(free.position, R_INIT, atol=1e-9)
+    monkeypatch.setattr(plant, "MAX_ITERATIONS", 1)
+    first = solve_equilibrium(cables, load_of(robot), start, rot, bounds(robot))
+    assert first.status == LOST and "no equilibrium after 1 Newton iterations" in first.message
+    assert np.linalg.norm(first.position - start) == pytest.approx(plant.MAX_STEP, rel=1e-9)
+
+
+def test_the_potential_is_the_one_whose_gradient_is_minus_the_wrench(robot):
+    """Central differences of U in the chart (dr, dtheta) at a turned pose, with the centre of
+    mass off the platform origin (so the weight has a moment), match grad U = -(A^T f + w)."""
+    cables, _, _ = planned(robot, C_INIT, R_INIT)
+    load = Load(load_of(robot).force, np.array([0.05, -0.03, -0.1]))
+    position, rot = np.asarray(R_INIT) + [0.002, -0.001, 0.001], Rotation.from_rotvec([0.02, -0.01, 0.03]).as_matrix()
+    grad = gradient_hessian(cables, load, position, rot)[0]
+    h = 1e-6
+    numeric = []
+    for k in range(6):
+        y = np.zeros(6)
+        y[k] = h
+        ahead = potential(cables, load, position + y[:3], rotation_vector_matrix(y[3:]) @ rot)
+        back = potential(cables, load, position - y[:3], rotation_vector_matrix(-y[3:]) @ rot)
+        numeric.append((ahead - back) / (2 * h))
+    np.testing.assert_allclose(numeric, grad, rtol=1e-5, atol=1e-3 * np.abs(grad).max())
+    assert np.abs(grad[3:]).max() > 1.0  # the moment part is tested, not only the force
+
+
+@pytest.mark.parametrize("turn", [(0.0, 0.0, 0.7), (0.1, 0.05, 2.0), (-0.2, 0.1, -1.0)])
+def test_a_platform_on_one_cable_is_labile_whatever_its_yaw(turn):
+    """Hanging from one cable above the centre of mass, rotation about the cable costs nothing:
+    its eigenvalue is zero up to round-off (1e-14 of 1e6), which the tolerance relative to the
+    largest eigenvalue calls zero."""
+    robot = point_platform_robot()
+    a, b = np.array([[2.0, 1.5, 3.0]]), np.array([[0.0, 0.0, 0.15]])
+    cables = CableSet(a, b, np.array([1.2]), robot.axial_stiffness)
+    start = Rotation.from_rotvec(turn).as_matrix()
+    eq = solve_equilibrium(cables, load_of(robot), np.array([2.05, 1.45, 1.5]), start, bounds(robot))
+    assert eq.status == LABILE and abs(eq.eigenvalues[0]) < 1e-9 * eq.eigenvalues[-1] < eq.eigenvalues[1]
