@@ -9,7 +9,16 @@ from test_plant import bounds, load_of, planned
 
 from cdpr_reconfig_ros import plant
 from cdpr_reconfig_ros.kinematics import rotation_vector_matrix
-from cdpr_reconfig_ros.plant import LABILE, LOST, CableSet, Load, gradient_hessian, potential, solve_equilibrium
+from cdpr_reconfig_ros.plant import (
+    LABILE,
+    LOST,
+    UNSTABLE,
+    CableSet,
+    Load,
+    gradient_hessian,
+    potential,
+    solve_equilibrium,
+)
 
 
 @pytest.mark.parametrize("tilt", [0.05, 0.3, 1.0])
@@ -76,3 +85,18 @@ def test_a_platform_on_one_cable_is_labile_whatever_its_yaw(turn):
     start = Rotation.from_rotvec(turn).as_matrix()
     eq = solve_equilibrium(cables, load_of(robot), np.array([2.05, 1.45, 1.5]), start, bounds(robot))
     assert eq.status == LABILE and abs(eq.eigenvalues[0]) < 1e-9 * eq.eigenvalues[-1] < eq.eigenvalues[1]
+
+
+def test_a_balance_unstable_about_one_axis_only_is_unstable():
+    """Two vertical cables at platform anchors 0.15 m below the centre of mass and 0.2 m apart in
+    x: tilting about x lowers the centre of mass (one negative eigenvalue, -m g 0.15 N m/rad),
+    tilting about y stretches one cable and slackens the other (positive)."""
+    robot = point_platform_robot()
+    b = np.array([[-0.1, 0.0, -0.15], [0.1, 0.0, -0.15]])
+    length = 1.0 * (1 + robot.mass * 9.81 / 2 / robot.axial_stiffness)
+    centre = np.array([2.0, 1.5, 1.5])
+    a = centre + b + [0.0, 0.0, length]
+    cables = CableSet(a, b, np.array([1.0, 1.0]), robot.axial_stiffness)
+    eq = solve_equilibrium(cables, load_of(robot), centre, np.eye(3), bounds(robot))
+    assert eq.iterations == 0 and eq.status == UNSTABLE
+    assert eq.eigenvalues[0] == pytest.approx(-robot.mass * 9.81 * 0.15, rel=0.05) and eq.eigenvalues[1] > 0
