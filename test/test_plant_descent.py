@@ -35,7 +35,9 @@ def test_an_inverted_pendulum_tipped_off_its_balance_swings_down_to_hang(tilt):
     start = a[0] - rot @ b[0] - [0.0, 0.0, length]
     assert np.linalg.eigvalsh(gradient_hessian(cables, load_of(robot), start, rot)[1])[0] < 0
     eq = solve_equilibrium(cables, load_of(robot), start, rot, bounds(robot))
-    assert eq.status == LABILE, eq.message
+    assert eq.status == LABILE and eq.message == "converged", eq.message
+    scale = robot.mass * 9.81 + float(np.sum(eq.tensions))  # the load scale of the gradient tolerance [N]
+    assert 0.0 <= eq.gradient_norm <= plant.GRADIENT_TOLERANCE * scale
     np.testing.assert_allclose(eq.position + eq.rotation @ b[0], a[0] - [0.0, 0.0, length], atol=1e-9)
     assert eq.rotation[2, 2] == pytest.approx(-1.0, abs=1e-9)  # turned over: the centre of mass below
     assert potential(cables, load_of(robot), eq.position, eq.rotation) < potential(cables, load_of(robot), start, rot)
