@@ -102,3 +102,20 @@ def test_a_balance_unstable_about_one_axis_only_is_unstable():
     eq = solve_equilibrium(cables, load_of(robot), centre, np.eye(3), bounds(robot))
     assert eq.iterations == 0 and eq.status == UNSTABLE
     assert eq.eigenvalues[0] == pytest.approx(-robot.mass * 9.81 * 0.15, rel=0.05) and eq.eigenvalues[1] > 0
+
+
+@pytest.mark.parametrize("side", ["below", "above"])
+def test_a_platform_leaving_its_region_on_the_way_is_lost_saying_where(robot, side):
+    """The equilibrium at r_init lies 0.2 m outside the region (its top or bottom face moved past
+    it), the warm start 0.31 m inside: the iteration crosses the face and reports the last pose."""
+    cables, _, rot = planned(robot, C_INIT, R_INIT)
+    lo, hi = bounds(robot)
+    up = 1.0 if side == "below" else -1.0  # where the platform must go from the start
+    face = np.asarray(R_INIT)[2] - 0.2 * up
+    lo, hi = (lo, np.append(hi[:2], face)) if up > 0 else (np.append(lo[:2], face), hi)
+    start = np.asarray(R_INIT) - [0.0, 0.0, 0.51234 * up]  # more decimals than the message shows
+    eq = solve_equilibrium(cables, load_of(robot), start, rot, (lo, hi))
+    assert eq.status == LOST and not eq.held
+    assert (eq.position[2] - face) * up > 0.0  # just past the face
+    region = f"platform lost: the platform left the region {lo.tolist()}..{hi.tolist()} m"
+    assert eq.message == f"{region} (at {np.round(eq.position, 3).tolist()})"
