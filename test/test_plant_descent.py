@@ -119,3 +119,10 @@ def test_a_platform_leaving_its_region_on_the_way_is_lost_saying_where(robot, si
     assert (eq.position[2] - face) * up > 0.0  # just past the face
     region = f"platform lost: the platform left the region {lo.tolist()}..{hi.tolist()} m"
     assert eq.message == f"{region} (at {np.round(eq.position, 3).tolist()})"
+    # the state where it was lost: lengths and tensions at that pose, no eigenvalues
+    np.testing.assert_allclose(eq.rotation.T @ eq.rotation, np.eye(3), atol=1e-12)
+    lengths = np.linalg.norm(cables.frame_anchors - eq.position - cables.platform_anchors @ eq.rotation.T, axis=1)
+    np.testing.assert_allclose(eq.lengths, lengths, rtol=1e-12)
+    stretch = np.maximum(lengths - cables.unstretched, 0.0)
+    np.testing.assert_allclose(eq.tensions, cables.axial_stiffness / cables.unstretched * stretch, rtol=1e-9)
+    assert np.isnan(eq.eigenvalues).all() and eq.eigenvalues.shape == (6,) and np.isnan(eq.gradient_norm)
