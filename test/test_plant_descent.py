@@ -53,7 +53,9 @@ def test_each_newton_iteration_moves_the_platform_at_most_max_step(robot, monkey
     np.testing.assert_allclose(free.position, R_INIT, atol=1e-9)
     monkeypatch.setattr(plant, "MAX_ITERATIONS", 1)
     first = solve_equilibrium(cables, load_of(robot), start, rot, bounds(robot))
-    assert first.status == LOST and "no equilibrium after 1 Newton iterations" in first.message
+    assert (
+        first.status == LOST and first.iterations == 1 and "no equilibrium after 1 Newton iterations" in first.message
+    )
     assert np.linalg.norm(first.position - start) == pytest.approx(plant.MAX_STEP, rel=1e-9)
 
 
