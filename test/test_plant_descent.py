@@ -78,6 +78,40 @@ def test_the_potential_is_the_one_whose_gradient_is_minus_the_wrench(robot):
     assert np.abs(grad[3:]).max() > 1.0  # the moment part is tested, not only the force
 
 
+def test_the_hessian_with_the_centre_of_mass_off_the_origin_is_the_derivative_of_the_gradient(robot):
+    """The weight's own rotation block: with the centre of mass 0.1 m off the origin, hess U less
+    hess U with it at the origin (the cables' part cancels) matches central differences of the
+    same difference of grad U at a turned pose (symmetric part: the chart's rotations do not
+    commute)."""
+    cables, _, _ = planned(robot, C_INIT, R_INIT)
+    position, rot = np.asarray(R_INIT) + [0.002, -0.001, 0.001], Rotation.from_rotvec([0.02, -0.01, 0.03]).as_matrix()
+    off, centred = Load(load_of(robot).force, np.array([0.05, -0.03, -0.1])), load_of(robot)
+
+    def weight_part(which, r, q):
+        return gradient_hessian(cables, off, r, q)[which] - gradient_hessian(cables, centred, r, q)[which]
+
+    h = 1e-6
+    numeric = np.zeros((6, 6))
+    for k in range(6):
+        y = np.zeros(6)
+        y[k] = h
+        ahead = weight_part(0, position + y[:3], rotation_vector_matrix(y[3:]) @ rot)
+        back = weight_part(0, position - y[:3], rotation_vector_matrix(-y[3:]) @ rot)
+        numeric[:, k] = (ahead - back) / (2 * h)
+    analytic = weight_part(1, position, rot)
+    assert np.abs(analytic).max() > 1.0 and np.abs(analytic[:3]).max() == 0.0  # a rotation block only
+    np.testing.assert_allclose(analytic, analytic.T, atol=1e-12)
+    np.testing.assert_allclose(0.5 * (numeric + numeric.T), analytic, atol=1e-6 * np.abs(analytic).max())
+
+
+def test_a_slack_cable_adds_no_stiffness(robot):
+    cables, _, rot = planned(robot, C_INIT, R_INIT)
+    longer = CableSet(cables.frame_anchors, cables.platform_anchors, cables.unstretched + 0.01, cables.axial_stiffness)
+    state = plant.cable_forces(longer, np.asarray(R_INIT), rot)
+    assert (state.tensions == 0.0).all() and (state.stiffness == 0.0).all()
+    assert (plant.cable_forces(cables, np.asarray(R_INIT), rot).stiffness > 0.0).all()
+
+
 @pytest.mark.parametrize("turn", [(0.0, 0.0, 0.7), (0.1, 0.05, 2.0), (-0.2, 0.1, -1.0)])
 def test_a_platform_on_one_cable_is_labile_whatever_its_yaw(turn):
     """Hanging from one cable above the centre of mass, rotation about the cable costs nothing:
