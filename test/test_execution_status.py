@@ -228,3 +228,15 @@ def test_a_malformed_plan_is_refused_before_anything_moves(robot, experiment_1, 
     ex = cell.execute(steps)
     assert (ex.state, ex.message) == (REFUSED, expected)
     assert run(cell) == REFUSED and cfg.as_set(cell.sim.configuration()) == cfg.as_set(C_INIT)
+
+
+def test_a_lost_platform_stays_lost_while_the_cell_idles(robot):
+    """Ticks of an idle cell re-solve a held platform only: one that fell is not put back."""
+    cell = new_cell(robot)
+    for cable in [(9, 5), (11, 6), (12, 7), (16, 8)]:
+        cell.inject(cell.sim.winch_of(cable).winch_id, CABLE_BREAK)
+    lost = cell.sim.equilibrium
+    assert not lost.held
+    for _ in range(3):
+        cell.tick()
+    assert cell.sim.equilibrium is lost and cell.status().state == FAULT
