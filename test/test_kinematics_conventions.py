@@ -12,6 +12,7 @@ from cdpr_reconfig_ros.kinematics import (
     cable_geometry,
     quaternion_to_matrix,
     rotation_vector_matrix,
+    unit_quaternion,
 )
 
 
@@ -46,3 +47,18 @@ def test_a_subset_of_a_batch_keeps_which_poses_have_a_short_cable():
     part = geo.take(np.array([1, 2]))
     assert part.degenerate.tolist() == [True, False]
     np.testing.assert_array_equal(part.lengths, geo.lengths[1:])
+
+
+@pytest.mark.parametrize("q", [(0.0, 0.0, 1.0), (0.0, 0.0, float("nan"), 1.0), (0.0, float("inf"), 0.0, 1.0)])
+def test_a_quaternion_that_is_not_four_finite_numbers_is_refused_naming_its_field(q):
+    with pytest.raises(InputError) as bad:
+        unit_quaternion(q, "start.orientation")
+    assert bad.value.field == "start.orientation"
+    assert bad.value.message == f"expected 4 finite numbers qx,qy,qz,qw, got {np.asarray(q, dtype=float).tolist()}"
+
+
+def test_a_quaternion_within_1e_3_of_unit_norm_is_normalised():
+    q = np.array([0.1, -0.2, 0.3, 0.92]) * 1.0009 / np.linalg.norm([0.1, -0.2, 0.3, 0.92])
+    unit = np.array(unit_quaternion(q))
+    assert np.linalg.norm(unit) == pytest.approx(1.0, abs=1e-15)
+    np.testing.assert_allclose(unit, q / np.linalg.norm(q), rtol=1e-15)
