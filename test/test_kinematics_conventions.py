@@ -62,3 +62,18 @@ def test_a_quaternion_within_1e_3_of_unit_norm_is_normalised():
     unit = np.array(unit_quaternion(q))
     assert np.linalg.norm(unit) == pytest.approx(1.0, abs=1e-15)
     np.testing.assert_allclose(unit, q / np.linalg.norm(q), rtol=1e-15)
+
+
+def test_padded_cables_have_no_length_direction_or_arm():
+    """A batch of cable sets of different sizes pads the smaller ones (mask False): those entries
+    are zero, the present ones are the geometry of their own."""
+    a = np.array([[0.0, 0.0, 3.0], [4.0, 0.0, 3.0], [2.0, 3.0, 3.0]])
+    b = np.array([[0.1, 0.0, 0.0], [-0.1, 0.0, 0.0], [0.0, 0.1, 0.0]])
+    positions = np.array([[2.0, 1.0, 1.0], [1.5, 1.0, 1.2]])
+    mask = np.array([[True, True, True], [True, False, True]])
+    geo = cable_geometry(a, b, positions, np.eye(3), mask)
+    full = cable_geometry(a, b, positions, np.eye(3))
+    for field in ("lengths", "unit_vectors", "moment_arms", "moments"):
+        padded, unpadded = getattr(geo, field), getattr(full, field)
+        assert (padded[1, 1] == 0.0).all(), field
+        np.testing.assert_array_equal(padded[mask], unpadded[mask])
