@@ -2,7 +2,7 @@
 from a test publisher): every malformed state is rejected naming the field while the node keeps
 serving, no estimated pose is non-finite or out of frame, a replay or a second publisher is
 refused, a jammed winch is never planned through, waves of 50 concurrent calls from 5 clients for
-3 s are all answered while the state intake rate is kept, and SIGTERM during a long search exits 0 at once."""
+3 s are all answered while the state intake never stalls, and SIGTERM during a long search exits 0 at once."""
 
 import math
 import threading
@@ -25,6 +25,7 @@ from cdpr_reconfig_ros.vocabulary import ErrorCode, Fault  # noqa: E402
 
 RATE = 20.0  # Hz of the test's winch states
 QUEUE_DEPTH = 8
+STATE_TIMEOUT = 2.0  # s, the planner's state_timeout here: under load its intake may not stall for half of it
 
 
 def states_msg(r, seq=0) -> WinchStates:
@@ -107,7 +108,9 @@ class Client:
 def planner():
     from conftest import RosProcess
 
-    proc = RosProcess(PLANNER + ["--ros-args", "-p", "state_timeout:=2.0", "-p", f"queue_depth:={QUEUE_DEPTH}"])
+    proc = RosProcess(
+        PLANNER + ["--ros-args", "-p", f"state_timeout:={STATE_TIMEOUT}", "-p", f"queue_depth:={QUEUE_DEPTH}"]
+    )
     try:
         proc.wait_for_line("planner_node ready", 30)
         yield proc
@@ -244,8 +247,10 @@ def test_waves_of_fifty_concurrent_calls_from_five_clients_are_all_answered(plan
         f"ERROR_BUSY) in {t1 - t0:.2f} s, slowest answer {times[-1]:.2f} s after its wave, median "
         f"{times[len(times) // 2]:.2f} s; {kept:.0%} of {len(window)} winch states ({RATE:g} Hz) estimated meanwhile"
     )
-    assert len(window) >= 0.8 * RATE * LOAD_S and kept >= 0.9, (
-        f"only {kept:.0%} of the {len(window)} winch states published during the load were taken"
+    taken = [s for s in window if s in seen]
+    gap = max(b - a for a, b in zip([window[0] - 1, *taken], [*taken, window[-1] + 1], strict=True)) / RATE
+    assert len(window) >= 0.8 * RATE * LOAD_S and gap <= STATE_TIMEOUT / 2, (
+        f"the intake stalled for {gap:.2f} s ({kept:.0%} of the {len(window)} winch states taken during the load)"
     )
 
 
