@@ -88,3 +88,39 @@ def test_batch_infeasibility_needs_no_lp_fallback(robot):
     ev = evaluate_poses(robot, C_INIT, pts)
     assert 0 < ev.tensions_feasible.sum() < len(pts)
     assert ev.lp_fallbacks <= 3
+
+
+def _systems(robot, rng, count):
+    """Random cable sets at random poses as forces.distribute takes them: A^T, w, limits, f_ref."""
+    from cdpr_reconfig_ros.criterion import pad_configurations
+    from cdpr_reconfig_ros.solvability import solvability
+
+    sets = _random_sets(robot, rng, count, sizes=[7, 8, 10, 12])
+    frame, platform, mask = pad_configurations(robot, sets)
+    pos = rng.uniform([0.6, 0.6, 0.4], [4.8, 3.4, 3.2], (count, 3))
+    geo = cable_geometry(frame, platform, pos, np.eye(3), mask)
+    w = external_wrench(robot.gravity_wrench(), np.broadcast_to(np.eye(3), (count, 3, 3)), robot.center_of_mass)
+    at, present = geo.structure_matrix, geo.mask.astype(float)
+    limits = (robot.force_min * present, robot.force_max * present, robot.reference_tension * present)
+    return at, w, solvability(at, w), limits
+
+
+def test_systems_the_newton_solve_leaves_undecided_go_to_the_lp_and_are_counted(robot, monkeypatch):
+    """With no Newton iteration every system the closed form and the Farkas test leave open is
+    handed to the LP: it finds balancing tensions within the limits exactly where the Newton solve
+    does, and the fallback count is the number of LP calls."""
+    from cdpr_reconfig_ros import forces
+
+    at, w, solv, (lower, upper, f_ref) = _systems(robot, np.random.default_rng(4), 300)
+    newton = forces.distribute(at, w, solv, lower, upper, f_ref)
+    calls = []
+    lp = forces._lp_nearest
+    monkeypatch.setattr(forces, "_lp_nearest", lambda *args: calls.append(1) or lp(*args))
+    monkeypatch.setattr(forces, "MAX_NEWTON_ITERATIONS", 0)
+    fallback = forces.distribute(at, w, solv, lower, upper, f_ref)
+    assert fallback.lp_fallbacks == len(calls) > 20 and newton.lp_fallbacks < len(calls)
+    np.testing.assert_array_equal(fallback.feasible, newton.feasible)
+    ok = fallback.feasible
+    f = fallback.tensions[ok]
+    assert np.all(f >= lower[ok] - 1e-6) and np.all(f <= upper[ok] + 1e-6)
+    np.testing.assert_allclose(np.einsum("nij,nj->ni", at[ok], f) + w[ok], 0.0, atol=1e-6)
