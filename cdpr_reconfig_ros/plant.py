@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kinematics import cables_at, rotation_vector_matrix, skew
+from .kinematics import cables_at, cross, rotation_vector_matrix, skew
 
 STABLE, LABILE, UNSTABLE, LOST = "stable", "labile", "unstable", "lost"
 GRADIENT_TOLERANCE = 1e-9  # |grad U| relative to the load scale sum|f| + |F| [N]
@@ -110,9 +110,9 @@ def gradient_hessian(cables: CableSet, load: Load, position: np.ndarray, rotatio
 def _derivatives(s: CableForces, load: Load, rotation: np.ndarray):
     """grad U and hess U from the cable state ``s`` at the pose of ``rotation``."""
     u, p, f = s.unit_vectors, s.arms, s.tensions
-    moments = np.cross(p, u)
+    moments = cross(p, u)
     arm = rotation @ load.center_of_mass
-    wrench = np.concatenate([f @ u + load.force, f @ moments + np.cross(arm, load.force)])
+    wrench = np.concatenate([f @ u + load.force, f @ moments + cross(arm, load.force)])
     jac = np.concatenate([np.broadcast_to(-np.eye(3), (len(f), 3, 3)), skew(p)], axis=2)  # (m, 3, 6)
     proj = np.eye(3) - u[:, :, None] * u[:, None, :]
     inner = s.stiffness[:, None, None] * u[:, :, None] * u[:, None, :] + (f / s.lengths)[:, None, None] * proj

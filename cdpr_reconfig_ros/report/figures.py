@@ -75,11 +75,7 @@ class StepViews:
         self.fig.canvas.draw()  # fixes the projection the step artists are drawn with
         self.background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
         self.title.set_alpha(1.0)
-        self.platform_box = [(a, b) for a, b in _box_edges(*self._platform_bounds())]
-
-    def _platform_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        pa = self.robot.platform_anchors
-        return pa.min(axis=0), pa.max(axis=0)
+        self.platform_box = _box_edges(robot.platform_anchors.min(axis=0), robot.platform_anchors.max(axis=0))
 
     def _lines(self, index: int) -> list:
         """The step's artists (not added to the axes' own draw list)."""
