@@ -27,10 +27,11 @@ from .. import names
 from ..errors import NoAnswer
 from ..kinematics import Pose
 from . import conversions as conv
-from .qos import FEEDBACK, LATCHED, STATE
+from .qos import FEEDBACK, LATCHED, STATE, STATUS_PERIOD
 
 DISCOVERY_TIMEOUT = 10.0  # s to find the service or action server, before a call's own timeout starts
 MATCH_SETTLE = 0.5  # s the service must stay available before the one call is sent (rmw_fastrtps #842)
+STATUS_SLACK = 0.25  # s beyond STATUS_PERIOD a current status may lag the winch states (ticks, delivery)
 VANISHED_AFTER = 3.0  # s without the action server in the graph or a winch state: the server is gone
 PLAN_SERVICE = names.absolute(names.PLAN_RECONFIGURATION)
 EXECUTE_ACTION = names.absolute(names.EXECUTE_RECONFIGURATION)
@@ -171,9 +172,15 @@ def snapshot(timeout: float, stop: Flag = ()) -> Snapshot:
         def got(attrs):
             return all(getattr(snap, a) is not None for a in attrs)
 
+        def current_status():  # not one of the history a late joiner gets first (STATUS depth 10)
+            if snap.status is None or snap.winch_states is None:
+                return False
+            age = _stamp(snap.winch_states.header.stamp) - _stamp(snap.status.header.stamp)
+            return age <= STATUS_PERIOD + STATUS_SLACK
+
         essential = [t[2] for t in STATUS_TOPICS[:4]]
         try:
-            spin_until(executor, lambda: got(essential), time.monotonic() + timeout, "", stop=stop)
+            spin_until(executor, lambda: got(essential) and current_status(), time.monotonic() + timeout, "", stop=stop)
             spin_until(executor, lambda: got(["plan"]), time.monotonic() + 0.5, "", stop=stop)
         except NoAnswer:
             pass
@@ -182,6 +189,11 @@ def snapshot(timeout: float, stop: Flag = ()) -> Snapshot:
     if not any(getattr(snap, t[2]) is not None for t in STATUS_TOPICS):
         raise NoAnswer(f"nothing received on {names.NAMESPACE}/* within {timeout:g} s: " + "; ".join(snap.missing))
     return snap
+
+
+def _stamp(stamp) -> float:
+    """A header stamp [s]."""
+    return stamp.sec + 1e-9 * stamp.nanosec
 
 
 def _missing(snap: Snapshot, running: set[str], timeout: float) -> list[str]:

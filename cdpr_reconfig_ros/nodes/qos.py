@@ -11,6 +11,10 @@ SERVICE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durabil
 #: execution status: transient local like LATCHED, but the writer keeps the last 10 so that the
 #: statuses of steps finished within one DDS heartbeat (~0.1 s) are all delivered.
 STATUS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: s between two execution statuses when nothing changes (winch_sim_node republishes the last one):
+#: a late joiner's first statuses may be that history, a status this much older than the winch
+#: states of the same node is not the current one.
+STATUS_PERIOD = 0.5
 
 
 def profile_dict(qos: QoSProfile) -> dict:

@@ -43,10 +43,9 @@ from . import conversions as conv
 from . import graph
 from .markers import cell_markers
 from .parameters import ParamSpec, declare, default_robot_file
-from .qos import FEEDBACK, LATCHED, STATE, STATUS
+from .qos import FEEDBACK, LATCHED, STATE, STATUS, STATUS_PERIOD
 from .spin import run
 
-STATUS_PERIOD = 0.5  # s between status publications when nothing changes
 FEEDBACK_PERIOD = 0.2  # s between progress feedbacks of the action
 GRAPH_PERIOD = 1.0  # s between checks of the graph for a second node of this name
 ERROR_LOG_PERIOD = 5.0  # s: a callback that keeps failing is logged at most this often
