@@ -31,7 +31,7 @@ from . import configuration as cfg
 from . import kernel
 from .choices import FORCE_METHODS
 from .forces import distribute
-from .kinematics import cable_geometry, external_wrench, quaternion_to_matrix
+from .kinematics import cable_geometry, external_wrench, quaternion_to_matrix, quaternions_to_matrices
 from .linalg import positive_definite
 from .numfmt import fixed
 from .robot import RobotModel
@@ -260,9 +260,7 @@ def rotation_of(orientation) -> np.ndarray:
     q = np.asarray(orientation, dtype=float)
     if q.ndim == 1:
         return quaternion_to_matrix(q)
-    from scipy.spatial.transform import Rotation  # batches only; imported here to keep start-up fast
-
-    return Rotation.from_quat(q).as_matrix()
+    return quaternions_to_matrices(q)
 
 
 def evaluate_poses(

@@ -51,12 +51,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from . import configuration as cfg
 from .errors import InputError
 from .forward_kinematics import PoseEstimate
-from .kinematics import Pose, quaternion_to_matrix, rotation_vector_matrix
+from .kinematics import Pose, matrix_to_rotation_vector, quaternion_to_matrix, rotation_vector_matrix
 from .plans import ATTACH, DETACH, MOVE, START, PlanStep
 from .plant import CableSet, Load, solve_equilibrium, unstretched_for
 from .setpoints import (
@@ -196,7 +195,7 @@ class PlanExecution:
         motion; the pose loop takes it out gradually (:meth:`_bleed`)."""
         old = self.estimate
         self._measure(self.sim.configuration())
-        turn = Rotation.from_matrix(self.estimate.rotation @ old.rotation.T).as_rotvec()
+        turn = matrix_to_rotation_vector(self.estimate.rotation @ old.rotation.T)
         self._jump = self._jump + np.concatenate([self.estimate.position - old.position, turn])
 
     def _bleed(self) -> None:

@@ -8,6 +8,7 @@ moments about the platform origin r. Padded cables (``mask`` False) get zero col
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,9 +33,7 @@ class Pose:
     @classmethod
     def of_matrix(cls, position, rotation: np.ndarray) -> Pose:
         """The pose of a position [m] and a rotation matrix (3, 3)."""
-        from scipy.spatial.transform import Rotation
-
-        return cls.of(position, Rotation.from_matrix(rotation).as_quat())
+        return cls.of(position, matrix_to_quaternion(rotation))
 
 
 def unit_quaternion(q, field: str = "orientation") -> tuple[float, float, float, float]:
@@ -50,14 +49,65 @@ def unit_quaternion(q, field: str = "orientation") -> tuple[float, float, float,
 
 def quaternion_to_matrix(q, field: str = "orientation") -> np.ndarray:
     """Rotation matrix (3, 3) of a quaternion (x, y, z, w), validated by :func:`unit_quaternion`."""
-    x, y, z, w = unit_quaternion(q, field)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    return np.array(_rotation_rows(*unit_quaternion(q, field)))
+
+
+def quaternions_to_matrices(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) of quaternions (n, 4) (x, y, z, w), normalised, not validated."""
+    q = np.asarray(q, dtype=float)
+    rows = _rotation_rows(*(q / np.linalg.norm(q, axis=1, keepdims=True)).T)
+    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+
+
+def _rotation_rows(x, y, z, w) -> list:
+    return [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ]
+
+
+def matrix_to_quaternion(rotation: np.ndarray) -> np.ndarray:
+    """Unit quaternion (4,) (x, y, z, w) of a rotation matrix (3, 3): Shepperd's method, the largest
+    of trace and diagonal picks the well-conditioned formula (the same choice and sign as scipy's
+    ``Rotation.from_matrix``)."""
+    m = np.asarray(rotation, dtype=float)
+    trace = m[0, 0] + m[1, 1] + m[2, 2]
+    i = int(np.argmax([m[0, 0], m[1, 1], m[2, 2], trace]))
+    q = np.empty(4)
+    if i == 3:
+        q[:] = m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1], 1.0 + trace
+    else:
+        j, k = (i + 1) % 3, (i + 2) % 3
+        q[i] = 1.0 - trace + 2.0 * m[i, i]
+        q[j] = m[j, i] + m[i, j]
+        q[k] = m[k, i] + m[i, k]
+        q[3] = m[k, j] - m[j, k]
+    return q / np.linalg.norm(q)
+
+
+def matrix_to_rotation_vector(rotation: np.ndarray) -> np.ndarray:
+    """Rotation vector theta (3,) [rad], |theta| <= pi, of a rotation matrix (3, 3): the inverse of
+    :func:`rotation_vector_matrix`."""
+    q = matrix_to_quaternion(rotation)
+    q = -q if q[3] < 0 else q
+    sin_half = float(np.linalg.norm(q[:3]))
+    angle = 2.0 * math.atan2(sin_half, q[3])
+    return q[:3] * (angle / sin_half if sin_half > 0.0 else 2.0)
+
+
+def slerp(q0, q1, s: np.ndarray) -> np.ndarray:
+    """Quaternions (n, 4) at fractions ``s`` (n,) of the shortest rotation from unit quaternion q0
+    to q1 (x, y, z, w): sin((1 - s) W) / sin W q0 + sin(s W) / sin W q1, cos W = |q0 . q1|."""
+    q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+    s = np.asarray(s, dtype=float)[:, None]
+    dot = float(q0 @ q1)
+    q1 = -q1 if dot < 0 else q1  # the same rotation; the short way round
+    omega = math.acos(min(1.0, abs(dot)))
+    if omega < 1e-9:
+        return q0 + s * (q1 - q0)
+    out = (np.sin((1.0 - s) * omega) * q0 + np.sin(s * omega) * q1) / math.sin(omega)
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
 
 
 def skew(v: np.ndarray) -> np.ndarray:

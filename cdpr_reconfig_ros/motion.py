@@ -13,7 +13,7 @@ import numpy as np
 
 from .configuration import Configuration
 from .criterion import BatchEvaluation, evaluate_poses
-from .kinematics import Pose
+from .kinematics import Pose, slerp
 from .robot import RobotModel
 
 
@@ -42,9 +42,7 @@ def along(start: Pose, end: Pose, s: np.ndarray) -> tuple[np.ndarray, np.ndarray
     positions = p0 + s[:, None] * (p1 - p0)
     if np.allclose(start.orientation, end.orientation):
         return positions, np.tile(start.orientation, (len(s), 1))
-    from scipy.spatial.transform import Rotation, Slerp
-
-    return positions, Slerp([0.0, 1.0], Rotation.from_quat([start.orientation, end.orientation]))(s).as_quat()
+    return positions, slerp(start.orientation, end.orientation, s)
 
 
 def interpolate(start: Pose, end: Pose, spacing: float) -> tuple[np.ndarray, np.ndarray]:

@@ -17,12 +17,11 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from . import configuration as cfg
 from .criterion import evaluate_poses
 from .forward_kinematics import PoseEstimate, estimate_pose
-from .kinematics import Pose, cable_geometry, cables_at, quaternion_to_matrix
+from .kinematics import Pose, cable_geometry, cables_at, quaternion_to_matrix, quaternions_to_matrices
 from .motion import along
 from .plans import PlanStep
 from .plant import Equilibrium, unstretched_at, unstretched_for
@@ -130,7 +129,7 @@ def move(robot: RobotModel, start: Pose, step: PlanStep, settings: ExecutionSett
     return Segment(
         cables,
         positions,
-        Rotation.from_quat(quats).as_matrix(),
+        quaternions_to_matrices(quats),
         batch.tensions,
         None,
         bool(batch.minimal_stable.all()),

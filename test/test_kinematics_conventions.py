@@ -1,5 +1,7 @@
 """Kinematics conventions (no ROS): a pose from a rotation matrix, the quaternion's error naming
-its field, the rotation vector near zero, and a batch subset keeping its short-cable flags."""
+its field, the rotation vector near zero, and a batch subset keeping its short-cable flags; the
+package's rotation conversions against scipy's ``Rotation`` (an independent implementation the
+package does not import at run time: it costs 0.3-0.5 s at every process start)."""
 
 import numpy as np
 import pytest
@@ -10,10 +12,56 @@ from cdpr_reconfig_ros.kinematics import (
     MIN_CABLE_LENGTH,
     Pose,
     cable_geometry,
+    matrix_to_quaternion,
+    matrix_to_rotation_vector,
     quaternion_to_matrix,
+    quaternions_to_matrices,
     rotation_vector_matrix,
+    slerp,
     unit_quaternion,
 )
+
+# random rotations, and the corners of Shepperd's method: turns by pi about each axis and a
+# diagonal (the trace at its minimum, -1), none, and just under pi (each branch of the argmax)
+TURNS = np.concatenate(
+    [
+        Rotation.random(200, random_state=7).as_rotvec(),
+        np.pi * np.eye(3),
+        [[np.pi / np.sqrt(3)] * 3, [0.0, 0.0, 0.0], [0.0, 0.0, 1e-9], [np.pi - 1e-7, 0.0, 0.0], [0.0, -3.1, 0.2]],
+    ]
+)
+
+
+def test_the_rotation_conversions_agree_with_scipy():
+    rotations = Rotation.from_rotvec(TURNS)
+    quats, matrices = rotations.as_quat(), rotations.as_matrix()
+    np.testing.assert_allclose(quaternions_to_matrices(quats), matrices, atol=1e-14)
+    np.testing.assert_allclose(quaternions_to_matrices(3.0 * quats), matrices, atol=1e-14)  # normalised
+    for q, m, theta in zip(quats, matrices, rotations.as_rotvec(), strict=True):
+        np.testing.assert_array_equal(quaternion_to_matrix(q), quaternions_to_matrices(q[None])[0])
+        np.testing.assert_allclose(matrix_to_quaternion(m), Rotation.from_matrix(m).as_quat(), atol=1e-14)  # sign too
+        np.testing.assert_allclose(
+            matrix_to_rotation_vector(m), theta, atol=1e-7 if np.linalg.norm(theta) > 3 else 1e-13
+        )
+        np.testing.assert_allclose(rotation_vector_matrix(matrix_to_rotation_vector(m)), m, atol=1e-13)
+
+
+def test_slerp_is_scipys_slerp_the_short_way_round():
+    from scipy.spatial.transform import Slerp
+
+    s = np.linspace(0.0, 1.0, 11)
+    starts = Rotation.random(30, random_state=3)
+    turns = np.concatenate([TURNS[:26], TURNS[-4:]])  # not exactly pi: that has two shortest ways
+    for start, turn in zip(starts, turns, strict=True):
+        end = Rotation.from_rotvec(turn) * start
+        for q1 in (end.as_quat(), -end.as_quat()):  # either sign of the goal: the same rotation, the same path
+            ours = slerp(start.as_quat(), q1, s)
+            theirs = Slerp([0.0, 1.0], Rotation.concatenate([start, end]))(s)
+            np.testing.assert_allclose(quaternions_to_matrices(ours), theirs.as_matrix(), atol=1e-12)
+            np.testing.assert_allclose(np.linalg.norm(ours, axis=1), 1.0, atol=1e-15)
+            np.testing.assert_allclose(ours[0], start.as_quat(), atol=1e-15)  # continuous from the start's sign
+    q = Rotation.from_rotvec([0.0, 0.0, 1e-12]).as_quat()  # all but equal: a linear blend, still unit
+    np.testing.assert_allclose(slerp([0.0, 0.0, 0.0, 1.0], q, s)[-1], q, atol=1e-15)
 
 
 def test_a_pose_of_a_rotation_matrix_has_that_rotation():

@@ -130,8 +130,17 @@ def _ends_label(ends: dict[int, StepEnd]) -> str:
 
 
 def _mark_steps(ax, ends: dict[int, StepEnd]) -> None:
-    for end in ends.values():
-        ax.axvline(end.time, color="0.75", linewidth=0.7, zorder=0)
+    """The step ends as grey vertical lines over the panel's height, one collection (an
+    ``axvline`` each costs a line per step per panel; the x limits cover them either way)."""
+    times = [end.time for end in ends.values()]
+    ax.vlines(times, 0.0, 1.0, transform=ax.get_xaxis_transform(), colors="0.75", linewidth=0.7, zorder=0)
+
+
+def _margins(fig, left: float, right: float, bottom: float, top: float, wspace: float, hspace: float) -> None:
+    """Fixed subplot margins [inch] (spacing as a fraction of a panel): what ``tight_layout``
+    finds for these panels, without its layout pass (a full draw of every panel)."""
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(left / w, bottom / h, 1.0 - right / w, 1.0 - top / h, wspace, hspace)
 
 
 def tension_figure(winches: WinchSeries, robot: RobotModel | None, ends: dict[int, StepEnd], path: Path) -> None:
@@ -159,7 +168,7 @@ def tension_figure(winches: WinchSeries, robot: RobotModel | None, ends: dict[in
         ax.set_ylabel("tension [N]", fontsize=8)
     limits = "" if robot is None else f"; f_min {robot.force_min:g} N, f_max {robot.force_max:g} N dashed red"
     fig.suptitle(f"measured cable tensions ({WINCH_TOPIC}){limits}{_ends_label(ends)}", fontsize=10)
-    fig.tight_layout()
+    _margins(fig, left=0.75, right=0.15, bottom=0.5, top=0.55, wspace=0.08, hspace=0.35)
     _save(fig, path)
 
 
@@ -218,5 +227,5 @@ def pose_error_figure(run: RecordedRun, ends: dict[int, StepEnd], path: Path) ->
     bottom.set_xlabel("time [s]")
     top.legend(fontsize=8, loc="upper right")
     top.set_title(f"platform pose error{_ends_label(ends)}", fontsize=10)
-    fig.tight_layout()
+    _margins(fig, left=0.8, right=0.15, bottom=0.55, top=0.4, wspace=0.0, hspace=0.08)
     _save(fig, path)
