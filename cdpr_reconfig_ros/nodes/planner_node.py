@@ -121,6 +121,7 @@ class PlannerNode(Node):
         self.robot: RobotModel = load_robot(path)
         self.robot_yaml = Path(path).read_text(encoding="utf-8")
         self.latest: Good | None = None
+        self._latest_key = None  # what the latest state's assessment is a function of (see _take)
         self.rejection: Rejection | None = None  # None while the newest message was good
         self.connections: dict[int, cfg.Cable] = {}  # winch id -> connection in the last good state
         self.callback_errors = 0
@@ -201,34 +202,34 @@ class PlannerNode(Node):
             self._reject(now, "internal", f"internal error on a winch state: {exc!r}")
 
     def _take(self, msg: WinchStates, now: float) -> None:
-        """Validate ``msg`` and make it the current state; raises InputError naming the bad field."""
+        """Validate ``msg`` and make it the current state; raises InputError naming the bad field.
+        A state equal to the last accepted one (every winch field but the velocity, the remembered
+        connections, the tolerances) keeps its assessment: the estimate is a function of them."""
         problem = self._publisher_problem(now)
         if problem:
             raise InputError(self.states_sub.topic_name, problem)
         w = msg.winches
-        state = measured_state(
-            self.robot,
+        fields = (
             [x.winch_id for x in w],
             [x.attached for x in w],
             [conv.cables_of([x.connection])[0] for x in w],
             [x.cable_length for x in w],
             [x.tension for x in w],
             [x.fault for x in w],
-            self.connections,
         )
+        tolerances = self.params["equilibrium_tolerance"], self.params["length_residual_tolerance"]
+        key = (fields, sorted(self.connections.items()), tolerances)
         previous = self.latest
-        if previous is not None:
-            start = previous.assessment.estimate.position, previous.assessment.estimate.rotation
-        else:  # first estimate: start from the centre of the frame box, level
-            start = 0.5 * (self.robot.bounds_min + self.robot.bounds_max), np.eye(3)
-        assessment = assess_checked(
-            self.robot,
-            state,
-            *start,
-            self.params["equilibrium_tolerance"],
-            self.params["length_residual_tolerance"],
-        )
-        self.latest, self.rejection = Good(now, len(w), assessment), None
+        if previous is not None and key == self._latest_key:
+            assessment = previous.assessment
+        else:
+            state = measured_state(self.robot, *fields, self.connections)
+            if previous is not None:
+                start = previous.assessment.estimate.position, previous.assessment.estimate.rotation
+            else:  # first estimate: start from the centre of the frame box, level
+                start = 0.5 * (self.robot.bounds_min + self.robot.bounds_max), np.eye(3)
+            assessment = assess_checked(self.robot, state, *start, *tolerances)
+        self.latest, self.rejection, self._latest_key = Good(now, len(w), assessment), None, key
         self._remember_connections(w)
         self.states_received += 1
         pose = PoseStamped(pose=conv.pose_msg(current_pose(assessment)))
