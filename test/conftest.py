@@ -32,6 +32,8 @@ from pathlib import Path
 
 import pytest
 
+from cdpr_reconfig_ros.nodes.bringup import dump_stacks_then_kill
+
 TEST_DIR = Path(__file__).resolve().parent
 REPO_ROOT = TEST_DIR.parent
 
@@ -207,7 +209,7 @@ class RosProcess:
             try:
                 self.popen.wait(timeout=timeout_sec)
             except subprocess.TimeoutExpired:
-                self.popen.kill()
+                dump_stacks_then_kill(self.popen)  # a node's stacks land in output(): where it hung
                 self.popen.wait(timeout=timeout_sec)
         self._reader.join(timeout=5)
         return self.popen.returncode

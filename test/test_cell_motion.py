@@ -252,7 +252,7 @@ def test_a_second_bringup_fails_and_the_first_keeps_running(ros_node, ros_proces
     assert first.popen.poll() is None
     first.popen.send_signal(signal.SIGTERM)
     assert first.wait(20) == 0, first.output()
-    assert "exit codes planner_node 0, winch_sim_node 0" in first.output()
+    assert "exit codes planner_node 0, winch_sim_node 0" in first.output(), first.output()
 
 
 # -- replay ---------------------------------------------------------------------------------------------

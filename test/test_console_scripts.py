@@ -53,7 +53,19 @@ def test_a_script_started_with_nothing_sourced_serves_and_stops_on_sigterm(scrip
     assert proc.wait(15) == 0, proc.output()
     assert "Traceback" not in proc.output(), proc.output()
     if script == "cdpr-reconfig":
-        assert "exit codes planner_node 0, winch_sim_node 0" in proc.output()
+        assert "exit codes planner_node 0, winch_sim_node 0" in proc.output(), proc.output()
+
+
+@pytest.mark.parametrize("script", ["planner_node", "winch_sim_node"])
+def test_sigquit_prints_every_threads_stack_and_the_node_goes_on(script, ros_process):
+    """What bringup (and this suite) send a node that does not stop: its stacks say where it hangs."""
+    proc = ros_process([BIN / script], ready=f"{script} ready", timeout_sec=60)
+    proc.popen.send_signal(signal.SIGQUIT)
+    proc.wait_for_line(lambda line: "(most recent call first)" in line, 20)
+    proc.wait_for_line(lambda line: "nodes/spin.py" in line and "in run" in line, 20)  # the main thread
+    assert proc.popen.poll() is None
+    proc.popen.send_signal(signal.SIGTERM)
+    assert proc.wait(15) == 0, proc.output()
 
 
 @pytest.mark.parametrize("script", ["planner_node", "winch_sim_node"])

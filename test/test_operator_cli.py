@@ -72,7 +72,7 @@ def test_status_request_execute_and_the_cell_controller(ros_process, ros_env, tm
 
     bringup.popen.send_signal(2)  # Ctrl-C
     assert bringup.wait(20) == 0
-    assert "exit codes planner_node 0, winch_sim_node 0" in bringup.output()
+    assert "exit codes planner_node 0, winch_sim_node 0" in bringup.output(), bringup.output()
     gone = cli(ros_env, "request", "--goal", goal, "--timeout", "1")
     assert gone.returncode == 4 and "no answer" in gone.stderr
     down = cli(ros_env, "status", "--timeout", "2")

@@ -123,7 +123,8 @@ class Bringup:
 
     def stop(self, timeout: float = 10.0) -> dict[str, int]:
         """SIGTERM to both (a clean rclpy shutdown, also where SIGINT is ignored, as in background
-        jobs of scripts), SIGKILL after ``timeout``; their exit codes."""
+        jobs of scripts), SIGKILL after ``timeout`` (SIGQUIT first: the node prints its threads'
+        stacks, which say where it hangs); their exit codes."""
         for p in self.procs.values():
             if p.poll() is None:
                 os.kill(p.pid, signal.SIGTERM)
@@ -132,9 +133,21 @@ class Bringup:
             try:
                 codes[name] = p.wait(timeout=timeout)
             except subprocess.TimeoutExpired:
-                self.echo(f"bringup: {name} did not stop within {timeout:g} s of SIGTERM; killed")
-                p.kill()
+                self.echo(f"bringup: {name} did not stop within {timeout:g} s of SIGTERM; its stacks, then killed")
+                dump_stacks_then_kill(p)
                 codes[name] = p.wait()
         for t in self.readers.values():
             t.join(timeout=2)
         return codes
+
+
+def dump_stacks_then_kill(proc: subprocess.Popen, dump_s: float = 1.0) -> None:
+    """SIGQUIT (a node of this package prints its threads' Python stacks), ``dump_s`` [s] to
+    print them, then SIGKILL."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGQUIT)
+        try:
+            proc.wait(timeout=dump_s)
+        except subprocess.TimeoutExpired:
+            pass
+    proc.kill()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import faulthandler
+import signal
 import sys
 
 import rclpy
@@ -19,7 +21,10 @@ def run(make_node, name: str, args=None, threads: int = 4) -> int:
     mutually exclusive group is busy and starves the other threads of the GIL). A signal shuts the
     context down from its handler; whatever then fails because the context is gone (the next wait
     set, a publish in flight, the clean-up) is part of a clean stop, any other error is not.
+    SIGQUIT prints every thread's Python stack to stderr and the node goes on (what ``bringup``
+    sends a node that does not stop, before it kills it).
     """
+    faulthandler.register(signal.SIGQUIT, all_threads=True)
     rclpy.init(args=args)
     node = executor = None
     try:
