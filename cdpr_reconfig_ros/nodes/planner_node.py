@@ -403,7 +403,7 @@ def request_of(msg, default_max_cables: int) -> Request:
 
 def main(args=None) -> int:
     """Console script ``planner_node``: exit 0 on SIGINT/SIGTERM, 2 on bad parameters or files."""
-    return run(PlannerNode, "planner_node", args, threads=1)
+    return run(PlannerNode, "planner_node", args)
 
 
 if __name__ == "__main__":

@@ -7,18 +7,20 @@ import signal
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from .. import kernel
 from ..errors import InputError
 
 
-def run(make_node, name: str, args=None, threads: int = 4) -> int:
+def run(make_node, name: str, args=None) -> int:
     """Spin ``make_node()`` until SIGINT/SIGTERM (exit 0); bad parameters, files or
     ``CDPR_RECONFIG_KERNEL`` exit 2 with one line.
 
-    ``threads`` 1 is a single-threaded executor (rclpy's multi-threaded one busy-waits while a
-    mutually exclusive group is busy and starves the other threads of the GIL). A signal shuts the
+    One thread: a callback that waits (the planner's service, the simulation's action) is a
+    coroutine awaiting a future, in a reentrant callback group. rclpy's multi-threaded executor
+    busy-waits while a mutually exclusive group is busy, starves the other threads of the GIL and
+    costs an idle simulation a quarter of a core instead of 18 %. A signal shuts the
     context down from its handler; whatever then fails because the context is gone (the next wait
     set, a publish in flight, the clean-up) is part of a clean stop, any other error is not.
     SIGQUIT prints every thread's Python stack to stderr and the node goes on (what ``bringup``
@@ -28,7 +30,7 @@ def run(make_node, name: str, args=None, threads: int = 4) -> int:
     rclpy.init(args=args)
     node = executor = None
     try:
-        executor = SingleThreadedExecutor() if threads == 1 else MultiThreadedExecutor(num_threads=threads)
+        executor = SingleThreadedExecutor()
         kernel.library()  # a bad CDPR_RECONFIG_KERNEL refuses the start, not each later request
         node = make_node()  # logs "<name> ready": a signal from then on finds the executor made
         executor.add_node(node)

@@ -13,8 +13,8 @@ counted, never the end of the node.
 
 from __future__ import annotations
 
+import inspect
 import sys
-import threading
 import time
 from collections import Counter
 from pathlib import Path
@@ -26,6 +26,7 @@ from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
+from rclpy.task import Future
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
@@ -179,7 +180,6 @@ class WinchSimNode(Node):
     def __init__(self):
         super().__init__(names.WINCH_SIM_NODE, namespace=names.NAMESPACE)
         self.started_ns = self.get_clock().now().nanoseconds  # plans stamped before are not auto-executed
-        self.lock = threading.RLock()
         self.errors: Counter = Counter()  # callback name -> exceptions caught
         self._error_logged: dict[str, float] = {}
         self.params = declare(self, PARAMETERS, self._guarded("parameters", self._apply_settings))
@@ -207,6 +207,7 @@ class WinchSimNode(Node):
         rate, markers = self.params["rate"], self.params["marker_rate"]
         self.marker_every = 0 if markers <= 0 else max(1, round(rate / markers))  # ticks between markers
         self.ticks = 0
+        self._tick_waiters: list[Future] = []  # see _next_tick
         self._last_status, self._last_status_time = None, 0.0
         self.create_timer(
             self.dt,
@@ -247,32 +248,44 @@ class WinchSimNode(Node):
 
     # -- guarded callbacks ----------------------------------------------------------------------
     def _guarded(self, name: str, callback, on_error=None):
-        """``callback`` whose exceptions are logged (at most every ERROR_LOG_PERIOD per callback) and
-        counted, then handed to ``on_error(exc, *args)`` for its reply; none ends the node. Errors
-        after a shutdown signal are part of the clean stop and pass silently."""
+        """``callback`` (plain or a coroutine function) whose exceptions are logged (at most every
+        ERROR_LOG_PERIOD per callback) and counted, then handed to ``on_error(exc, *args)`` for its
+        reply; none ends the node. Errors after a shutdown signal are part of the clean stop and
+        pass silently."""
+        if inspect.iscoroutinefunction(callback):
+
+            async def guarded_coroutine(*args):
+                try:
+                    return await callback(*args)
+                except Exception as exc:  # noqa: BLE001 - a callback never ends the node
+                    return self._callback_failed(name, exc, on_error, args)
+
+            return guarded_coroutine
 
         def guarded(*args):
             try:
                 return callback(*args)
             except Exception as exc:  # noqa: BLE001 - a callback never ends the node
-                if not self.context.ok():
-                    return None
-                self.errors[name] += 1
-                now, last = time.monotonic(), self._error_logged.get(name)
-                if last is None or now - last >= ERROR_LOG_PERIOD:
-                    self._error_logged[name] = now
-                    self.get_logger().error(
-                        f"{name} callback failed ({self.errors[name]} so far, {sum(self.errors.values())} in all "
-                        f"callbacks): {type(exc).__name__}: {exc}"
-                    )
-                return on_error(exc, *args) if on_error else None
+                return self._callback_failed(name, exc, on_error, args)
 
         return guarded
 
+    def _callback_failed(self, name: str, exc: Exception, on_error, args):
+        if not self.context.ok():
+            return None
+        self.errors[name] += 1
+        now, last = time.monotonic(), self._error_logged.get(name)
+        if last is None or now - last >= ERROR_LOG_PERIOD:
+            self._error_logged[name] = now
+            self.get_logger().error(
+                f"{name} callback failed ({self.errors[name]} so far, {sum(self.errors.values())} in all "
+                f"callbacks): {type(exc).__name__}: {exc}"
+            )
+        return on_error(exc, *args) if on_error else None
+
     def _tick_failed(self, exc: Exception) -> None:
-        with self.lock:
-            if self.cell.execution is not None:
-                self.cell.execution.fault(f"execution stopped: internal error in the control tick: {exc}")
+        if self.cell.execution is not None:
+            self.cell.execution.fault(f"execution stopped: internal error in the control tick: {exc}")
 
     def _fault_failed(self, exc: Exception, request, response):
         response.success, response.message = False, f"internal error: {type(exc).__name__}: {exc}"
@@ -298,26 +311,27 @@ class WinchSimNode(Node):
         return ExecutionSettings(**{k: float(values[k]) for k in SETTINGS})
 
     def _apply_settings(self, changed: dict):
-        with self.lock:
-            settings = self._settings({**self.params, **changed})
-            self.params.update(changed)
-            self.cell.settings = settings
-            if self.cell.execution is not None:
-                self.cell.execution.settings = settings
+        settings = self._settings({**self.params, **changed})
+        self.params.update(changed)
+        self.cell.settings = settings
+        if self.cell.execution is not None:
+            self.cell.execution.settings = settings
 
     # -- the control tick -----------------------------------------------------------------------
     def _tick(self):
+        waiters, self._tick_waiters = self._tick_waiters, []
+        for tick in waiters:  # resumed after this callback (one thread), also when it raises
+            tick.set_result(None)
         stamp = self.get_clock().now().to_msg()
         frame = self.params["frame_id"]
         self.ticks += 1
-        with self.lock:
-            self.cell.tick()
-            readings = self.cell.sim.readings(self.dt)
-            pose = self.cell.sim.pose
-            status = self.cell.status()
-            if self.marker_every and self.ticks % self.marker_every == 0:
-                header = Header(stamp=stamp, frame_id=frame)
-                self.marker_pub.publish(cell_markers(self.cell.sim.robot, self.cell.sim, status, header))
+        self.cell.tick()
+        readings = self.cell.sim.readings(self.dt)
+        pose = self.cell.sim.pose
+        status = self.cell.status()
+        if self.marker_every and self.ticks % self.marker_every == 0:
+            header = Header(stamp=stamp, frame_id=frame)
+            self.marker_pub.publish(cell_markers(self.cell.sim.robot, self.cell.sim, status, header))
         msg = WinchStates(winches=[conv.winch_msg(r) for r in readings])
         msg.header.stamp, msg.header.frame_id = stamp, frame
         self.states_pub.publish(msg)
@@ -325,6 +339,12 @@ class WinchSimNode(Node):
         pose_msg.header.stamp, pose_msg.header.frame_id = stamp, frame
         self.pose_pub.publish(pose_msg)
         self._publish_status(status, stamp)
+
+    def _next_tick(self) -> Future:
+        """A future the next control tick completes (what the action's coroutine waits on)."""
+        tick = Future()
+        self._tick_waiters.append(tick)
+        return tick
 
     def _publish_status(self, status, stamp):
         key = (self.plan_id, status.state, status.step_index, status.steps_completed, status.message)
@@ -346,21 +366,20 @@ class WinchSimNode(Node):
         """Start executing a plan message (at most once per plan_id); returns (execution or None, message)."""
         plan_id = plan_msg.plan_id
         name = f"plan {plan_id}" if plan_id else "plan (without plan_id)"
-        with self.lock:
-            if plan_id in self.taken:
-                return None, (
-                    f"{name} refused: this cell took it before ({self.taken[plan_id].message}); "
-                    "a plan is executed at most once"
-                )
-            if self.duplicate:
-                return None, f"{name} refused: {self.duplicate} (both would execute it)"
-            try:
-                execution = self.cell.execute(plan_steps(self.cell.sim.robot, plan_msg))
-            except InputError as exc:
-                return None, f"{name} refused: {exc}"
-            if plan_id:
-                self.taken[plan_id] = execution
-            self.plan_id = plan_id
+        if plan_id in self.taken:
+            return None, (
+                f"{name} refused: this cell took it before ({self.taken[plan_id].message}); "
+                "a plan is executed at most once"
+            )
+        if self.duplicate:
+            return None, f"{name} refused: {self.duplicate} (both would execute it)"
+        try:
+            execution = self.cell.execute(plan_steps(self.cell.sim.robot, plan_msg))
+        except InputError as exc:
+            return None, f"{name} refused: {exc}"
+        if plan_id:
+            self.taken[plan_id] = execution
+        self.plan_id = plan_id
         return execution, execution.message
 
     def _not_auto_executed(self, msg: ReconfigurationPlan) -> str | None:
@@ -383,8 +402,7 @@ class WinchSimNode(Node):
         why = self._not_auto_executed(msg)
         if why:
             self.get_logger().warning(f"{name} on {self.plan_topic} not auto-executed: {why}")
-            with self.lock:
-                self.cell.idle_message = f"idle: {name} not auto-executed: {why}"
+            self.cell.idle_message = f"idle: {name} not auto-executed: {why}"
             return
         execution, message = self._start(msg)
         if execution is None:
@@ -392,17 +410,18 @@ class WinchSimNode(Node):
         else:
             self.get_logger().info(f"executing {name} from the topic ({len(msg.steps)} steps): {message}")
 
-    def _execute(self, goal_handle):
+    async def _execute(self, goal_handle):
+        """The action: start the plan, then once per control tick send the new step reports (and
+        the status every FEEDBACK_PERIOD) until the execution ends."""
         result = ExecuteReconfiguration.Result(failed_step=-1)
         execution, message = self._start(goal_handle.request.plan)
         if execution is None:
             return self._finish(goal_handle, result, None, message, aborted=True)
         sent, last_feedback = 0, 0.0
         while self.context.ok():  # a shutdown signal ends the wait (the process exits)
-            with self.lock:
-                if goal_handle.is_cancel_requested:
-                    execution.cancel()
-                reports, status, state = list(execution.reports), execution.status(), execution.state
+            if goal_handle.is_cancel_requested:
+                execution.cancel()
+            reports, status, state = list(execution.reports), execution.status(), execution.state
             for report in reports[sent:]:
                 goal_handle.publish_feedback(conv.report_feedback(report, status.step_count))
             sent = len(reports)
@@ -411,7 +430,7 @@ class WinchSimNode(Node):
             if time.monotonic() - last_feedback >= FEEDBACK_PERIOD:
                 goal_handle.publish_feedback(conv.status_feedback(status))
                 last_feedback = time.monotonic()
-            time.sleep(self.dt / 2)
+            await self._next_tick()
         else:
             return result
         if state != DONE:
@@ -426,9 +445,8 @@ class WinchSimNode(Node):
         )
 
     def _finish(self, goal_handle, result, state, message, cancelled=False, aborted=False):
-        with self.lock:
-            result.final_configuration = conv.cables_msg(self.cell.sim.configuration())
-            result.final_pose = conv.pose_msg(self.cell.sim.pose)
+        result.final_configuration = conv.cables_msg(self.cell.sim.configuration())
+        result.final_pose = conv.pose_msg(self.cell.sim.pose)
         result.final_state = ExecutionState.of(state) if state else ExecutionStatus.STATE_REFUSED
         result.success, result.message = state == DONE, message
         if cancelled:
@@ -446,8 +464,7 @@ class WinchSimNode(Node):
         try:
             if request.fault not in kinds:
                 raise InputError("fault", f"unknown fault {request.fault} (1 = cable break, 2 = winch jam)")
-            with self.lock:
-                response.message = self.cell.inject(int(request.winch_id), kinds[request.fault])
+            response.message = self.cell.inject(int(request.winch_id), kinds[request.fault])
             response.success = True
             self.get_logger().warning(f"fault injected: {response.message}")
         except InputError as exc:
@@ -458,7 +475,7 @@ class WinchSimNode(Node):
 
 def main(args=None) -> int:
     """Console script ``winch_sim_node``: exit 0 on SIGINT/SIGTERM, 2 on bad parameters or files."""
-    return run(WinchSimNode, "winch_sim_node", args, threads=4)
+    return run(WinchSimNode, "winch_sim_node", args)
 
 
 if __name__ == "__main__":
