@@ -64,6 +64,7 @@ class WinchSimulation:
     equilibrium: Equilibrium
     truth: TrueCell  # the cell the physics uses
     _previous_lengths: dict = field(default_factory=dict)
+    _settled: tuple | None = None  # the winches when settle() last solved (see settle)
 
     @classmethod
     def start(cls, robot: RobotModel, n_winches: int, cables, pose: Pose, error: ModelError = EXACT) -> WinchSimulation:
@@ -185,10 +186,13 @@ class WinchSimulation:
         return self.settle()
 
     def settle(self) -> Equilibrium:
-        """Re-solve and commit the equilibrium (a lost platform keeps its last pose)."""
-        eq = self.solve()
-        self.equilibrium = eq
-        return eq
+        """Re-solve and commit the equilibrium (a lost platform keeps its last pose). With the
+        winches as at the last settle, the committed equilibrium is kept: a solve warm-started
+        there is already converged and returns that pose (the idle cell's every tick)."""
+        winches = tuple((w.connection, w.unstretched, w.fault) for w in self.winches)
+        if winches != self._settled:
+            self.equilibrium, self._settled = self.solve(), winches
+        return self.equilibrium
 
     # -- readings -----------------------------------------------------------------------------
     def _lengths(self) -> dict[int, float]:

@@ -62,6 +62,31 @@ def test_planned_state_is_the_equilibrium(robot, cables, position, orientation):
     assert again.iterations == 0 and np.allclose(again.position, eq.position, atol=1e-12)
 
 
+def test_an_unchanged_cell_keeps_its_equilibrium_and_every_change_solves_again(robot):
+    """What the idle simulation does every tick: settle() with the winches as at the last settle
+    keeps that equilibrium (a solve from it gives the same pose and tensions); a command, a
+    connection or a fault solves again."""
+    from cdpr_reconfig_ros.kinematics import Pose
+    from cdpr_reconfig_ros.winch_sim import WINCH_JAM, WinchSimulation
+
+    sim = WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT))
+    first = sim.settle()
+    assert sim.settle() is first and sim.equilibrium is first
+    fresh = sim.solve()
+    np.testing.assert_array_equal(fresh.position, first.position)
+    np.testing.assert_array_equal(fresh.tensions, first.tensions)
+    winch = sim.attached()[0]
+    paid_out = sim.command({winch.winch_id: winch.unstretched + 0.01})  # 1 cm more l0: the platform moves
+    assert paid_out is not first and np.linalg.norm(paid_out.position - first.position) > 1e-4
+    assert sim.settle() is paid_out
+    jammed = sim.inject(sim.attached()[1].winch_id, WINCH_JAM)  # the same physics, a new state of the winches
+    assert jammed is not paid_out
+    np.testing.assert_allclose(jammed.position, paid_out.position, atol=1e-12)
+    spare = next(w for w in sim.winches if w.connection is None)
+    sim.connect((2, 1))  # at zero tension: solved again, the platform stays
+    assert spare.connection == (2, 1) and sim.equilibrium is not jammed
+
+
 def test_single_cable_analytic():
     """One vertical cable above the centre of mass: f = m g, l = l0 (1 + m g / (E A)), labile yaw."""
     robot = point_platform_robot()  # platform anchor 10 at (0, 0, 0.15)
