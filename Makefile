@@ -23,15 +23,24 @@ venv bootstrap: $(STAMP)
 $(STAMP):
 	bash tools/bootstrap.sh
 
+# Bytecode is written for the test runs even where PYTHONDONTWRITEBYTECODE is set (as in some CI
+# images): the suite starts about 150 node and command processes, each of which would otherwise
+# compile the package from source (0.2 s of CPU each), and every worker would rewrite the test
+# modules' asserts again. The package is compiled once up front (only what changed).
+PYC := env -u PYTHONDONTWRITEBYTECODE
+COMPILE := $(PYC) $(VPY) -m compileall -q cdpr_reconfig_ros
+
 # The whole suite on parallel pytest-xdist workers (each its own ROS domain, see test/conftest.py):
 # the DDS tests mostly wait, so more workers than cores pay off.
 TEST_WORKERS ?= 4
 test: $(STAMP)
-	$(ROS_ENV) $(VPY) -m pytest test -q -n $(TEST_WORKERS) --dist loadgroup
+	$(COMPILE)
+	$(ROS_ENV) $(PYC) $(VPY) -m pytest test -q -n $(TEST_WORKERS) --dist loadgroup
 
 # The library tests alone: no DDS, no node processes (conftest marks those `ros`).
 test-fast: $(STAMP)
-	$(ROS_ENV) $(VPY) -m pytest test -q -n 2 -m "not ros"
+	$(COMPILE)
+	$(ROS_ENV) $(PYC) $(VPY) -m pytest test -q -n 2 -m "not ros"
 
 # The lint gate (CI runs it before the tests): ruff's rules and its formatter, zero findings.
 lint: $(STAMP)
