@@ -25,7 +25,7 @@ from cdpr_reconfig_ros.nodes.qos import LATCHED  # noqa: E402
 from cdpr_reconfig_ros.vocabulary import Action, Classification  # noqa: E402
 
 BIN = Path(sys.executable).parent
-SIM = [str(BIN / "winch_sim_node"), "--ros-args", "-p", "ramp_time:=0.2", "-p", "move_speed:=2.0"]  # 10 ticks a ramp
+SIM = [str(BIN / "winch_sim_node"), "--ros-args", "-p", "ramp_time:=0.5", "-p", "move_speed:=2.0"]  # 25 ticks a ramp
 PLANNER = [str(BIN / "planner_node")]
 R = PlanReconfiguration.Response
 ALL = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
