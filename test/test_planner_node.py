@@ -25,7 +25,7 @@ from cdpr_reconfig_ros.nodes.qos import LATCHED  # noqa: E402
 from cdpr_reconfig_ros.vocabulary import Action, Classification  # noqa: E402
 
 BIN = Path(sys.executable).parent
-SIM = [str(BIN / "winch_sim_node"), "--ros-args", "-p", "ramp_time:=0.5", "-p", "move_speed:=2.0"]  # 25 ticks a ramp
+SIM = [str(BIN / "winch_sim_node"), "--ros-args", "-p", "ramp_time:=0.2", "-p", "move_speed:=2.0"]  # 10 ticks a ramp
 PLANNER = [str(BIN / "planner_node")]
 R = PlanReconfiguration.Response
 ALL = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -134,7 +134,8 @@ def plan_dict(msg: ReconfigurationPlan) -> dict:
 def test_experiment_1_round_trip_then_back_from_where_it_left(cell, ros_node, service_caller):
     robot = reference_robot()
     op = Operator(ros_node, "round_trip")
-    op.spin_until(lambda: op.descriptions and op.estimated, 60, "robot description and a state estimate")
+    # the simulated pose too: its subscription can match seconds after the estimate's under load
+    op.spin_until(lambda: op.descriptions and op.estimated and op.truth, 60, "robot description, estimate, pose")
     assert "frame:" in op.descriptions[-1].data and "copacabana" in op.descriptions[-1].data
     since = len(op.statuses)
     reply = op.call(service_caller, goal_request(C_FIN, R_FIN))
