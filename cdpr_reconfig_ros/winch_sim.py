@@ -24,7 +24,7 @@ from .criterion import check
 from .errors import InputError
 from .kinematics import Pose, cables_at, quaternion_to_matrix
 from .model_error import EXACT, ModelError, TrueCell, start_pose, true_cell
-from .plant import CableSet, Equilibrium, Load, solve_equilibrium, unstretched_at
+from .plant import LOST, CableSet, Equilibrium, Load, solve_equilibrium, unstretched_at
 from .robot import RobotModel
 from .vocabulary import Fault
 
@@ -187,10 +187,10 @@ class WinchSimulation:
 
     def settle(self) -> Equilibrium:
         """Re-solve and commit the equilibrium (a lost platform keeps its last pose). With the
-        winches as at the last settle, the committed equilibrium is kept: a solve warm-started
-        there is already converged and returns that pose (the idle cell's every tick)."""
+        winches as at the last settle and that solve converged, the committed equilibrium is kept:
+        a solve warm-started there returns that pose at once (the idle cell's every tick)."""
         winches = tuple((w.connection, w.unstretched, w.fault) for w in self.winches)
-        if winches != self._settled:
+        if winches != self._settled or self.equilibrium.status == LOST:
             self.equilibrium, self._settled = self.solve(), winches
         return self.equilibrium
 

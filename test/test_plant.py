@@ -85,6 +85,10 @@ def test_an_unchanged_cell_keeps_its_equilibrium_and_every_change_solves_again(r
     spare = next(w for w in sim.winches if w.connection is None)
     sim.connect((2, 1))  # at zero tension: solved again, the platform stays
     assert spare.connection == (2, 1) and sim.equilibrium is not jammed
+    for cable in sim.configuration():  # nothing holds it: lost, and solved again at every settle
+        sim.release(cable)
+    lost = sim.equilibrium
+    assert lost.status == LOST and sim.settle() is not lost
 
 
 def test_single_cable_analytic():
