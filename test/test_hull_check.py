@@ -9,12 +9,14 @@ import warnings
 
 import numpy as np
 import pytest
+import trimesh
 from physics_cases import C_INIT, ROBOT_FILE
+from scipy.spatial import Delaunay
 
 from cdpr_reconfig_ros import cli
-from cdpr_reconfig_ros.hull_check import check_hull, hull_distance
+from cdpr_reconfig_ros.hull_check import _vertex_faces, check_hull, hull_distance
 from cdpr_reconfig_ros.numfmt import fixed, general
-from cdpr_reconfig_ros.workspace import compute_workspace
+from cdpr_reconfig_ros.workspace import Workspace, compute_workspace
 
 TOP_ONLY = ((9, 1), (11, 2), (13, 3), (15, 4))
 ROLL_30 = (np.sin(np.pi / 12), 0.0, 0.0, np.cos(np.pi / 12))
@@ -83,3 +85,112 @@ def test_tiny_negatives_print_as_zero(x, text):
 
 def test_negative_zero_in_general_format():
     assert general(-0.0) == "0" and general(-1.5) == "-1.5" and general(None) == "-"
+
+
+# --- hull_distance on synthetic radial hulls, against an independent computation ---------------
+
+
+def _radial_workspace(directions, faces, radii, start=(1.0, 2.0, 1.5), kind="minimal-stable"):
+    """A Workspace whose hull joins ``start + radii[i] * directions[i]`` over ``faces`` (no robot)."""
+    start = np.asarray(start, dtype=float)
+    directions = np.asarray(directions, dtype=float)
+    radii = np.asarray(radii, dtype=float)
+    mesh = trimesh.Trimesh(start + radii[:, None] * directions, np.asarray(faces), process=False)
+    return Workspace(
+        mesh=mesh,
+        kind=kind,
+        cables=(),
+        orientation=(0.0, 0.0, 0.0, 1.0),
+        start=start,
+        depth=0,
+        tolerance=1e-3,
+        directions=directions,
+        distances=radii,
+        hit_box=np.zeros(len(radii), bool),
+        evaluations=0,
+        time_s=0.0,
+    )
+
+
+def _brute_force_distance(ws, probes):
+    """Distance along each unit probe (N, 3) by searching every face: the face whose cone holds the
+    probe v (cone coordinates c >= 0 from a linear solve), and on its flat triangle the point
+    t v = sum_i b_i r_i u_i with sum_i b_i = 1, i.e. t = 1 / sum_i (c_i / r_i) (0 when a corner with
+    c_i > 0 is at the start point)."""
+    faces = np.asarray(ws.mesh.faces)
+    cone = ws.directions[faces].transpose(0, 2, 1)  # (F, 3, 3) corner directions as columns
+    c = np.linalg.solve(cone[None], np.atleast_2d(probes)[:, None, :, None])[..., 0]  # (N, F, 3)
+    best = np.argmax(c.min(axis=2), axis=1)
+    c = c[np.arange(len(c)), best]
+    assert c.min() > -1e-9
+    c, r = np.clip(c, 0.0, None), ws.distances[faces[best]]
+    with np.errstate(divide="ignore", invalid="ignore"):  # c / 0 at a corner at the start
+        inverse = np.where(c > 1e-12, c / r, 0.0)
+    return np.where(np.isinf(inverse).any(axis=1), 0.0, 1.0 / inverse.sum(axis=1))
+
+
+def _unit(v):
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def test_hull_distance_of_a_bumpy_radial_hull_matches_a_search_of_every_face():
+    sphere = trimesh.creation.icosphere(subdivisions=2)
+    directions = _unit(sphere.vertices)
+    rng = np.random.default_rng(11)
+    ws = _radial_workspace(directions, sphere.faces, rng.uniform(0.4, 2.5, len(directions)))
+    edges = _unit(directions[sphere.edges_unique].sum(axis=1))  # on an edge between two faces
+    probes = np.vstack([_unit(rng.normal(size=(400, 3))), directions, edges])
+    expected = _brute_force_distance(ws, probes)
+    assert np.allclose(hull_distance(ws, probes), expected, rtol=1e-9, atol=0.0)
+    assert np.allclose(hull_distance(ws, directions), ws.distances, rtol=1e-12)  # at a vertex: its radius
+
+
+def test_vertex_faces_lists_every_face_around_each_vertex_once():
+    sphere = trimesh.creation.icosphere(subdivisions=1)  # 12 vertices with 5 faces, 30 with 6
+    table = _vertex_faces(sphere.faces, len(sphere.vertices))
+    assert table.shape == (len(sphere.vertices), 6)
+    for vertex, row in enumerate(table):
+        around = sorted(np.flatnonzero((sphere.faces == vertex).any(axis=1)))
+        assert sorted(row[row >= 0]) == around and np.all(row[len(around) :] == -1)
+
+
+def test_a_direction_whose_nearest_vertices_miss_its_face_is_found_among_all_faces():
+    """An octahedron whose face (+x, +y, -z) is split around three vertices just below the middle
+    of its edge (+x, +y): a direction just above that edge lies in the face (+x, +y, +z), but its
+    three nearest vertices are the three below, none a corner of that face."""
+    octa = np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [-1, 0, 0], [0, -1, 0], [0, 0, -1]], float)
+    cluster = _unit([[1.0, 1.0, -0.02], [1.02, 0.98, -0.04], [0.98, 1.02, -0.04]])
+    directions = np.vstack([octa, cluster])
+    split = [0, 1, 5, 6, 7, 8]  # the face (+x, +y, -z) and the three vertices inside it
+    flat = directions[split] / (directions[split] @ np.array([1.0, 1.0, -1.0]))[:, None]  # onto x + y - z = 1
+    inner = Delaunay(flat[:, :2]).simplices
+    faces = [[split[i] for i in tri] for tri in inner]
+    faces += [[1, 3, 2], [3, 4, 2], [4, 0, 2], [3, 1, 5], [4, 3, 5], [0, 4, 5], [0, 1, 2]]  # (+x, +y, +z) last
+    faces = [f if np.linalg.det(directions[f]) > 0 else f[::-1] for f in faces]  # outward
+    rng = np.random.default_rng(2)
+    ws = _radial_workspace(directions, faces, rng.uniform(0.5, 2.0, len(directions)))
+    assert np.isclose(ws.mesh.area, trimesh.Trimesh(ws.mesh.vertices, faces).area) and ws.mesh.is_watertight
+    v = _unit([[1.0, 1.0, 0.005], [1.01, 0.99, 0.003]])
+    nearest = np.argsort(np.linalg.norm(directions[None] - v[:, None], axis=2), axis=1)[:, :3]
+    assert set(nearest.ravel()) == {6, 7, 8}  # the containing face (0, 1, 2) has none of them
+    expected = _brute_force_distance(ws, v)
+    assert np.allclose(hull_distance(ws, v), expected, rtol=1e-9)
+    probes = np.vstack([v, _unit(rng.normal(size=(300, 3)))])
+    assert np.allclose(hull_distance(ws, probes), _brute_force_distance(ws, probes), rtol=1e-9)
+
+
+def test_rays_in_faces_that_meet_the_start_point_have_distance_zero_without_warnings():
+    """Rays that left the workspace at the start point (radius 0) make faces with a corner at the
+    start: the hull there is at distance 0 (0 / 0 where the face has no area), quietly."""
+    sphere = trimesh.creation.icosphere(subdivisions=2)
+    directions = _unit(sphere.vertices)
+    radii = np.where(directions[:, 2] > 0.6, 0.0, 1.0 + 0.3 * directions[:, 0])
+    ws = _radial_workspace(directions, sphere.faces, radii)
+    probes = np.vstack([_unit(np.random.default_rng(4).normal(size=(600, 3))), directions[radii == 0.0]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = hull_distance(ws, probes)
+    expected = _brute_force_distance(ws, probes)
+    assert np.all(np.isfinite(got)) and np.allclose(got, expected, rtol=1e-9, atol=1e-12)
+    assert np.sum(expected == 0.0) > 50 and np.sum(expected > 0.0) > 300
