@@ -124,3 +124,28 @@ def test_systems_the_newton_solve_leaves_undecided_go_to_the_lp_and_are_counted(
     f = fallback.tensions[ok]
     assert np.all(f >= lower[ok] - 1e-6) and np.all(f <= upper[ok] + 1e-6)
     np.testing.assert_allclose(np.einsum("nij,nj->ni", at[ok], f) + w[ok], 0.0, atol=1e-6)
+
+
+def test_the_line_search_takes_the_full_step_or_the_largest_halving_that_passes_armijo():
+    """On A^T = I (6 free cables, wide limits, f_ref = 0) from mu = 0 the dual is the quadratic
+    q(mu) = mu.w - |mu|^2 / 2, so along step = lam w it is q(t) = s t (1 - t / t0) with slope
+    s = lam |w|^2 and t0 = 2 / lam, and the gradient after the full step is (1 - lam) w. Armijo
+    (q(t) >= 1e-4 t s) holds for t <= t0 (1 - 1e-4)."""
+    from cdpr_reconfig_ros import forces
+
+    w = np.array([[3.0, -4.0, 12.0, 1.0, -2.0, 2.0], [0.03, -0.04, 0.0, 0.0, 0.02, 0.07]])
+    cases = [  # (w, lam, t expected)
+        (w[0], 2 / (1 + 5e-5), 0.5),  # t0 just above 1: the full step fails Armijo by 5e-5 s
+        (w[0], 4 / (1 + 5e-5), 0.25),  # t0 just above 0.5: 0.5 fails Armijo, 0.25 passes
+        (w[1], 2.2, 0.5),  # fails Armijo, and the residual grows to 1.2 |g|: not full
+        (w[0], -1.0, 0.0),  # a descent direction: no step passes
+        (w[0], 1.0, 1.0),  # the Newton step: full
+        (w[1], 1.6, 1.0),  # fails no test: q(1) = 0.2 s
+    ]
+    n = len(cases)
+    at = np.broadcast_to(np.eye(6), (n, 6, 6)).copy()
+    big = np.full((n, 6), 1e6)
+    g = np.array([c[0] for c in cases])
+    step = np.array([c[1] for c in cases])[:, None] * g
+    t = forces._line_search((at, g, -big, big, np.zeros((n, 6))), np.zeros((n, 6)), step, np.zeros(n), g)
+    np.testing.assert_array_equal(t, [c[2] for c in cases])
