@@ -149,3 +149,37 @@ def test_the_line_search_takes_the_full_step_or_the_largest_halving_that_passes_
     step = np.array([c[1] for c in cases])[:, None] * g
     t = forces._line_search((at, g, -big, big, np.zeros((n, 6))), np.zeros((n, 6)), step, np.zeros(n), g)
     np.testing.assert_array_equal(t, [c[2] for c in cases])
+
+
+def _is_certificate(at, w, lo, hi, mu, scale):
+    """min over the box of mu^T (A^T f + w) > 0 (with the solver's 1e-11 scale |mu| margin)."""
+    s = np.einsum("nk,nkm->nm", mu, at)
+    low = np.einsum("nk,nk->n", mu, w) + np.minimum(lo * s, hi * s).sum(axis=1)
+    return low > 1e-11 * scale * np.linalg.norm(mu, axis=1)
+
+
+def test_one_newton_iteration_certifies_exactly_the_systems_its_point_or_its_step_proves_infeasible(robot, monkeypatch):
+    """From the closed form's y, one iteration reports -1 for a system exactly when y or the first
+    Newton step from it is a Farkas certificate (both tests count), and each is infeasible (LP)."""
+    from cdpr_reconfig_ros import forces
+
+    at, w, solv, (lo, hi, f_ref) = _systems(robot, np.random.default_rng(4), 200)
+    scale = max(float(hi.max()), float(np.linalg.norm(w, axis=1).max()), 1.0)
+    w_r = solv.project(w)
+    f_cf, y = forces.closed_form(at, w_r, solv, f_ref)
+    todo = np.flatnonzero(solv.solvable & ~forces._within(f_cf, lo, hi, scale))
+    at, w_r, lo, hi, f_ref, y = (x[todo] for x in (at, w_r, lo, hi, f_ref, y))
+    monkeypatch.setattr(forces, "MAX_NEWTON_ITERATIONS", 1)
+    _, status = forces._dual_newton(at, w_r, lo, hi, f_ref, scale, y)
+    z, _, g, _ = (x[:, 0] for x in forces._dual_point((at, w_r, lo, hi, f_ref), y[:, None, :]))
+    step = forces._newton_step((at, w_r, lo, hi, f_ref), z, g, scale)
+    by_point = _is_certificate(at, w_r, lo, hi, y, scale)
+    by_step = _is_certificate(at, w_r, lo, hi, step, scale)
+    assert (by_point & ~by_step).sum() > 10 and (by_step & ~by_point).sum() > 10  # each test matters
+    np.testing.assert_array_equal(status == -1, by_point | by_step)
+    assert set(np.unique(status)) <= {-1, 0, 1}
+    for k in np.flatnonzero(status == -1)[::5]:
+        res = linprog(
+            np.zeros(at.shape[2]), A_eq=at[k], b_eq=-w_r[k], bounds=list(zip(lo[k], hi[k], strict=True)), method="highs"
+        )
+        assert res.status == 2, k  # infeasible
