@@ -1,6 +1,7 @@
 """Force distributions (Sec. 3.3) cross-checked against scipy's LP on random cable sets."""
 
 import numpy as np
+import pytest
 from physics_cases import C_INIT
 from scipy.optimize import linprog
 
@@ -183,3 +184,31 @@ def test_one_newton_iteration_certifies_exactly_the_systems_its_point_or_its_ste
             np.zeros(at.shape[2]), A_eq=at[k], b_eq=-w_r[k], bounds=list(zip(lo[k], hi[k], strict=True)), method="highs"
         )
         assert res.status == 2, k  # infeasible
+
+
+@pytest.mark.parametrize(
+    "size, d, certified",
+    [(1.0, 1e-6, True), (1.0, -1e-6, False), (1000.0, 1e-3, True), (1000.0, 1e-9, False)],
+)
+def test_a_farkas_certificate_certifies_at_every_scale_of_mu_and_only_beyond_round_off(size, d, certified):
+    """A^T = I, limits [0, size] N, w = -(size + d) e_0: cable 0 would need size + d N. mu = -c e_0
+    gives min over the box of mu^T (A^T f + w) = c d at every scale c (the test is homogeneous in
+    mu): a certificate for d > 0 beyond the round-off of the system's scale (1e-11 size), none for
+    d < 0 (feasible) or d = 1e-12 size (within _within's 1e-9 size tolerance)."""
+    from cdpr_reconfig_ros import forces
+
+    c = 10.0 ** np.arange(-6, 7)
+    n = len(c)
+    at = np.broadcast_to(np.eye(6), (n, 6, 6)).copy()
+    lo, hi = np.zeros((n, 6)), np.full((n, 6), size)
+    mu, w = np.zeros((n, 6)), np.zeros((n, 6))
+    mu[:, 0], w[:, 0] = -c, -(size + d)
+    np.testing.assert_array_equal(forces._certifies((at, w, lo, hi, None), mu, size + d), np.full(n, certified))
+
+
+def test_an_unknown_force_method_is_refused_by_name(robot):
+    from cdpr_reconfig_ros import forces
+
+    at, w, solv, (lower, upper, f_ref) = _systems(robot, np.random.default_rng(1), 3)
+    with pytest.raises(ValueError, match="unknown force method 'simplex'"):
+        forces.distribute(at, w, solv, lower, upper, f_ref, method="simplex")
