@@ -1,6 +1,7 @@
 """Force distributions (Sec. 3.3) cross-checked against scipy's LP on random cable sets."""
 
 import numpy as np
+import pytest
 from physics_cases import C_INIT
 from scipy.optimize import linprog
 
@@ -124,3 +125,90 @@ def test_systems_the_newton_solve_leaves_undecided_go_to_the_lp_and_are_counted(
     f = fallback.tensions[ok]
     assert np.all(f >= lower[ok] - 1e-6) and np.all(f <= upper[ok] + 1e-6)
     np.testing.assert_allclose(np.einsum("nij,nj->ni", at[ok], f) + w[ok], 0.0, atol=1e-6)
+
+
+def test_the_line_search_takes_the_full_step_or_the_largest_halving_that_passes_armijo():
+    """On A^T = I (6 free cables, wide limits, f_ref = 0) from mu = 0 the dual is the quadratic
+    q(mu) = mu.w - |mu|^2 / 2, so along step = lam w it is q(t) = s t (1 - t / t0) with slope
+    s = lam |w|^2 and t0 = 2 / lam, and the gradient after the full step is (1 - lam) w. Armijo
+    (q(t) >= 1e-4 t s) holds for t <= t0 (1 - 1e-4)."""
+    from cdpr_reconfig_ros import forces
+
+    w = np.array([[3.0, -4.0, 12.0, 1.0, -2.0, 2.0], [0.03, -0.04, 0.0, 0.0, 0.02, 0.07]])
+    cases = [  # (w, lam, t expected)
+        (w[0], 2 / (1 + 5e-5), 0.5),  # t0 just above 1: the full step fails Armijo by 5e-5 s
+        (w[0], 4 / (1 + 5e-5), 0.25),  # t0 just above 0.5: 0.5 fails Armijo, 0.25 passes
+        (w[1], 2.2, 0.5),  # fails Armijo, and the residual grows to 1.2 |g|: not full
+        (w[0], -1.0, 0.0),  # a descent direction: no step passes
+        (w[0], 1.0, 1.0),  # the Newton step: full
+        (w[1], 1.6, 1.0),  # fails no test: q(1) = 0.2 s
+    ]
+    n = len(cases)
+    at = np.broadcast_to(np.eye(6), (n, 6, 6)).copy()
+    big = np.full((n, 6), 1e6)
+    g = np.array([c[0] for c in cases])
+    step = np.array([c[1] for c in cases])[:, None] * g
+    t = forces._line_search((at, g, -big, big, np.zeros((n, 6))), np.zeros((n, 6)), step, np.zeros(n), g)
+    np.testing.assert_array_equal(t, [c[2] for c in cases])
+
+
+def _is_certificate(at, w, lo, hi, mu, scale):
+    """min over the box of mu^T (A^T f + w) > 0 (with the solver's 1e-11 scale |mu| margin)."""
+    s = np.einsum("nk,nkm->nm", mu, at)
+    low = np.einsum("nk,nk->n", mu, w) + np.minimum(lo * s, hi * s).sum(axis=1)
+    return low > 1e-11 * scale * np.linalg.norm(mu, axis=1)
+
+
+def test_one_newton_iteration_certifies_exactly_the_systems_its_point_or_its_step_proves_infeasible(robot, monkeypatch):
+    """From the closed form's y, one iteration reports -1 for a system exactly when y or the first
+    Newton step from it is a Farkas certificate (both tests count), and each is infeasible (LP)."""
+    from cdpr_reconfig_ros import forces
+
+    at, w, solv, (lo, hi, f_ref) = _systems(robot, np.random.default_rng(4), 200)
+    scale = max(float(hi.max()), float(np.linalg.norm(w, axis=1).max()), 1.0)
+    w_r = solv.project(w)
+    f_cf, y = forces.closed_form(at, w_r, solv, f_ref)
+    todo = np.flatnonzero(solv.solvable & ~forces._within(f_cf, lo, hi, scale))
+    at, w_r, lo, hi, f_ref, y = (x[todo] for x in (at, w_r, lo, hi, f_ref, y))
+    monkeypatch.setattr(forces, "MAX_NEWTON_ITERATIONS", 1)
+    _, status = forces._dual_newton(at, w_r, lo, hi, f_ref, scale, y)
+    z, _, g, _ = (x[:, 0] for x in forces._dual_point((at, w_r, lo, hi, f_ref), y[:, None, :]))
+    step = forces._newton_step((at, w_r, lo, hi, f_ref), z, g, scale)
+    by_point = _is_certificate(at, w_r, lo, hi, y, scale)
+    by_step = _is_certificate(at, w_r, lo, hi, step, scale)
+    assert (by_point & ~by_step).sum() > 10 and (by_step & ~by_point).sum() > 10  # each test matters
+    np.testing.assert_array_equal(status == -1, by_point | by_step)
+    assert set(np.unique(status)) <= {-1, 0, 1}
+    for k in np.flatnonzero(status == -1)[::5]:
+        res = linprog(
+            np.zeros(at.shape[2]), A_eq=at[k], b_eq=-w_r[k], bounds=list(zip(lo[k], hi[k], strict=True)), method="highs"
+        )
+        assert res.status == 2, k  # infeasible
+
+
+@pytest.mark.parametrize(
+    "size, d, certified",
+    [(1.0, 1e-6, True), (1.0, -1e-6, False), (1000.0, 1e-3, True), (1000.0, 1e-9, False)],
+)
+def test_a_farkas_certificate_certifies_at_every_scale_of_mu_and_only_beyond_round_off(size, d, certified):
+    """A^T = I, limits [0, size] N, w = -(size + d) e_0: cable 0 would need size + d N. mu = -c e_0
+    gives min over the box of mu^T (A^T f + w) = c d at every scale c (the test is homogeneous in
+    mu): a certificate for d > 0 beyond the round-off of the system's scale (1e-11 size), none for
+    d < 0 (feasible) or d = 1e-12 size (within _within's 1e-9 size tolerance)."""
+    from cdpr_reconfig_ros import forces
+
+    c = 10.0 ** np.arange(-6, 7)
+    n = len(c)
+    at = np.broadcast_to(np.eye(6), (n, 6, 6)).copy()
+    lo, hi = np.zeros((n, 6)), np.full((n, 6), size)
+    mu, w = np.zeros((n, 6)), np.zeros((n, 6))
+    mu[:, 0], w[:, 0] = -c, -(size + d)
+    np.testing.assert_array_equal(forces._certifies((at, w, lo, hi, None), mu, size + d), np.full(n, certified))
+
+
+def test_an_unknown_force_method_is_refused_by_name(robot):
+    from cdpr_reconfig_ros import forces
+
+    at, w, solv, (lower, upper, f_ref) = _systems(robot, np.random.default_rng(1), 3)
+    with pytest.raises(ValueError, match="unknown force method 'simplex'"):
+        forces.distribute(at, w, solv, lower, upper, f_ref, method="simplex")
