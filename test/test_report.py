@@ -181,7 +181,6 @@ def test_a_step_view_is_its_step_alone_and_agrees_with_a_full_drawing(recorded, 
     for artist in fresh._lines(move):  # the same artists drawn the ordinary way (depth-sorted)
         fresh.ax.add_line(artist)
     fresh.fig.savefig(tmp_path / "full.png", dpi=figures.DPI)
-    figures.close_all()
     blit, full = imread(tmp_path / "fresh.png")[..., :3], imread(tmp_path / "full.png")[..., :3]
     assert blit.shape == full.shape
     differs = np.abs(blit - full).max(axis=2) > 0.1

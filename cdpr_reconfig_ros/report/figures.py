@@ -1,23 +1,23 @@
-"""The report's figures (matplotlib, Agg): a 3D view per plan step, the cable tensions over time
-and the platform's pose error over time. Each function writes one PNG."""
+"""The report's figures (matplotlib's object API on Agg canvases, no pyplot): a 3D view per plan
+step, the cable tensions over time and the platform's pose error over time. Each writes one PNG."""
 
 from __future__ import annotations
 
 from itertools import product
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+from matplotlib.image import imsave
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib import colormaps  # noqa: E402
-from matplotlib.colors import Normalize  # noqa: E402
-
-from ..kinematics import quaternion_to_matrix  # noqa: E402
-from ..robot import RobotModel  # noqa: E402
-from .run import WINCH_TOPIC, PoseSeries, RecordedPlan, RecordedRun, WinchSeries  # noqa: E402
-from .steps import StepEnd  # noqa: E402
+from ..kinematics import quaternion_to_matrix
+from ..robot import RobotModel
+from .run import WINCH_TOPIC, PoseSeries, RecordedPlan, RecordedRun, WinchSeries
+from .steps import StepEnd
 
 DPI = 100
 CMAP = colormaps["viridis"]
@@ -29,9 +29,16 @@ def _box_edges(lo: np.ndarray, hi: np.ndarray) -> list[tuple[np.ndarray, np.ndar
     return [(a, b) for i, a in enumerate(corners) for b in corners[i + 1 :] if np.sum(a != b) == 1]
 
 
-def _save(fig, path: Path) -> None:
+def _figure(**kwargs) -> Figure:
+    """A figure on its own Agg canvas: no pyplot (no global figure registry to close, and none of
+    its per-close garbage collection)."""
+    fig = Figure(**kwargs)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Figure, path: Path) -> None:
     fig.savefig(path, dpi=DPI)
-    plt.close(fig)
 
 
 def tension_norm(plan: RecordedPlan) -> Normalize:
@@ -50,7 +57,7 @@ class StepViews:
 
     def __init__(self, robot: RobotModel, plan: RecordedPlan, norm: Normalize):
         self.robot, self.plan, self.norm = robot, plan, norm
-        self.fig = plt.figure(figsize=(7.5, 6.0), dpi=DPI)
+        self.fig = _figure(figsize=(7.5, 6.0), dpi=DPI)
         ax = self.ax = self.fig.add_subplot(projection="3d")
         lo, hi = robot.frame_anchors.min(axis=0), robot.frame_anchors.max(axis=0)
         for a, b in _box_edges(lo, hi):
@@ -69,7 +76,7 @@ class StepViews:
             zlim=(lo[2], hi[2]),
         )
         ax.view_init(elev=22, azim=-62)
-        bar = self.fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=CMAP), ax=ax, shrink=0.6, pad=0.08)
+        bar = self.fig.colorbar(ScalarMappable(norm=norm, cmap=CMAP), ax=ax, shrink=0.6, pad=0.08)
         bar.set_label("planned cable tension [N]")
         self.title = ax.set_title("step\nplatform", fontsize=10, alpha=0.0)  # placed as a real one, unseen
         self.fig.canvas.draw()  # fixes the projection the step artists are drawn with
@@ -117,12 +124,7 @@ class StepViews:
             f"platform at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m"
         )
         self.fig.draw_artist(self.title)
-        plt.imsave(path, np.asarray(canvas.buffer_rgba()))  # the pixels as drawn, one to one
-
-
-def close_all() -> None:
-    """Close the figures still open (the step views' one)."""
-    plt.close("all")
+        imsave(path, np.asarray(canvas.buffer_rgba()))  # the pixels as drawn, one to one
 
 
 def _ends_label(ends: dict[int, StepEnd]) -> str:
@@ -149,9 +151,8 @@ def tension_figure(winches: WinchSeries, robot: RobotModel | None, ends: dict[in
     cables = winches.cables()
     cols = 4 if len(cables) > 4 else max(len(cables), 1)
     rows = max(-(-len(cables) // cols), 1)
-    fig, axes = plt.subplots(
-        rows, cols, figsize=(3.2 * cols, 2.1 * rows + 0.6), sharex=True, sharey=True, squeeze=False
-    )
+    fig = _figure(figsize=(3.2 * cols, 2.1 * rows + 0.6))
+    axes = fig.subplots(rows, cols, sharex=True, sharey=True, squeeze=False)
     for ax, cable in zip(axes.flat, cables, strict=False):
         _mark_steps(ax, ends)
         ax.plot(winches.times, winches.cable_tension(cable), color="tab:blue", linewidth=1.2)
@@ -199,7 +200,8 @@ def has_pose_errors(run: RecordedRun) -> bool:
 def pose_error_figure(run: RecordedRun, ends: dict[int, StepEnd], path: Path) -> None:
     """Position [mm] and orientation [mrad] error over time: simulated vs planned (from the
     execution status) and, when recorded, estimated vs simulated."""
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9.0, 5.5), sharex=True)
+    fig = _figure(figsize=(9.0, 5.5))
+    top, bottom = fig.subplots(2, 1, sharex=True)
     for ax in (top, bottom):
         _mark_steps(ax, ends)
     if run.statuses:

@@ -99,14 +99,8 @@ def write_report(bag_dir: str | Path, out: str | Path, force: bool = False, prog
     run = read_run(bag_dir)
     out = prepare_output(out, force)
     tasks, steps, plots, notes = _tasks(run, out)
-    try:
-        for task in tqdm(tasks, desc="rendering report", unit="figure", file=sys.stderr, disable=not progress):
-            task()
-    finally:
-        if tasks:
-            from .figures import close_all
-
-            close_all()
+    for task in tqdm(tasks, desc="rendering report", unit="figure", file=sys.stderr, disable=not progress):
+        task()
     rows = step_rows(run)
     v = verdict(run)
     index = out / INDEX
