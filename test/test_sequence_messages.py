@@ -1,0 +1,235 @@
+"""Why a one-pose cable sequence search fails (sequence's messages), checked against the criterion
+and a brute-force walk of the reachable sets: the blocking step named is the least violated one
+from the set named, and the counts and sets in the message are the search's."""
+
+import re
+
+import numpy as np
+import pytest
+from physics_cases import C_FIN, C_INIT, R_INIT
+
+from cdpr_reconfig_ros import configuration as cfg
+from cdpr_reconfig_ros import sequence
+from cdpr_reconfig_ros.criterion import check, evaluate_configurations
+from cdpr_reconfig_ros.kinematics import Pose
+from cdpr_reconfig_ros.sequence import StateEvaluator, next_states, search
+from cdpr_reconfig_ros.transition import transition_candidates
+
+# Near the mirror plane of experiment 2 (cases of test_planner's last-step test): from the
+# transition set to C_FIN with m_max 8 no set one step before C_FIN is minimal-stable here.
+DECIDED_POSE = (3.3487093623273503, 2.296307933634667, 1.9181807109315623)
+
+
+def _fmt(cables):
+    return cfg.format_cables(cfg.canonical(cables))
+
+
+def _parse_set(text):
+    return frozenset(tuple(int(x) for x in c.split(":")) for c in text.split(","))
+
+
+def _least_violated(robot, pose, steps):
+    """(action, cable, set) of ``steps`` whose set has the largest tension margin (criterion)."""
+    margins = evaluate_configurations(robot, [cfg.canonical(k) for _, _, k in steps], pose).tension_margin
+    return steps[int(np.argmax(margins))]
+
+
+def _reachable_values(robot, pose, start, goal, m_max):
+    """Largest weakest tension margin over the paths from ``start`` to every minimal-stable set
+    reachable through minimal-stable sets (a fixed point over the graph, no search code)."""
+
+    def margin(s):
+        ev = evaluate_configurations(robot, [cfg.canonical(s)], pose)
+        return ev.tension_margin[0] if ev.minimal_stable[0] else None
+
+    value = {start: margin(start)}
+    changed = True
+    while changed:
+        changed = False
+        for s in list(value):
+            for _, _, kid in next_states(s, goal, m_max, True):
+                m = margin(kid)
+                if m is None:
+                    continue
+                v = min(m, value[s])
+                if v > value.get(kid, -np.inf):
+                    value[kid] = v
+                    changed = True
+    return value
+
+
+@pytest.fixture(scope="module")
+def tra(robot):
+    return frozenset(transition_candidates(robot, C_INIT, C_FIN, 8, 0, 1)[0])
+
+
+@pytest.mark.parametrize("objective", ["any", "tension-margin"])
+def test_a_failed_search_names_the_deepest_set_and_its_least_violated_step(robot, tra, monkeypatch, objective):
+    """Without the last-step test the search walks every reachable set; the message names how far
+    it got (steps of the set from start, of goal from start), the set, and the step from it with
+    the largest tension margin, worded by the criterion at the pose."""
+    monkeypatch.setattr(sequence, "LAST_STEP_CERTIFICATE", False)
+    goal = frozenset(C_FIN)
+    result = search(StateEvaluator(robot, Pose.of(DECIDED_POSE), objective), tra, goal, 8)
+    assert not result.found and result.states == () and result.bottleneck == -np.inf
+    m = re.fullmatch(
+        r"no stable sequence from (\S+) to (\S+) \(reached (\d+) of (\d+) steps, at (\S+)\); (.*)", result.blocked
+    )
+    assert m, result.blocked
+    assert m[1] == _fmt(tra) and m[2] == _fmt(goal)
+    state = _parse_set(m[5])
+    assert m[5] == _fmt(state)
+    assert (int(m[3]), int(m[4])) == (len(state ^ tra), len(tra ^ goal)) == (6, 8)
+    values = _reachable_values(robot, DECIDED_POSE, tra, goal, 8)
+    assert goal not in values and state in values
+    farthest = max(len(s ^ tra) for s in values)
+    assert len(state ^ tra) == farthest
+    if objective == "tension-margin":  # the deepest set of the largest value (then the last in order)
+        deepest = [s for s in values if len(s ^ tra) == farthest]
+        assert state == max(deepest, key=lambda s: (values[s], cfg.canonical(s)))
+    action, cable, kid = _least_violated(robot, DECIDED_POSE, next_states(state, goal, 8, True))
+    reason = check(robot, cfg.canonical(kid), DECIDED_POSE).reason
+    assert reason and m[6] == f"blocking step {action} {cable[0]}:{cable[1]}: {reason}"
+
+
+def test_the_last_step_test_names_the_least_violated_last_step(robot, tra):
+    """With the last-step test the same search stops after its second call and names, among the
+    sets one step before the goal, the one of the largest tension margin."""
+    goal = frozenset(C_FIN)
+    result = search(StateEvaluator(robot, Pose.of(DECIDED_POSE), "any"), tra, goal, 8)
+    assert not result.found
+    lasts = sequence.last_steps(tra, goal, 8, True)
+    assert lasts
+    assert not evaluate_configurations(
+        robot, [cfg.canonical(p) for _, _, p in lasts], DECIDED_POSE
+    ).minimal_stable.any()
+    action, cable, before = _least_violated(robot, DECIDED_POSE, lasts)
+    assert result.blocked == (
+        f"no stable sequence from {_fmt(tra)} to {_fmt(goal)} (no set one step before the target is "
+        f"minimal-stable); blocking step {action} {cable[0]}:{cable[1]} as the last step, from {_fmt(before)}: "
+        f"{check(robot, cfg.canonical(before), DECIDED_POSE).reason}"
+    )
+
+
+def test_a_search_with_no_allowed_step_says_so(robot):
+    """Goal = start + one cable with m_max = |start|: no step is allowed from start (attaching
+    would exceed m_max, nothing to detach); the message names the set and the limit."""
+    start = frozenset(C_INIT)
+    goal = start | {(2, 1)}
+    assert evaluate_configurations(robot, [cfg.canonical(s) for s in (start, goal)], R_INIT).minimal_stable.all()
+    for objective in ("any", "tension-margin"):
+        result = search(StateEvaluator(robot, Pose.of(R_INIT), objective), start, goal, len(start))
+        assert not result.found
+        assert result.blocked == (
+            f"no stable sequence from {_fmt(start)} to {_fmt(goal)} (reached 0 of 1 steps, at {_fmt(start)}): "
+            f"no step allowed within max_cables={len(start)} and one cable per frame anchor"
+        )
+
+
+def test_the_reason_is_the_criterion_at_the_evaluators_orientation(robot):
+    """StateEvaluator.reason words the criterion at its pose's orientation, not the identity."""
+    quat = tuple(float(x) for x in (0.0, 0.0, np.sin(0.15), np.cos(0.15)))
+    ev = StateEvaluator(robot, Pose.of(R_INIT, quat), "any")
+    state = frozenset(C_FIN)
+    reason = ev.reason(state)
+    assert reason == check(robot, cfg.canonical(state), R_INIT, quat).reason
+    assert reason and reason != check(robot, cfg.canonical(state), R_INIT).reason
+
+
+def _reference_depth_first(robot, pose, start, goal, m_max, expanded=None):
+    """The paper's depth-first search written out (most stable child first, ties by the sorted
+    cables, dead ends memorised): the path found or None, and the first set reached at the
+    largest number of steps from start; the sets it expands are appended to ``expanded``."""
+    margins = {}
+
+    def margin(s):
+        if s not in margins:
+            ev = evaluate_configurations(robot, [cfg.canonical(s)], pose)
+            margins[s] = ev.tension_margin[0] if ev.minimal_stable[0] else None
+        return margins[s]
+
+    dead, deepest = set(), [start]
+
+    def visit(s):
+        if s == goal:
+            return [s]
+        if s in dead:
+            return None
+        if len(s ^ start) > len(deepest[0] ^ start):
+            deepest[0] = s
+        if expanded is not None:
+            expanded.append(s)
+        kids = [k for _, _, k in next_states(s, goal, m_max, True) if margin(k) is not None]
+        for kid in sorted(kids, key=lambda k: (-margin(k), cfg.canonical(k))):
+            rest = visit(kid)
+            if rest is not None:
+                return [s] + rest
+        dead.add(s)
+        return None
+
+    return visit(start), deepest[0]
+
+
+@pytest.mark.parametrize(
+    ("pose", "m_max"),
+    [((1.35, 2.2, 2.03), 8), ((1.35, 2.2, 2.03), 9), ((1.6, 1.8, 1.9), 10), ((2.0, 2.0, 1.5), 9), (DECIDED_POSE, 8)],
+)
+def test_the_depth_first_search_takes_the_most_stable_child_first(robot, tra, monkeypatch, pose, m_max):
+    """Objective "any": the sequence found, or the set a failure names, is the written-out
+    depth-first search's (C_INIT to the transition set, and the failing search towards C_FIN)."""
+    monkeypatch.setattr(sequence, "LAST_STEP_CERTIFICATE", False)
+    start, goal = (tra, frozenset(C_FIN)) if pose == DECIDED_POSE else (frozenset(C_INIT), tra)
+    path, deepest = _reference_depth_first(robot, pose, start, goal, m_max)
+    result = search(StateEvaluator(robot, Pose.of(pose), "any"), start, goal, m_max)
+    assert result.found == (path is not None)
+    if path is None:
+        assert f", at {_fmt(deepest)});" in result.blocked
+    else:
+        assert [frozenset(s.cables) for s in result.states] == path
+
+
+def test_the_depth_first_search_expands_no_set_twice(robot, tra, monkeypatch):
+    """A failing depth-first search asks for the children of each set once (dead ends are
+    memorised): one request for start and goal, one per set the written-out search expands (sets
+    with no allowed step ask for nothing), one for the blocking step."""
+    monkeypatch.setattr(sequence, "LAST_STEP_CERTIFICATE", False)
+    asked = []
+    evaluate = sequence.evaluate_many
+
+    def recording(requests):
+        asked.extend(states for _, states in requests if states)
+        return evaluate(requests)
+
+    monkeypatch.setattr(sequence, "evaluate_many", recording)
+    goal = frozenset(C_FIN)
+    result = search(StateEvaluator(robot, Pose.of(DECIDED_POSE), "any"), tra, goal, 8)
+    expanded = []
+    _reference_depth_first(robot, DECIDED_POSE, tra, goal, 8, expanded)
+    assert not result.found and result.explored > 100
+    assert len(set(expanded)) == len(expanded) > 50
+    assert len(asked) == 1 + sum(1 for s in expanded if next_states(s, goal, 8, True)) + 1
+
+
+def test_search_defaults_to_one_cable_per_frame_anchor_and_the_objectives_walk(robot):
+    """search's defaults: one cable per frame anchor (a goal with a second cable on anchor 1 is
+    reached only with the rule off) and ``best`` from the objective (the widest path for a margin
+    objective, depth-first for "any"; here the two sequences differ)."""
+    start = frozenset(C_INIT)
+    goal = start | {(1, 2)}
+    assert evaluate_configurations(robot, [cfg.canonical(goal)], R_INIT).minimal_stable[0]
+    ev = StateEvaluator(robot, Pose.of(R_INIT), "any")
+    assert not search(ev, start, goal, 9).found
+    assert not search(ev, start, goal, 9, True).found
+    assert search(ev, start, goal, 9, False).found
+    pose, tra = Pose.of((1.35, 2.2, 2.03)), frozenset(transition_candidates(robot, C_INIT, C_FIN, 8, 0, 1)[0])
+    widest = search(StateEvaluator(robot, pose, "tension-margin"), start, tra, 9)
+    first = search(StateEvaluator(robot, pose, "any"), start, tra, 9)
+    assert first.bottleneck < widest.bottleneck - 1.0
+    for best, expected in ((None, widest), (True, widest), (False, first)):
+        got = search(StateEvaluator(robot, pose, "tension-margin"), start, tra, 9, best=best)
+        assert (got.bottleneck, [s.cables for s in got.states]) == (
+            expected.bottleneck,
+            [s.cables for s in expected.states],
+        )
+    got = search(StateEvaluator(robot, pose, "any"), start, tra, 9, best=True)
+    assert got.bottleneck == widest.bottleneck
