@@ -12,7 +12,7 @@ from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros import sequence
 from cdpr_reconfig_ros.criterion import check, evaluate_configurations
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.sequence import StateEvaluator, next_states, search
+from cdpr_reconfig_ros.sequence import StateEvaluator, next_states, search, search_many
 from cdpr_reconfig_ros.transition import transition_candidates
 
 # Near the mirror plane of experiment 2 (cases of test_planner's last-step test): from the
@@ -233,3 +233,30 @@ def test_search_defaults_to_one_cable_per_frame_anchor_and_the_objectives_walk(r
         )
     got = search(StateEvaluator(robot, pose, "any"), start, tra, 9, best=True)
     assert got.bottleneck == widest.bottleneck
+
+
+def test_search_many_has_the_same_defaults(robot):
+    """search_many's defaults are search's: one cable per frame anchor, ``best`` passed through."""
+    start = frozenset(C_INIT)
+    ev = StateEvaluator(robot, Pose.of(R_INIT), "any")
+    assert not search_many([ev], start, start | {(1, 2)}, 9)[0].found
+    pose, tra = Pose.of((1.35, 2.2, 2.03)), frozenset(transition_candidates(robot, C_INIT, C_FIN, 8, 0, 1)[0])
+    first = search(StateEvaluator(robot, pose, "any"), start, tra, 9)
+    got = search_many([StateEvaluator(robot, pose, "tension-margin")], start, tra, 9, best=False)[0]
+    assert (
+        got.bottleneck
+        == first.bottleneck
+        < search(StateEvaluator(robot, pose, "tension-margin"), start, tra, 9).bottleneck
+    )
+
+
+def test_the_widest_path_search_stops_at_the_optimum(robot):
+    """A margin search that finds the goal expands only sets whose value exceeds the optimum: it
+    evaluates fewer sets than the children of every reachable minimal-stable set (brute force)."""
+    pose = (1.35, 2.2, 2.03)
+    start, tra = frozenset(C_INIT), frozenset(transition_candidates(robot, C_INIT, C_FIN, 8, 0, 1)[0])
+    values = _reachable_values(robot, pose, start, tra, 9)
+    everything = {start, tra} | {k for s in values for _, _, k in next_states(s, tra, 9, True)}
+    result = search(StateEvaluator(robot, Pose.of(pose), "tension-margin"), start, tra, 9)
+    assert result.found and result.bottleneck == pytest.approx(values[tra], rel=1e-12)
+    assert result.explored < len(everything)
