@@ -260,3 +260,41 @@ def test_the_widest_path_search_stops_at_the_optimum(robot):
     result = search(StateEvaluator(robot, Pose.of(pose), "tension-margin"), start, tra, 9)
     assert result.found and result.bottleneck == pytest.approx(values[tra], rel=1e-12)
     assert result.explored < len(everything)
+
+
+def test_a_start_or_goal_that_is_not_minimal_stable_is_named(robot):
+    """The first call evaluates start and goal; a search stops there when either is not
+    minimal-stable and names it (the initial set first), worded by the criterion. ``explored``
+    counts the sets new to the evaluator, not those it had cached."""
+    broken = frozenset(C_FIN)  # at r_init it needs a tension below f_min
+    smaller = broken - {(8, 1)}
+    holding = frozenset(C_INIT)
+    assert not evaluate_configurations(
+        robot, [cfg.canonical(broken), cfg.canonical(smaller)], R_INIT
+    ).minimal_stable.any()
+    for start, goal, which in ((holding, broken, "target"), (broken, holding, "initial"), (broken, smaller, "initial")):
+        named = start if which == "initial" else goal
+        ev = StateEvaluator(robot, Pose.of(R_INIT), "tension-margin")
+        ev([frozenset(C_INIT[:7]), frozenset(C_INIT[1:]), frozenset(C_FIN[:6])])
+        result = search(ev, start, goal, 9)
+        assert result.found is False and result.states == () and result.bottleneck == -np.inf
+        assert result.explored == len({start, goal} - {frozenset(C_INIT[:7]), frozenset(C_INIT[1:])})
+        reason = check(robot, cfg.canonical(named), R_INIT).reason
+        assert reason and result.blocked == f"the {which} set {_fmt(named)} is not minimal-stable here: {reason}"
+
+
+def test_a_failing_start_names_its_least_violated_step(robot):
+    """No child of start is minimal-stable (experiment 2's C_FIN towards the transition set near
+    the mirror plane): the search names start and, of its steps, the one with the largest tension
+    margin (not the first listed)."""
+    pose = (3.5343800536096683, 2.1816893951855345, 1.8465894755040586)
+    start, goal = frozenset(C_FIN), frozenset(transition_candidates(robot, C_INIT, C_FIN, 8, 0, 1)[0])
+    steps = next_states(start, goal, 8, True)
+    action, cable, kid = _least_violated(robot, pose, steps)
+    assert steps.index((action, cable, kid)) > 0
+    for objective in ("any", "tension-margin"):
+        result = search(StateEvaluator(robot, Pose.of(pose), objective), start, goal, 8)
+        assert result.blocked == (
+            f"no stable sequence from {_fmt(start)} to {_fmt(goal)} (reached 0 of 8 steps, at {_fmt(start)}); "
+            f"blocking step {action} {cable[0]}:{cable[1]}: {check(robot, cfg.canonical(kid), pose).reason}"
+        )
