@@ -298,3 +298,69 @@ def test_a_failing_start_names_its_least_violated_step(robot):
             f"no stable sequence from {_fmt(start)} to {_fmt(goal)} (reached 0 of 8 steps, at {_fmt(start)}); "
             f"blocking step {action} {cable[0]}:{cable[1]}: {check(robot, cfg.canonical(kid), pose).reason}"
         )
+
+
+def test_no_allowed_last_step_is_named_with_the_limit(robot):
+    """Goal = C_INIT + 1:2 (two cables on frame anchor 1) from C_INIT + 2:1: detaching 2:1 first
+    is minimal-stable, but no allowed step enters the goal (attaching 1:2 breaks the rule from
+    every reachable set), so the last-step test stops the search and says so."""
+    start = frozenset(C_INIT) | {(2, 1)}
+    goal = frozenset(C_INIT) | {(1, 2)}
+    sets = [cfg.canonical(s) for s in (start, goal, C_INIT)]
+    assert evaluate_configurations(robot, sets, R_INIT).minimal_stable.all()
+    assert sequence.last_steps(start, goal, 10, True) == []
+    ev = StateEvaluator(robot, Pose.of(R_INIT), "any")
+    result = search(ev, start, goal, 10)
+    assert not result.found and result.explored == len(ev.cache) == 3
+    assert result.blocked == (
+        f"no stable sequence from {_fmt(start)} to {_fmt(goal)}: no step allowed into the target within "
+        "max_cables=10 and one cable per frame anchor"
+    )
+
+
+@pytest.mark.parametrize("certificate", [True, False])
+def test_explored_counts_the_sets_new_to_the_evaluator(robot, tra, monkeypatch, certificate):
+    """``explored`` is the growth of the evaluator's cache, for a found, a failing and a
+    last-step-decided search on an evaluator that has evaluated other sets before."""
+    monkeypatch.setattr(sequence, "LAST_STEP_CERTIFICATE", certificate)
+    cases = [((1.35, 2.2, 2.03), frozenset(C_INIT), tra, 9), (DECIDED_POSE, tra, frozenset(C_FIN), 8)]
+    for pose, start, goal, m_max in cases:
+        for objective in ("any", "tension-margin"):
+            ev = StateEvaluator(robot, Pose.of(pose), objective)
+            ev([frozenset(C_INIT[:7]), frozenset(C_FIN[:7]), frozenset(C_INIT[1:])])
+            before = len(ev.cache)
+            result = search(ev, start, goal, m_max)
+            assert result.explored == len(ev.cache) - before > 0
+
+
+def test_the_eigenvalue_objective_ranks_by_the_smallest_eigenvalue(robot):
+    """With the eigenvalue-margin objective every state's margin is the smallest eigenvalue of
+    its sym(K) (numpy, in the test), and the bottleneck is the smallest of them."""
+    pose, tra = Pose.of((1.35, 2.2, 2.03)), frozenset(transition_candidates(robot, C_INIT, C_FIN, 8, 0, 1)[0])
+    result = search(StateEvaluator(robot, pose, "eigenvalue-margin"), frozenset(C_INIT), tra, 9)
+    assert result.found
+    lam = [np.linalg.eigvalsh(s.stiffness)[0] for s in result.states]
+    np.testing.assert_allclose([s.margin for s in result.states], lam, rtol=1e-9)
+    assert result.bottleneck == min(s.margin for s in result.states)
+    assert all(abs(s.margin - s.tension_margin) > 1e-6 for s in result.states)
+
+
+def test_an_unsolvable_set_has_no_tension_margin(robot):
+    """Two cables cannot balance the platform's weight and orientation: infeasible, tension
+    margin and margin -inf, smallest eigenvalue NaN."""
+    info = StateEvaluator(robot, Pose.of(R_INIT), "any")([frozenset(C_INIT[:2])])[0]
+    assert info.classification == "infeasible" and not info.minimal_stable
+    assert info.tension_margin == -np.inf and info.margin == -np.inf and np.isnan(info.min_eigenvalue)
+
+
+def test_lockstep_searches_at_different_orientations_equal_separate_searches(robot):
+    """search_many with evaluators at different orientations evaluates each set at its own one."""
+    quats = [(0.0, 0.0, 0.0, 1.0), (0.0, 0.0, float(np.sin(0.1)), float(np.cos(0.1)))]
+    poses = [Pose.of((1.35, 2.2, 2.03), q) for q in quats]
+    tra = frozenset(transition_candidates(robot, C_INIT, C_FIN, 8, 0, 1)[0])
+    together = search_many([StateEvaluator(robot, p, "tension-margin") for p in poses], C_INIT, tra, 9)
+    alone = [search(StateEvaluator(robot, p, "tension-margin"), C_INIT, tra, 9) for p in poses]
+    assert together[0].bottleneck != together[1].bottleneck
+    for a, b in zip(together, alone, strict=True):
+        assert (a.found, a.bottleneck) == (b.found, b.bottleneck)
+        assert [s.tensions for s in a.states] == [s.tensions for s in b.states]
