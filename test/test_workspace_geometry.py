@@ -86,3 +86,25 @@ def test_export_errors_name_the_output_and_the_reason(tmp_path):
     assert info.value.message == f"cannot write {target}: No such file or directory"
     assert ws.output is None
     assert ws.export(tmp_path / "hull.stl") == tmp_path / "hull.stl" and ws.output == str(tmp_path / "hull.stl")
+
+
+def test_a_rotated_workspace_is_evaluated_at_its_orientation(robot):
+    """Every vertex of a hull at a rotated orientation that did not end on the frame box satisfies
+    the criterion at that orientation, and the pose 2 tolerances beyond it does not (the
+    bisection's bracket); the same cables at the identity give another hull."""
+    from physics_cases import C_INIT, R_INIT
+
+    from cdpr_reconfig_ros.criterion import evaluate_poses
+    from cdpr_reconfig_ros.workspace import compute_workspace
+
+    q = (0.0, 0.0, float(np.sin(0.1)), float(np.cos(0.1)))
+    ws = compute_workspace(robot, C_INIT, q, "minimal-stable", depth=1, tolerance=1e-3, start=R_INIT)
+    assert ws.orientation == q
+    inner = ~ws.hit_box
+    assert inner.sum() > 10
+    at = ws.start + ws.distances[inner, None] * ws.directions[inner]
+    beyond = ws.start + (ws.distances[inner, None] + 2e-3) * ws.directions[inner]
+    assert evaluate_poses(robot, C_INIT, at, q).minimal_stable.all()
+    assert not evaluate_poses(robot, C_INIT, beyond, q).minimal_stable.any()
+    identity = compute_workspace(robot, C_INIT, None, "minimal-stable", depth=1, tolerance=1e-3, start=R_INIT)
+    assert np.abs(identity.distances - ws.distances).max() > 0.01
