@@ -11,16 +11,9 @@ import random
 import statistics
 import time
 
-from common import ROOT
+from common import ROOT, cpu_seconds
 
 WINDOWS, WINDOW_S, SETTLE_S = 5, 4.0, 3.0
-
-
-def cpu_seconds(pid: int) -> float:
-    """User + system CPU time [s] of process ``pid`` so far."""
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def main() -> None:

@@ -19,18 +19,12 @@ import sys
 import time
 from pathlib import Path
 
-from common import ROOT
+from common import ROOT, cpu_seconds
 
 sys.path.insert(0, str(ROOT / "test"))
 
 GOAL = "8:1,4:2,5:3,7:4,16:5,12:6,13:7,15:8"
 CLI = str(Path(sys.executable).with_name("cdpr-reconfig"))
-
-
-def cpu_seconds(pid: int) -> float:
-    """utime + stime of process ``pid`` [s] (/proc/PID/stat fields 14 and 15)."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def start_relay() -> tuple[subprocess.Popen, str]:

@@ -76,9 +76,12 @@ def over_dds(result) -> None:
             lambda m: status.setdefault(m.state, time.monotonic()),
             latched,
         )
-        node.create_publisher(ReconfigurationPlan, names.absolute(names.RECONFIGURATION_PLAN), latched).publish(
-            plan_msg(result, "copacabana", "world")
-        )
+        deadline = time.monotonic() + 30  # the simulation runs: a plan stamped now is newer than its start
+        while not stamps and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        # auto-executed once: a plan_id and a stamp after the node started (older plans are refused)
+        plan = plan_msg(result, "copacabana", "world", node.get_clock().now().to_msg(), f"bench-{random.random()}")
+        node.create_publisher(ReconfigurationPlan, names.absolute(names.RECONFIGURATION_PLAN), latched).publish(plan)
         deadline = time.monotonic() + 90
         while ExecutionStatus.STATE_DONE not in status and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)

@@ -19,6 +19,12 @@ def pin_one_core() -> None:
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 
 
+def cpu_seconds(pid: int) -> float:
+    """utime + stime of process ``pid`` and its threads [s] (/proc/PID/stat fields 14 and 15)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def fast_path() -> str:
     """Which fast path the criterion runs: the compiled kernel (built by make venv) or numpy."""
     from cdpr_reconfig_ros import kernel

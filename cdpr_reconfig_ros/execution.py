@@ -446,7 +446,7 @@ class Cell:
         if self.execution is not None:
             self.execution.tick()
         if not self.busy and self.sim.equilibrium.held:
-            self.sim.settle()  # every tick re-solves; a lost platform stays lost until commanded
+            self.sim.settle()  # kept while the winches are unchanged; a lost platform stays lost until commanded
 
     def inject(self, winch_id: int, fault: str) -> str:
         """Inject a fault; returns what the physics made of it."""

@@ -20,7 +20,7 @@ def run(make_node, name: str, args=None) -> int:
     One thread: a callback that waits (the planner's service, the simulation's action) is a
     coroutine awaiting a future, in a reentrant callback group. rclpy's multi-threaded executor
     busy-waits while a mutually exclusive group is busy, starves the other threads of the GIL and
-    costs an idle simulation a quarter of a core instead of 18 %. A signal shuts the
+    cost the idle simulation 7 % of a core more. A signal shuts the
     context down from its handler; whatever then fails because the context is gone (the next wait
     set, a publish in flight, the clean-up) is part of a clean stop, any other error is not.
     SIGQUIT prints every thread's Python stack to stderr and the node goes on (what ``bringup``
