@@ -69,13 +69,14 @@ def profile_of(stored: dict) -> QoSProfile:
 
 
 def subscription_profile(offered: list[QoSProfile]) -> QoSProfile:
-    """What a recorder requests so that it matches every publisher (rosbag2's
+    """What a recorder or the live relay requests so that it matches every publisher (rosbag2's
     ``adapt_request_to_offers``): reliable / transient local only when all publishers offer it,
-    keep last 10."""
+    keep last 100: a reader's history holds what arrived until Python takes it, so a process held
+    up for 0.3 s (a loaded machine) would lose the oldest 50 Hz samples with rosbag2's 10."""
     reliable = bool(offered) and all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
     latched = bool(offered) and all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
     return QoSProfile(
-        depth=10,
+        depth=100,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
