@@ -433,6 +433,9 @@ class WinchSimNode(Node):
             await self._next_tick()
         else:
             return result
+        # a tick before the result: the client drops feedback that arrives after it (rclpy removes
+        # the goal's feedback callback with the result), and the last step's reports just went out
+        await self._next_tick()
         if state != DONE:
             result.failed_step = int(status.step_index)
         return self._finish(
