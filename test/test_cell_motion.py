@@ -36,11 +36,11 @@ CELL_NODES = (names.PLANNER_NODE, names.WINCH_SIM_NODE)
 WAIT = 5.0  # s: single_instance_wait where a test needs the refusal at start (discovery took up to 3 s here)
 
 
-def wait_line(proc, text, timeout_sec=20.0):
-    """The first output line of ``proc`` (read so far or later) containing ``text``."""
+def wait_line(proc, text, timeout_sec=20.0, since=0):
+    """The first output line of ``proc`` from line ``since`` on (read so far or later) containing ``text``."""
     deadline = time.monotonic() + timeout_sec
     while True:
-        found = next((line for line in proc.lines if text in line), None)
+        found = next((line for line in proc.lines[since:] if text in line), None)
         if found is not None:
             return found
         assert time.monotonic() < deadline, f"no {text!r} within {timeout_sec} s:\n{proc.output()}"
@@ -196,6 +196,14 @@ def start_undiscovering(ros_process, attempts=5):
     raise AssertionError(f"every one of {attempts} sims discovered the first within 0.01 s")
 
 
+REFUSED, ACCEPTED = "plans are refused while it is there", "left the graph; plans are accepted again"
+
+
+def duplicate_watch(sim) -> str | None:
+    """What ``sim`` last logged about another node of its name: REFUSED, ACCEPTED or None."""
+    return next((w for line in reversed(sim.lines) for w in (REFUSED, ACCEPTED) if w in line), None)
+
+
 def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_process, experiment_1):
     first = start_sim(ros_process)
     elsewhere = start_sim(ros_process, "-r", "__ns:=/other_cell")  # another namespace is another cell
@@ -209,9 +217,14 @@ def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_proce
     obs.spin_until(lambda: len(obs.states) > seen + 10, 10, "the first sim still publishing")
     assert first.popen.poll() is None and elsewhere.popen.poll() is None
 
+    # the first may have seen the second during its start-up check: wait until it saw it leave, so
+    # that a refusal logged from here on is about the late one (the message names no process)
+    obs.spin_until(lambda: duplicate_watch(first) != REFUSED, 20, "the first seeing the second leave")
+    mark = len(first.lines)
     late = start_undiscovering(ros_process)
-    for sim in (first, late):  # both see the other later and refuse every plan meanwhile
-        assert f"another node {SIM_FQN} is running" in wait_line(sim, "plans are refused while it is there")
+    for sim, since in ((first, mark), (late, 0)):  # both see the other later and refuse every plan meanwhile
+        line = wait_line(sim, REFUSED, since=since)
+        assert f"another node {SIM_FQN} is running" in line
     _, handle = send_goal(obs, plan_with_id(experiment_1, "twice-1", obs.node), lambda m: None)
     result = wait_result(obs, handle, 20).result
     assert not result.success, result.message
@@ -221,9 +234,10 @@ def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_proce
     while not any("(both would execute it)" in line for sim in (first, late) for line in sim.lines):
         assert time.monotonic() < deadline, first.output() + late.output()
         time.sleep(0.1)
+    mark = len(first.lines)
     late.stop()
     assert late.popen.returncode == 0, late.output()
-    wait_line(first, "left the graph; plans are accepted again")
+    wait_line(first, ACCEPTED, since=mark)
     first.stop()
     assert first.popen.returncode == 0, first.output()
 
