@@ -231,7 +231,7 @@ def _search(evaluator, start, goal, max_cables, one_per_anchor, best):
     path, deepest = yield from walk(start, goal, expand)
     explored = len(evaluator.cache) - before
     if path is None:
-        why = yield from _blocked(evaluator, deepest, start, goal, expand)
+        why = yield from _blocked(evaluator, deepest, start, goal, expand, max_cables)
         return StepSequence(False, (), explored, -np.inf, why)
     infos = yield path
     return StepSequence(True, tuple(infos), explored, min(i.margin for i in infos))
@@ -375,7 +375,7 @@ def _pop_open(heap, value, beat: float, size: int) -> list:
     return group
 
 
-def _blocked(evaluator, state, start, goal, expand):
+def _blocked(evaluator, state, start, goal, expand, max_cables):
     """The first blocking step: from the deepest reached set, the least violated next step (a
     generator, as _search, evaluating the steps; returns a function that words the message)."""
     steps = expand(state)
@@ -387,7 +387,7 @@ def _blocked(evaluator, state, start, goal, expand):
         f"{cfg.format_cables(cfg.canonical(state))})"
     )
     if not steps:
-        return lambda: f"{head}: no step allowed within max_cables={len(state)} and one cable per frame anchor"
+        return lambda: f"{head}: no step allowed within max_cables={max_cables} and one cable per frame anchor"
     infos = yield [k for _, _, k in steps]
     j = int(np.argmax([i.tension_margin for i in infos]))
     action, cable, kid = steps[j]

@@ -126,6 +126,17 @@ def test_a_search_with_no_allowed_step_says_so(robot):
         )
 
 
+def test_a_search_blocked_by_one_cable_per_frame_anchor_names_the_limit_it_was_given(robot):
+    """Goal = start + a second cable on frame anchor 1 (both sets minimal-stable), m_max 12: the
+    only attach is blocked by the anchor rule, not by m_max; the message gives m_max as passed."""
+    start = frozenset(C_INIT)
+    goal = start | {(1, 2)}
+    assert evaluate_configurations(robot, [cfg.canonical(s) for s in (start, goal)], R_INIT).minimal_stable.all()
+    result = search(StateEvaluator(robot, Pose.of(R_INIT), "any"), start, goal, 12)
+    assert not result.found
+    assert result.blocked.endswith(": no step allowed within max_cables=12 and one cable per frame anchor")
+
+
 def test_the_reason_is_the_criterion_at_the_evaluators_orientation(robot):
     """StateEvaluator.reason words the criterion at its pose's orientation, not the identity."""
     quat = tuple(float(x) for x in (0.0, 0.0, np.sin(0.15), np.cos(0.15)))
