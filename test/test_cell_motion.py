@@ -82,11 +82,11 @@ def test_a_failing_callback_is_logged_counted_and_the_node_keeps_ticking(experim
         node.cell.tick = broken_tick
         tick.callback()  # caught: logged, counted, the execution stopped as a fault
         tick.callback()
-        assert node.errors["tick"] == 2 and len(calls) == 2
+        assert node.guard.errors["tick"] == 2 and len(calls) == 2
         assert execution.state == "fault" and "internal error in the control tick" in execution.message
         node.cell.tick = real_tick
         tick.callback()  # the next tick runs normally
-        assert node.errors["tick"] == 2
+        assert node.guard.errors["tick"] == 2
         assert node.cell.status().state == "fault"
         node.destroy_node()
     finally:

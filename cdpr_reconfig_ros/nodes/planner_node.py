@@ -50,6 +50,7 @@ from ..state_input import LENGTH_RESIDUAL_TOLERANCE, assess_checked, measured_st
 from ..vocabulary import ErrorCode, ExecutionState, Fault
 from . import conversions as conv
 from . import graph
+from .guard import CallbackGuard
 from .parameters import ParamSpec, declare, default_robot_file
 from .qos import LATCHED, SERVICE, STATE, STATUS
 from .spin import run
@@ -115,7 +116,8 @@ class Rejection:
 class PlannerNode(Node):
     def __init__(self):
         super().__init__(names.PLANNER_NODE, namespace=names.NAMESPACE.lstrip("/"))
-        self.params = declare(self, PARAMETERS, self._on_params)
+        self.guard = CallbackGuard(self)
+        self.params = declare(self, PARAMETERS, self.guard.wrap("parameters", self._on_params))
         graph.require_single(self, self.params["single_instance_wait"])
         path = self.params["robot_file"] or default_robot_file()
         self.robot: RobotModel = load_robot(path)
@@ -124,7 +126,6 @@ class PlannerNode(Node):
         self._latest_key = None  # what the latest state's assessment is a function of (see _take)
         self.rejection: Rejection | None = None  # None while the newest message was good
         self.connections: dict[int, cfg.Cable] = {}  # winch id -> connection in the last good state
-        self.callback_errors = 0
         self._logged: dict[str, tuple[float, int]] = {}  # rejection kind -> (last logged, suppressed since)
         self._publisher_check: tuple[float, str | None] = (-np.inf, None)  # (checked at, problem)
         self.admission = Admission(self.params["queue_depth"])
@@ -134,7 +135,11 @@ class PlannerNode(Node):
         self.plan_pub = self.create_publisher(ReconfigurationPlan, names.RECONFIGURATION_PLAN, LATCHED)
         self.create_publisher(String, names.ROBOT_DESCRIPTION, LATCHED).publish(String(data=self.robot_yaml))
         self.states_sub = self.create_subscription(
-            WinchStates, names.WINCH_STATES, self._on_states, STATE, callback_group=MutuallyExclusiveCallbackGroup()
+            WinchStates,
+            names.WINCH_STATES,
+            self.guard.wrap("winch state", self._on_states, self._states_failed),
+            STATE,
+            callback_group=MutuallyExclusiveCallbackGroup(),
         )
         self.execution: ExecutionStatus | None = (
             None  # the cell's last execution status (recover refuses while executing)
@@ -150,7 +155,7 @@ class PlannerNode(Node):
         self.service = self.create_service(
             PlanReconfiguration,
             names.PLAN_RECONFIGURATION,
-            self._on_request,
+            self.guard.wrap("request", self._on_request, self._request_failed),
             qos_profile=SERVICE,
             callback_group=ReentrantCallbackGroup(),  # a request is taken (admitted or refused) while others wait
         )
@@ -175,17 +180,9 @@ class PlannerNode(Node):
         if budget is not None:
             budget.seconds = 0.0
 
-    def _failed(self, where: str, exc: Exception) -> None:
-        """Log an unexpected error of a callback with the running count; the node keeps serving."""
-        self.callback_errors += 1
-        self.get_logger().error(f"{where}: internal error ({self.callback_errors} so far): {exc!r}")
-
     def _on_params(self, changed: dict):
-        try:
-            self.params = {**self.params, **changed}
-            self.admission.depth = self.params["queue_depth"]
-        except Exception as exc:  # noqa: BLE001 - a callback never ends the node
-            self._failed("parameters", exc)
+        self.params = {**self.params, **changed}
+        self.admission.depth = self.params["queue_depth"]
 
     # -- state --------------------------------------------------------------------------------
     def _on_status(self, msg: ExecutionStatus):
@@ -197,9 +194,9 @@ class PlannerNode(Node):
             self._take(msg, now)
         except InputError as exc:
             self._reject(now, exc.field, str(exc))
-        except Exception as exc:  # noqa: BLE001 - a callback never ends the node
-            self._failed("winch state", exc)
-            self._reject(now, "internal", f"internal error on a winch state: {exc!r}")
+
+    def _states_failed(self, exc: Exception, msg: WinchStates) -> None:
+        self._reject(time.monotonic(), "internal", f"internal error on a winch state: {exc!r}")
 
     def _take(self, msg: WinchStates, now: float) -> None:
         """Validate ``msg`` and make it the current state; raises InputError naming the bad field.
@@ -281,22 +278,23 @@ class PlannerNode(Node):
     async def _on_request(self, request, response):
         """Admit the request to the queue, hand it to the planning thread and answer when it is
         done (meanwhile the executor keeps taking winch states); every call gets one answer."""
-        try:
-            result = await self._queued(request)
-            response.success, response.error_code, response.message = result.success, int(result.code), result.message
-            if result.plan is None:
-                response.plan.success, response.plan.message = False, result.message
-                return response
-            stamp = self.get_clock().now().to_msg()
-            plan_id = uuid.uuid4().hex if result.success else ""
-            response.plan = conv.plan_msg(result.plan, self.robot.name, self.params["frame_id"], stamp, plan_id)
-            if result.success:
-                self._publish(response.plan)
-        except Exception as exc:  # noqa: BLE001 - a callback never ends the node
-            self._failed("request", exc)
-            response.success, response.error_code = False, int(ErrorCode.INTERNAL)
-            response.message = f"internal planner error: {exc!r}"
-            response.plan = ReconfigurationPlan(success=False, message=response.message)
+        result = await self._queued(request)
+        response.success, response.error_code, response.message = result.success, int(result.code), result.message
+        if result.plan is None:
+            response.plan.success, response.plan.message = False, result.message
+            return response
+        stamp = self.get_clock().now().to_msg()
+        plan_id = uuid.uuid4().hex if result.success else ""
+        response.plan = conv.plan_msg(result.plan, self.robot.name, self.params["frame_id"], stamp, plan_id)
+        if result.success:
+            self._publish(response.plan)
+        return response
+
+    @staticmethod
+    def _request_failed(exc: Exception, request, response):
+        response.success, response.error_code = False, int(ErrorCode.INTERNAL)
+        response.message = f"internal planner error: {exc!r}"
+        response.plan = ReconfigurationPlan(success=False, message=response.message)
         return response
 
     async def _queued(self, request) -> Answer:
@@ -341,8 +339,8 @@ class PlannerNode(Node):
                 f"{states / elapsed:.0f} Hz): {result.message}"
             )
         except Exception as exc:  # noqa: BLE001 - the node keeps serving whatever happens
-            self._failed(f"request {n}", exc)
-            result = Answer(ErrorCode.INTERNAL, f"internal planner error: {exc!r}")
+            self.guard.failed("planning", exc)
+            result = Answer(ErrorCode.INTERNAL, f"internal planner error in request {n}: {exc!r}")
         finally:
             done.set_result(result)
 

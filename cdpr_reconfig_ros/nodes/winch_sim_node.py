@@ -13,10 +13,8 @@ counted, never the end of the node.
 
 from __future__ import annotations
 
-import inspect
 import sys
 import time
-from collections import Counter
 from pathlib import Path
 
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
@@ -42,6 +40,7 @@ from ..vocabulary import ExecutionState, Fault
 from ..winch_sim import WinchSimulation
 from . import conversions as conv
 from . import graph
+from .guard import CallbackGuard
 from .markers import cell_markers
 from .parameters import ParamSpec, declare, default_robot_file
 from .qos import FEEDBACK, LATCHED, STATE, STATUS, STATUS_PERIOD
@@ -49,7 +48,6 @@ from .spin import run
 
 FEEDBACK_PERIOD = 0.2  # s between progress feedbacks of the action
 GRAPH_PERIOD = 1.0  # s between checks of the graph for a second node of this name
-ERROR_LOG_PERIOD = 5.0  # s: a callback that keeps failing is logged at most this often
 
 
 PARAMETERS = [
@@ -180,9 +178,9 @@ class WinchSimNode(Node):
     def __init__(self):
         super().__init__(names.WINCH_SIM_NODE, namespace=names.NAMESPACE)
         self.started_ns = self.get_clock().now().nanoseconds  # plans stamped before are not auto-executed
-        self.errors: Counter = Counter()  # callback name -> exceptions caught
-        self._error_logged: dict[str, float] = {}
-        self.params = declare(self, PARAMETERS, self._guarded("parameters", self._apply_settings))
+        self.guard = CallbackGuard(self)
+        guarded = self.guard.wrap
+        self.params = declare(self, PARAMETERS, guarded("parameters", self._apply_settings))
         self.fq_name = graph.require_single(self, self.params["single_instance_wait"])
         self.duplicate: str | None = None  # another node of this name seen on the graph since start
         robot, scenario = load_model(self.params)
@@ -211,30 +209,30 @@ class WinchSimNode(Node):
         self._last_status, self._last_status_time = None, 0.0
         self.create_timer(
             self.dt,
-            self._guarded("tick", self._tick, self._tick_failed),
+            guarded("tick", self._tick, self._tick_failed),
             callback_group=MutuallyExclusiveCallbackGroup(),
         )
         services = ReentrantCallbackGroup()
         if self.params["single_instance_wait"] > 0:
-            self.create_timer(GRAPH_PERIOD, self._guarded("graph", self._watch_graph), callback_group=services)
+            self.create_timer(GRAPH_PERIOD, guarded("graph", self._watch_graph), callback_group=services)
         self.create_subscription(
             ReconfigurationPlan,
             names.RECONFIGURATION_PLAN,
-            self._guarded("plan", self._on_plan),
+            guarded("plan", self._on_plan),
             LATCHED,
             callback_group=services,
         )
         self.create_service(
             InjectFault,
             names.INJECT_FAULT,
-            self._guarded("inject_fault", self._on_fault, self._fault_failed),
+            guarded("inject_fault", self._on_fault, self._fault_failed),
             callback_group=services,
         )
         self.action = ActionServer(
             self,
             ExecuteReconfiguration,
             names.EXECUTE_RECONFIGURATION,
-            self._guarded("execute", self._execute, self._execute_failed),
+            guarded("execute", self._execute, self._execute_failed),
             goal_callback=lambda _: GoalResponse.ACCEPT,
             cancel_callback=lambda _: CancelResponse.ACCEPT,
             callback_group=services,
@@ -246,43 +244,7 @@ class WinchSimNode(Node):
             + ("" if error.exact else f", model error {error} (the cell is not its robot file)")
         )
 
-    # -- guarded callbacks ----------------------------------------------------------------------
-    def _guarded(self, name: str, callback, on_error=None):
-        """``callback`` (plain or a coroutine function) whose exceptions are logged (at most every
-        ERROR_LOG_PERIOD per callback) and counted, then handed to ``on_error(exc, *args)`` for its
-        reply; none ends the node. Errors after a shutdown signal are part of the clean stop and
-        pass silently."""
-        if inspect.iscoroutinefunction(callback):
-
-            async def guarded_coroutine(*args):
-                try:
-                    return await callback(*args)
-                except Exception as exc:  # noqa: BLE001 - a callback never ends the node
-                    return self._callback_failed(name, exc, on_error, args)
-
-            return guarded_coroutine
-
-        def guarded(*args):
-            try:
-                return callback(*args)
-            except Exception as exc:  # noqa: BLE001 - a callback never ends the node
-                return self._callback_failed(name, exc, on_error, args)
-
-        return guarded
-
-    def _callback_failed(self, name: str, exc: Exception, on_error, args):
-        if not self.context.ok():
-            return None
-        self.errors[name] += 1
-        now, last = time.monotonic(), self._error_logged.get(name)
-        if last is None or now - last >= ERROR_LOG_PERIOD:
-            self._error_logged[name] = now
-            self.get_logger().error(
-                f"{name} callback failed ({self.errors[name]} so far, {sum(self.errors.values())} in all "
-                f"callbacks): {type(exc).__name__}: {exc}"
-            )
-        return on_error(exc, *args) if on_error else None
-
+    # -- error replies of the guarded callbacks --------------------------------------------------
     def _tick_failed(self, exc: Exception) -> None:
         if self.cell.execution is not None:
             self.cell.execution.fault(f"execution stopped: internal error in the control tick: {exc}")
