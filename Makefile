@@ -42,10 +42,11 @@ test-fast: $(STAMP)
 	$(COMPILE)
 	$(ROS_ENV) $(PYC) $(VPY) -m pytest test -q -n 2 -m "not ros"
 
-# The lint gate (CI runs it before the tests): ruff's rules and its formatter, zero findings.
+# The lint gate (CI runs it before the tests): ruff's rules, its formatter and mypy, zero findings.
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
 
 # Apply the formatter and ruff's safe fixes.
 format: $(STAMP)

@@ -61,7 +61,7 @@ class AutoPose:
             if route is not None:
                 return route, []
         failures = []
-        options = [("final configuration (one reconfiguration pose)", None)]
+        options: list[tuple[str, cfg.Configuration | None]] = [("final configuration (one reconfiguration pose)", None)]
         options += [(f"transition configuration {cfg.format_cables(t)}", t) for t in p.transitions(ca, cb)]
         for label, moving in options:
             route = self._via(ca, moving, cb)

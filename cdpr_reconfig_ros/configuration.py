@@ -84,6 +84,11 @@ def require_one_cable_per_frame_anchor(robot: RobotModel, cables: Configuration,
         seen[a] = (a, b)
 
 
+def as_cables(pairs: Iterable) -> Configuration:
+    """The pairs (a, b) as cable tuples, order kept (a message's or a file's lists included)."""
+    return tuple((a, b) for a, b in pairs)
+
+
 def as_set(cables: Iterable[Cable]) -> frozenset[Cable]:
     return frozenset(cables)
 
@@ -93,8 +98,9 @@ def canonical(cables: Iterable[Cable]) -> Configuration:
     return tuple(sorted(cables))
 
 
-def anchor_arrays(robot: RobotModel, cables: Configuration) -> tuple[np.ndarray, np.ndarray]:
-    """Frame anchors a_i (m, 3) in K0 and platform anchors b_i (m, 3) in KP of the cables."""
+def anchor_arrays(robot: RobotModel, cables: Iterable[Cable] | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Frame anchors a_i (m, 3) in K0 and platform anchors b_i (m, 3) in KP of the cables (pairs, or
+    the ids a1, b1, a2, b2, ... as one array)."""
     pairs = np.asarray(cables, dtype=int).reshape(-1, 2)
     return (
         robot.frame_anchors[_positions(robot.frame_ids, pairs[:, 0])],

@@ -310,8 +310,8 @@ class PoseCheck:
     """The criterion of one configuration at one pose, as ``cdpr-reconfig check`` reports it."""
 
     cables: cfg.Configuration
-    position: tuple[float, float, float]
-    orientation: tuple[float, float, float, float]
+    position: tuple[float, ...]  # (x, y, z)
+    orientation: tuple[float, ...]  # (x, y, z, w)
     rank: int
     rank_extended: int
     solvable: bool

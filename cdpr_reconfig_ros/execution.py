@@ -228,40 +228,58 @@ class PlanExecution:
         """Bookkeeping of the step against the simulated set; None when consistent."""
         have = cfg.as_set(self.sim.configuration())
         after = cfg.as_set(step.configuration)
-        cable = None if step.cable is None else tuple(step.cable)
-        expected = {ATTACH: have | {cable}, DETACH: have - {cable}, MOVE: have}[step.action]
-        if step.action == ATTACH and cable in have:
-            return f"cable {cable[0]}:{cable[1]} is already attached"
-        if step.action == DETACH and cable not in have:
-            return f"cable {cable[0]}:{cable[1]} is not attached"
-        if step.action == DETACH and self.sim.winch_of(cable).fault == WINCH_JAM:
-            winch = self.sim.winch_of(cable).winch_id
-            return f"cable {cable[0]}:{cable[1]} is on jammed winch {winch}: its tension cannot ramp to 0 N"
+        expected = have
+        if step.action != MOVE:
+            if step.cable is None:
+                return f"the {step.action} step names no cable"
+            cable = step.cable_pair()
+            why = self._cable_problem(step.action, cable, have)
+            if why:
+                return why
+            expected = have | {cable} if step.action == ATTACH else have - {cable}
         if after != expected:
             return (
                 f"its configuration {cfg.format_cables(cfg.canonical(after))} does not follow from "
                 f"{cfg.format_cables(cfg.canonical(have))}"
             )
         if step.action == ATTACH and not any(w.connection is None and w.fault == NO_FAULT for w in self.sim.winches):
-            return f"no free winch for {cable[0]}:{cable[1]}"
+            a, b = step.cable_pair()
+            return f"no free winch for {a}:{b}"
+        return None
+
+    def _cable_problem(self, action: str, cable: cfg.Cable, have: frozenset[cfg.Cable]) -> str | None:
+        """Why ``cable`` cannot be attached (``action`` ATTACH) or detached now, or None."""
+        if action == ATTACH and cable in have:
+            return f"cable {cable[0]}:{cable[1]} is already attached"
+        if action == DETACH and cable not in have:
+            return f"cable {cable[0]}:{cable[1]} is not attached"
+        if action == DETACH and self.sim.winch_of(cable).fault == WINCH_JAM:
+            winch = self.sim.winch_of(cable).winch_id
+            return f"cable {cable[0]}:{cable[1]} is on jammed winch {winch}: its tension cannot ramp to 0 N"
         return None
 
     def _physics(self, step: PlanStep) -> str | None:
         """Solve the state after the step in the file's physics (jammed winches as they are); None
         when it is held as planned (:func:`.setpoints.precheck`)."""
         robot = self.sim.robot
-        cables = tuple(map(tuple, step.configuration))
+        cables = cfg.as_cables(step.configuration)
         l0 = unstretched(robot, cables, step.pose.position, quaternion_to_matrix(step.pose.orientation), step.tensions)
+        jammed = {w.connection: w.unstretched for w in self.sim.attached() if w.fault == WINCH_JAM}
         for i, cable in enumerate(cables):  # a jammed winch cannot follow its set-point
-            winch = self.sim.winch_of(cable)
-            if winch is not None and winch.fault == WINCH_JAM:
-                l0[i] = winch.unstretched
+            if cable in jammed:
+                l0[i] = jammed[cable]
         # warm start at the estimated pose; a move's at its end pose (the current one may be metres away)
-        start = (step.pose.position, quaternion_to_matrix(step.pose.orientation)) if step.action == MOVE else None
+        position, rotation = self.estimate.position, self.estimate.rotation
+        if step.action == MOVE:
+            position, rotation = (
+                np.asarray(step.pose.position, dtype=float),
+                quaternion_to_matrix(step.pose.orientation),
+            )
         eq = solve_equilibrium(
             CableSet(*cfg.anchor_arrays(robot, cables), l0, robot.axial_stiffness),
             Load(robot.gravity_wrench(), robot.center_of_mass),
-            *(start or (self.estimate.position, self.estimate.rotation)),
+            position,
+            rotation,
             self.sim.bounds(),
         )
         return precheck(robot, step, eq, self.settings, self._slack())
@@ -286,9 +304,10 @@ class PlanExecution:
             self._finish(self.steps[0])
             return
         step = self.steps[self.index]
-        if self.segment is None and not self._begin(step):
+        seg = self.segment if self.segment is not None else self._begin(step)
+        if seg is None:
             return
-        seg, robot = self.segment, self.sim.robot
+        robot = self.sim.robot
         j = self.tick_in_step
         ids = [self.sim.winch_of(c).winch_id for c in seg.cables]
         lengths = self._lengths(seg.cables)
@@ -319,25 +338,26 @@ class PlanExecution:
         if self.tick_in_step == len(seg):
             self._finish(step)
 
-    def _begin(self, step: PlanStep) -> bool:
+    def _begin(self, step: PlanStep) -> Segment | None:
+        """Check the step and start it: its set-points, or None when it is refused (the execution stops)."""
         why = self._structure(step)
         segment = None
         if why is None:
             segment = self._segment(step)
             why = "the library's criterion fails along its path" if not segment.feasible else self._physics(step)
-        if why:
+        if why or segment is None:
             self._stop(REFUSED, f"step {self.index} ({_describe(step)}) refused, holding the current state: {why}")
-            return False
+            return None
         if step.action == ATTACH:
-            self.sim.connect(step.cable)
+            self.sim.connect(step.cable_pair())
             self._remeasure()
         self.segment, self.tick_in_step = segment, 0
-        return True
+        return segment
 
     def _finish(self, step: PlanStep) -> None:
         if step.action == DETACH:
-            self._trim.pop(self.sim.winch_of(step.cable).winch_id, None)
-            self.sim.release(step.cable)
+            self._trim.pop(self.sim.winch_of(step.cable_pair()).winch_id, None)
+            self.sim.release(step.cable_pair())
             self._remeasure()
         self._record(self.index, step)
         self.segment = None
@@ -352,8 +372,8 @@ class PlanExecution:
             self._stop(IDLE, f"cancelled after step {self.index - 1} of {len(self.steps) - 1}")
 
     def _record(self, index: int, step: PlanStep) -> None:
-        self._planned = dict(zip(map(tuple, step.configuration), step.tensions, strict=False))
-        cables = tuple(map(tuple, step.configuration))
+        self._planned = dict(zip(cfg.as_cables(step.configuration), step.tensions, strict=False))
+        cables = cfg.as_cables(step.configuration)
         dp, dq = self._pose_errors(step.pose)
         self.reports.append(
             StepReport(index, step.action, cables, tuple(self.sim.tensions(cables)), tuple(step.tensions), dp, dq)
@@ -427,13 +447,19 @@ class Cell:
     fault_state: str | None = None  # the last injected fault, reported while no plan executes
 
     @property
+    def running(self) -> PlanExecution | None:
+        """The execution in progress, else None."""
+        ex = self.execution
+        return ex if ex is not None and ex.state == EXECUTING else None
+
+    @property
     def busy(self) -> bool:
-        return self.execution is not None and self.execution.state == EXECUTING
+        return self.running is not None
 
     def execute(self, steps: Sequence[PlanStep]) -> PlanExecution:
         """Start executing ``steps``; raises InputError while another plan executes."""
-        if self.busy:
-            ex = self.execution
+        ex = self.running
+        if ex is not None:
             raise InputError(
                 "plan",
                 f"another plan is executing (step {ex.index} of {len(ex.steps) - 1}); cancel it or wait until it ends",
@@ -459,8 +485,9 @@ class Cell:
             msg = f"{what}: platform settled at ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m, {eq.status}"
         else:
             msg = f"{what}: {eq.status} platform: {eq.message}"
-        if self.busy and fault == CABLE_BREAK:  # the tension drop is detected: the cell stops
-            self.execution.fault(f"execution stopped: {msg}")
+        running = self.running
+        if running is not None and fault == CABLE_BREAK:  # the tension drop is detected: the cell stops
+            running.fault(f"execution stopped: {msg}")
         self.fault_state = msg  # a jam goes unnoticed until its consequences trip a limit
         return msg
 

@@ -163,7 +163,7 @@ def _route(planner: Planner, a: _Station, b: _Station) -> tuple[Route | None, bo
     if same_pose(a.pose, b.pose):
         return None, False, failures[0] if failures else None
     route, more = AutoPose(planner, a.pose, b.pose).route(a.cables, b.cables)
-    return route, route is not None, None if route else (failures + more or [None])[0]
+    return route, route is not None, None if route else next(iter(failures + more), None)
 
 
 def _counts(route: Route) -> tuple[int, int]:
@@ -221,7 +221,7 @@ def _reach(planner: Planner, here: _Station, pose: Pose, holding: list[Candidate
         if best is not None and (
             planner.objective == "any"
             or min(start_margin, c.info.margin) <= best.score
-            or planner.budget.elapsed - since > IMPROVE_S
+            or (since is not None and planner.budget.elapsed - since > IMPROVE_S)
         ):
             continue
         route, auto, reason = _attempt(planner, here, _Station(c.cables, pose))

@@ -67,7 +67,8 @@ def library() -> ctypes.CDLL | None:
         return None
     c_long, c_void = ctypes.c_long, ctypes.c_void_p
     lib.cdpr_criterion.restype = ctypes.c_double
-    lib.cdpr_criterion.argtypes = [c_long, c_long] + [c_void, c_long] * 3 + [c_void, c_void, c_long] + [c_void] * 4
+    args: list[type[ctypes.c_long | ctypes.c_void_p]] = [c_long, c_long]
+    lib.cdpr_criterion.argtypes = args + [c_void, c_long] * 3 + [c_void, c_void, c_long] + [c_void] * 4
     return lib
 
 

@@ -22,8 +22,8 @@ MIN_CABLE_LENGTH = 1e-9  # m: a shorter cable has no direction; the pose is dege
 class Pose:
     """Platform pose: position [m] of the platform origin in K0, orientation quaternion (x, y, z, w)."""
 
-    position: tuple[float, float, float]
-    orientation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+    position: tuple[float, ...]  # (x, y, z)
+    orientation: tuple[float, ...] = (0.0, 0.0, 0.0, 1.0)
 
     @classmethod
     def of(cls, position, orientation=None) -> Pose:
@@ -36,7 +36,7 @@ class Pose:
         return cls.of(position, matrix_to_quaternion(rotation))
 
 
-def unit_quaternion(q, field: str = "orientation") -> tuple[float, float, float, float]:
+def unit_quaternion(q, field: str = "orientation") -> tuple[float, ...]:
     """Validated quaternion (x, y, z, w): 4 finite numbers, norm within 1e-3 of 1, normalised."""
     q = np.asarray(q, dtype=float)
     if q.shape != (4,) or not np.all(np.isfinite(q)):
@@ -44,7 +44,8 @@ def unit_quaternion(q, field: str = "orientation") -> tuple[float, float, float,
     n = np.linalg.norm(q)
     if abs(n - 1.0) > 1e-3:
         raise InputError(field, f"must be a unit quaternion (norm {n:.6g})")
-    return tuple(float(x) for x in q / n)
+    x, y, z, w = (float(v) for v in q / n)
+    return x, y, z, w
 
 
 def quaternion_to_matrix(q, field: str = "orientation") -> np.ndarray:

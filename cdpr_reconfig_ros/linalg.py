@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 try:  # the gufunc behind np.linalg.cholesky (numpy 1.x and 2.x), which itself raises for a whole batch
     from numpy.linalg import _umath_linalg
 
-    _CHOLESKY = _umath_linalg.cholesky_lo
+    _CHOLESKY: Any = _umath_linalg.cholesky_lo
 except (ImportError, AttributeError):  # a numpy without it: the same answers, one matrix at a time
     _CHOLESKY = None
 

@@ -54,7 +54,7 @@ class DropOldest:
 class Topic:
     """One relayed topic: its Foxglove channel, the messages relayed, the latched ones kept."""
 
-    channel: object
+    channel: foxglove.Channel
     latched: deque | None
     relayed: int = 0
 
@@ -122,6 +122,8 @@ class LiveServer:
             self._clients.add(client_id)
             topic = next((t for t in self.topics.values() if t.channel.id() == channel_id), None)
             kept = list(topic.latched) if topic is not None and topic.latched is not None else []
+        if topic is None:
+            return
         for data, receive_ns in kept:
             topic.channel.log(data, log_time=receive_ns, sink_id=client_id)
 

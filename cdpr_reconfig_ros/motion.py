@@ -52,7 +52,7 @@ def interpolate(start: Pose, end: Pose, spacing: float) -> tuple[np.ndarray, np.
 
 def midpoint(start: Pose, end: Pose) -> Pose:
     """The pose halfway along the straight path."""
-    positions, quats = along(start, end, [0.5])
+    positions, quats = along(start, end, np.array([0.5]))
     return Pose.of(positions[0], quats[0])
 
 

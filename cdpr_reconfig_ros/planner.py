@@ -107,7 +107,9 @@ class Planner:
         """Best route from (ca, ya) to (cb, yb), or None with the failure reasons."""
         if same_pose(ya, yb):
             seq = self.search(ca, cb, ya)
-            return (Route([Reconfigure(ya, seq)], seq.bottleneck), []) if seq.found else (None, [seq.blocked])
+            if seq.found:
+                return Route([Reconfigure(ya, seq)], seq.bottleneck), []
+            return None, [seq.blocked] if seq.blocked else []
         failures: list[str] = []
         best: Route | None = None
         tra = self.transitions(ca, cb)
@@ -171,6 +173,7 @@ class Planner:
             return None, f"{len(moving)} cables exceed max_cables={self.max_cables}"
         path = self.path(moving, ya, yb)
         if not path.ok:
+            assert path.first_failure is not None  # not ok: a sample failed
             p = path.first_failure.position
             return None, f"not minimal-stable along the move, first at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m"
         first = self.search(ca, moving, ya)

@@ -38,6 +38,13 @@ class PlanStep:
     tension_margin: float  # N
     path_samples: int = 0  # moves: poses checked along the straight path (<= path_spacing apart)
 
+    def cable_pair(self) -> cfg.Cable:
+        """The cable this attach or detach step moves, as a tuple; ValueError for a step without one."""
+        if self.cable is None:
+            raise ValueError(f"a {self.action} step has no cable")
+        a, b = self.cable
+        return a, b
+
     def to_dict(self) -> dict:
         return {
             "action": self.action,

@@ -56,7 +56,11 @@ class CellFaults:
 def cell_faults(assessment: StateAssessment, n_winches: int) -> CellFaults:
     """What the winch faults of ``assessment`` leave of a cell of ``n_winches``."""
     measured = dict(zip(assessment.cables, assessment.tensions, strict=False))
-    jammed = {f.connection: f for f in assessment.faults if f.fault == Fault.WINCH_JAM and f.attached}
+    jammed = {
+        f.connection: f
+        for f in assessment.faults
+        if f.fault == Fault.WINCH_JAM and f.attached and f.connection is not None  # attached: connected
+    }
     out_of_service = len(assessment.faults) - len(jammed)
     return CellFaults(
         n_winches - out_of_service,

@@ -54,8 +54,8 @@ class Request:
     robot's), auto-pose."""
 
     goal: cfg.Configuration
-    goal_position: tuple[float, float, float] | None
-    goal_orientation: tuple[float, float, float, float] | None
+    goal_position: tuple[float, ...] | None  # (x, y, z)
+    goal_orientation: tuple[float, ...] | None  # (x, y, z, w)
     max_cables: int
     auto_pose: bool
     recover: bool = False  # a recovery plan from the measured state instead (goal empty)
@@ -111,7 +111,7 @@ def validate(
         raise InputError("goal_configuration", "is empty: name at least one cable, or give a goal pose")
     goal = cfg.validate(robot, request.goal, "goal_configuration") if request.goal else ()
     cfg.require_one_cable_per_frame_anchor(robot, goal, "goal_configuration")
-    pose = here if request.goal_position is None else _goal_pose(robot, request)
+    pose = here if request.goal_position is None else _goal_pose(robot, request.goal_position, request.goal_orientation)
     m_max = request.max_cables or robot.max_cables
     for name, cables in (("current", current), ("goal", goal)):
         if m_max < len(cables):
@@ -121,10 +121,9 @@ def validate(
     return goal, pose, m_max
 
 
-def _goal_pose(robot: RobotModel, request: Request) -> Pose:
-    position = request.goal_position
+def _goal_pose(robot: RobotModel, position: tuple[float, ...], orientation) -> Pose:
     robot.require_inside(position, "goal_pose.position")
-    return Pose(tuple(float(x) for x in position), unit_quaternion(request.goal_orientation, "goal_pose.orientation"))
+    return Pose(tuple(float(x) for x in position), unit_quaternion(orientation, "goal_pose.orientation"))
 
 
 def answer(

@@ -79,8 +79,8 @@ class StateEvaluator:
     def __call__(self, states: Iterable[State]) -> list[StateInfo]:
         return evaluate_many([(self, list(states))])[0]
 
-    def reason(self, state: State) -> str:
-        """Why a set is not stable at the pose (criterion wording)."""
+    def reason(self, state: State) -> str | None:
+        """Why a set is not stable at the pose (criterion wording); None when it is."""
         return check(self.robot, cfg.canonical(state), self.pose.position, self.pose.orientation).reason
 
 
@@ -364,7 +364,7 @@ def _relax(group, expand, value: dict, parent: dict):
 def _pop_open(heap, value, beat: float, size: int) -> list:
     """Up to ``size`` states off the heap that rank above ``beat``; entries whose state has since
     been reached with a larger value are dropped."""
-    group = []
+    group: list = []
     while heap and len(group) < size:
         rank, _, _, state, pushed = heap[0]
         if -rank <= beat:

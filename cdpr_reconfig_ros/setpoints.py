@@ -107,14 +107,14 @@ def ramp(step: PlanStep, before: dict, attached: cfg.Configuration, n: int) -> S
     """An attach/detach over ``n`` ticks at the step's pose: the tensions of the ``attached`` cables
     and the step's go linearly from ``before`` (cable -> N, the previous step's plan; 0 N when
     missing) to the step's planned ones (0 N for the detached cable)."""
-    planned = dict(zip(map(tuple, step.configuration), step.tensions, strict=False))
+    planned = dict(zip(cfg.as_cables(step.configuration), step.tensions, strict=False))
     s = np.arange(1, n + 1) / n
     both = cfg.canonical(set(cfg.canonical(step.configuration)) | set(attached))
     start = np.array([before.get(c, 0.0) for c in both])
     end = np.array([planned.get(c, 0.0) for c in both])
     pos = np.tile(np.asarray(step.pose.position, dtype=float), (n, 1))
     rot = np.tile(quaternion_to_matrix(step.pose.orientation), (n, 1, 1))
-    return Segment(both, pos, rot, (1 - s)[:, None] * start + s[:, None] * end, tuple(step.cable))
+    return Segment(both, pos, rot, (1 - s)[:, None] * start + s[:, None] * end, step.cable_pair())
 
 
 def move(robot: RobotModel, start: Pose, step: PlanStep, settings: ExecutionSettings, dt: float) -> Segment:
@@ -167,7 +167,7 @@ def precheck(
         return f"the state after it is not held: {eq.message if eq.status == 'lost' else eq.status}" + (
             f" (min eigenvalue {eq.eigenvalues[0]:.4g})" if eq.status != "lost" else ""
         )
-    cables = tuple(map(tuple, step.configuration))
+    cables = cfg.as_cables(step.configuration)
     bad = tension_violation(robot, cables, eq.tensions, None, settings.tension_tolerance, slack)
     if bad:
         return f"the state after it violates a tension limit: {bad}"

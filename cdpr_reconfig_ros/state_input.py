@@ -17,6 +17,7 @@ or lies outside ``frame.bounds`` widened by :data:`POSE_MARGIN`. Every refusal i
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import cast
 
 import numpy as np
 
@@ -59,7 +60,9 @@ def measured_state(
         raise InputError("winches", "the message lists no winch")
     _check_ids(ids)
     bound = length_bound(robot)
-    cables, used, faulted = [], {}, []
+    cables: list[tuple[int, cfg.Cable]] = []
+    used: dict[cfg.Cable, int] = {}
+    faulted: list[WinchFault] = []
     for i in range(n):
         field = f"winches[{i}]"
         for name, value in (("cable_length", lengths[i]), ("tension", tensions[i])):
@@ -67,7 +70,7 @@ def measured_state(
                 raise InputError(f"{field}.{name}", f"must be finite, got {value}")
         if faults[i] not in set(Fault):
             raise InputError(f"{field}.fault", f"unknown fault code {faults[i]} (known: {_codes(Fault)})")
-        cable = tuple(int(x) for x in connections[i])
+        cable = cast(cfg.Cable, tuple(int(x) for x in connections[i]))  # a pair once _check_connection passed
         if attached[i]:
             _check_connection(robot, cable, f"{field}.connection", used.get(cable))
             if not 0.0 < lengths[i] <= bound:
@@ -91,7 +94,7 @@ def measured_state(
 
 
 def _check_ids(ids: Sequence[int]) -> None:
-    n, first = len(ids), {}
+    n, first = len(ids), dict[int, int]()
     for i, winch in enumerate(ids):
         if not 1 <= winch <= n:
             raise InputError(f"winches[{i}].winch_id", f"{winch} is outside 1..{n} (the message lists {n} winches)")

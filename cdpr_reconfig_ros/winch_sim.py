@@ -107,13 +107,17 @@ class WinchSimulation:
 
     def configuration(self) -> cfg.Configuration:
         """The attached set, canonical order."""
-        return cfg.canonical(w.connection for w in self.attached())
+        return cfg.canonical(w.connection for w in self.winches if w.connection is not None)
 
-    def winch_of(self, cable: cfg.Cable) -> Winch | None:
-        return next((w for w in self.winches if w.connection == tuple(cable)), None)
+    def winch_of(self, cable: cfg.Cable) -> Winch:
+        """The winch holding ``cable``; KeyError when none does."""
+        winch = next((w for w in self.winches if w.connection == tuple(cable)), None)
+        if winch is None:
+            raise KeyError(f"no winch holds cable {cable[0]}:{cable[1]}")
+        return winch
 
     def tension(self, cable: cfg.Cable) -> float:
-        i = [w.connection for w in self.attached()].index(tuple(cable))
+        i = self.attached().index(self.winch_of(cable))
         return float(self.equilibrium.tensions[i])
 
     def tensions(self, cables) -> np.ndarray:
@@ -127,7 +131,7 @@ class WinchSimulation:
         """The attached cables of the true cell, with l0 overridden per winch id by ``unstretched``
         (encoder units, as commanded)."""
         att, true = self.attached(), self.truth.robot
-        a, b = cfg.anchor_arrays(true, [w.connection for w in att]) if att else (np.zeros((0, 3)),) * 2
+        a, b = cfg.anchor_arrays(true, [w.connection for w in att if w.connection]) if att else (np.zeros((0, 3)),) * 2
         l0 = [(unstretched or {}).get(w.winch_id, w.unstretched) for w in att]
         return CableSet(a, b, np.array(l0, dtype=float) - self._offsets(att), true.axial_stiffness)
 
@@ -157,9 +161,10 @@ class WinchSimulation:
         winch = next((w for w in self.winches if w.connection is None and w.fault == NO_FAULT), None)
         if winch is None:
             raise InputError("cable", f"no free winch for {cable[0]}:{cable[1]}")
-        a, b = cfg.anchor_arrays(self.truth.robot, [tuple(cable)])
+        (pair,) = cfg.as_cables([cable])
+        a, b = cfg.anchor_arrays(self.truth.robot, [pair])
         eq = self.equilibrium
-        winch.connection = tuple(cable)
+        winch.connection = pair
         winch.unstretched = float(cables_at(a, b, eq.position, eq.rotation)[0][0] + self._offsets([winch])[0])
         self.settle()
         return winch

@@ -49,7 +49,7 @@ class Workspace:
     mesh: trimesh.Trimesh
     kind: str
     cables: cfg.Configuration
-    orientation: tuple[float, float, float, float]  # x, y, z, w
+    orientation: tuple[float, ...]  # x, y, z, w
     start: np.ndarray  # (3,) m
     depth: int
     tolerance: float  # m

@@ -79,7 +79,7 @@ def full_text(type_name: str, read=lambda name: msg_file(name).read_text(encodin
             raise DefinitionNotFound(f"recursion deeper than {MAX_DEPTH} resolving {type_name}")
         text = read(name)
         result = text
-        for dep in dependencies(text, TYPE_NAME.match(name)[1]):
+        for dep in dependencies(text, name.split("/", 1)[0]):  # the package of pkg/msg/Type
             if dep not in seen:
                 seen.add(dep)
                 result += "\n" + DELIMITER + f"MSG: {dep}\n" + append(dep, depth - 1)

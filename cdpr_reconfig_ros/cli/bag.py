@@ -107,7 +107,7 @@ def run_record(args):
         print(f"record: recording to {out} ({what}); Ctrl-C stops", flush=True)
         while not stop:
             executor.spin_once(timeout_sec=0.1)
-    info = writer.info
+    info = writer.close()  # closed by the with already: the finished bag's information
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
     payload = {
         "bag": str(out),

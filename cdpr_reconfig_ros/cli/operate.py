@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 from ..errors import InputError
 from .common import UINT16_MAX, fields, parse_cable_ids, parse_orientation, parse_vector, stop_requested, vector
@@ -83,7 +84,7 @@ def run_request(args):
     with stop_requested() as stop:
         reply = operator.request_plan(goal, pose, args.max_cables, args.auto_pose, _timeout(args), args.recover, stop)
     code = _code_name(reply.error_code)
-    steps = [
+    steps: list[dict[str, Any]] = [
         {
             "action": Action.decode(s.action, f"plan.steps[{i}].action"),
             "cable": [s.cable.frame_anchor, s.cable.platform_anchor] if s.cable.frame_anchor else None,

@@ -91,7 +91,7 @@ class Bringup:
             t.start()
 
     def _read(self, name: str) -> None:
-        for line in self.procs[name].stdout:
+        for line in self.procs[name].stdout or ():  # a pipe (Popen stdout=PIPE)
             line = line.rstrip("\n")
             if f"{name} {READY}" in line:
                 self.ready[name].set()

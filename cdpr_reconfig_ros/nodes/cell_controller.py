@@ -55,20 +55,21 @@ class CellController(Node):
         )
 
     def _on_status(self, msg: ExecutionStatus):
-        if self.plan is None or not msg.step_count:
+        plan = self.plan
+        if plan is None or not msg.step_count:
             return
-        while self.printed < min(msg.steps_completed, len(self.plan.steps)):
-            self._print_step(self.printed, msg)
+        while self.printed < min(msg.steps_completed, len(plan.steps)):
+            self._print_step(plan, self.printed, msg)
             self.printed += 1
         if msg.state in ENDED:
             print(f"execution {conv.name_of(ExecutionState, msg.state)}: {msg.message}", flush=True)
             self.finished = self.exit_after_plan
 
-    def _print_step(self, i: int, status: ExecutionStatus):
-        step = self.plan.steps[i]
+    def _print_step(self, plan: ReconfigurationPlan, i: int, status: ExecutionStatus):
+        step = plan.steps[i]
         cable = f" {step.cable.frame_anchor}:{step.cable.platform_anchor}" if step.cable.frame_anchor else ""
         line = (
-            f"step {i:>2}/{len(self.plan.steps) - 1} {conv.name_of(Action, step.action)}{cable}: "
+            f"step {i:>2}/{len(plan.steps) - 1} {conv.name_of(Action, step.action)}{cable}: "
             f"{len(step.configuration)} cables"
         )
         if i == status.steps_completed - 1:  # the status reports this step's end as measured

@@ -215,11 +215,11 @@ def _missing(snap: Snapshot, running: set[str], timeout: float) -> list[str]:
 
 def latest_plan(timeout: float, stop: Flag = ()) -> ReconfigurationPlan:
     """The plan last published on the plan topic (transient local)."""
-    got = []
+    got: list[ReconfigurationPlan] = []
     topic = names.absolute(names.RECONFIGURATION_PLAN)
     with client_node(names.PLAN_LISTENER_NODE) as (node, executor):
         node.create_subscription(ReconfigurationPlan, topic, got.append, LATCHED)
-        spin_until(executor, lambda: got, time.monotonic() + timeout, f"plan on {topic}", stop=stop)
+        spin_until(executor, lambda: bool(got), time.monotonic() + timeout, f"plan on {topic}", stop=stop)
     return got[-1]
 
 

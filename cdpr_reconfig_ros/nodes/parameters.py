@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import ParameterException
@@ -27,13 +28,15 @@ class ParamSpec:
     low: float | None = None
     high: float | None = None
     read_only: bool = False
-    check: Callable[[object], str | None] | None = None
+    check: Callable[[Any], str | None] | None = None
 
     def descriptor(self) -> ParameterDescriptor:
         d = ParameterDescriptor(description=self.description, read_only=self.read_only)
-        if self.low is not None and isinstance(self.default, float):
+        if self.low is None or self.high is None:
+            return d
+        if isinstance(self.default, float):
             d.floating_point_range = [FloatingPointRange(from_value=float(self.low), to_value=float(self.high))]
-        elif self.low is not None and isinstance(self.default, int) and not isinstance(self.default, bool):
+        elif isinstance(self.default, int) and not isinstance(self.default, bool):
             d.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high), step=1)]
         return d
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
@@ -97,7 +98,7 @@ PARAMETERS = [
             0.0,
             f"model error: {what} (0 = the cell is its robot file)",
             read_only=True,
-            check=lambda v, name=name: sigma_problem(name, v),
+            check=partial(sigma_problem, name),
         )
         for name, what in zip(
             FIELDS,

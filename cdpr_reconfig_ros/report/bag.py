@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from ..bag.metadata import FILE_NAME
 from ..bag.reader import BAD_MCAP, REINDEX_HINT, BagError, damage, storage_files
@@ -24,7 +25,7 @@ class BagMessage:
 
     topic: str
     log_time_ns: int  # ns since the epoch: when the recorder received it
-    message: object  # the decoded message (attributes as in its .msg definition)
+    message: Any  # the decoded message (attributes as in its .msg definition)
 
 
 def bag_files(bag_dir: str | Path) -> list[Path]:

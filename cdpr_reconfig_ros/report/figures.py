@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from itertools import product
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from matplotlib import colormaps
@@ -58,6 +59,7 @@ class StepViews:
     def __init__(self, robot: RobotModel, plan: RecordedPlan, norm: Normalize):
         self.robot, self.plan, self.norm = robot, plan, norm
         self.fig = _figure(figsize=(7.5, 6.0), dpi=DPI)
+        self.canvas = cast(FigureCanvasAgg, self.fig.canvas)
         ax = self.ax = self.fig.add_subplot(projection="3d")
         lo, hi = robot.frame_anchors.min(axis=0), robot.frame_anchors.max(axis=0)
         for a, b in _box_edges(lo, hi):
@@ -80,7 +82,7 @@ class StepViews:
         bar.set_label("planned cable tension [N]")
         self.title = ax.set_title("step\nplatform", fontsize=10, alpha=0.0)  # placed as a real one, unseen
         self.fig.canvas.draw()  # fixes the projection the step artists are drawn with
-        self.background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+        self.background = self.canvas.copy_from_bbox(self.fig.bbox)
         self.title.set_alpha(1.0)
         self.platform_box = _box_edges(robot.platform_anchors.min(axis=0), robot.platform_anchors.max(axis=0))
 
@@ -115,7 +117,7 @@ class StepViews:
         """Write the view of plan step ``index`` as a PNG."""
         step, p = self.plan.steps[index], self.plan.steps[index].position
         what = "" if step.cable is None else f" {step.cable[0]}:{step.cable[1]}"
-        canvas = self.fig.canvas
+        canvas = self.canvas
         canvas.restore_region(self.background)
         for artist in self._lines(index):
             self.ax.draw_artist(artist)

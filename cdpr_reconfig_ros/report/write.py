@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -66,9 +67,13 @@ def _tasks(run: RecordedRun, out: Path) -> tuple[list, list[Figure], list[Figure
     from . import figures as fig
 
     ends = step_ends(run.plan, run.statuses) if run.plan is not None else {}
-    tasks, steps, plots, notes = [], [], [], []
-    if run.winches is not None:
-        tasks.append(lambda: fig.tension_figure(run.winches, run.robot, ends, out / TENSIONS_PNG))
+    tasks: list[Callable[[], None]] = []
+    steps: list[Figure] = []
+    plots: list[Figure] = []
+    notes: list[str] = []
+    winches, robot = run.winches, run.robot
+    if winches is not None:
+        tasks.append(lambda: fig.tension_figure(winches, robot, ends, out / TENSIONS_PNG))
         plots.append(Figure(TENSIONS_PNG, "cable tensions over time"))
     else:
         notes.append(f"no {WINCH_TOPIC} in the bag: no tension plot")
@@ -79,14 +84,14 @@ def _tasks(run: RecordedRun, out: Path) -> tuple[list, list[Figure], list[Figure
         notes.append("no execution status and no estimated pose in the bag: no pose error plot")
     plan = run.plan
     if plan is not None and plan.steps:
-        if run.robot is None:
+        if robot is None:
             notes.append("no robot model (/cdpr/robot_description) in the bag: no 3D step views, no tension margins")
         else:
-            views = functools.cache(lambda: fig.StepViews(run.robot, plan, fig.tension_norm(plan)))
+            views = functools.cache(lambda: fig.StepViews(robot, plan, fig.tension_norm(plan)))
             width = len(str(len(plan.steps) - 1))
             for i, step in enumerate(plan.steps):
                 name = f"{STEP_PREFIX}{i:0{width}d}.png"
-                tasks.append(lambda i=i, name=name: views().save(i, out / name))
+                tasks.append(functools.partial(lambda index, path: views().save(index, path), i, out / name))
                 what = "" if step.cable is None else f" {step.cable[0]}:{step.cable[1]}"
                 steps.append(Figure(name, f"step {i}: {step.action}{what}"))
     return tasks, steps, plots, notes
