@@ -71,3 +71,11 @@ def test_an_attach_needs_a_free_working_winch(robot, experiment_1, free_ok):
         assert ex.completed == 2 and cell.sim.winch_of(attach.cable).winch_id == free[0]
     else:
         assert refused(cell, start, attach) == PREFIX.format(action=ATTACH, a=a, b=b) + f"no free winch for {a}:{b}"
+
+
+@pytest.mark.parametrize("action", [ATTACH, DETACH])
+def test_an_attach_or_detach_without_a_cable_is_refused_naming_the_action(robot, experiment_1, action):
+    """A library plan can carry cable None (messages are refused earlier, in conversions.step_of)."""
+    start = experiment_1.steps[0]
+    message = refused(new_cell(robot), start, cable_step(start, action, None, start.configuration))
+    assert message.endswith(f"refused, holding the current state: the {action} step names no cable")
