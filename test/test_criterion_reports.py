@@ -147,25 +147,28 @@ def farthest_outside(robot, tensions):
 
 
 @pytest.mark.parametrize(
-    "force_max, position, side",
+    "force_max, position, side, cables",
     [
-        (None, R_FIN, "f_min"),  # only f_min violated (cable 1:1 at -148 N)
-        ("below the largest", R_INIT, "f_max"),  # only f_max violated
-        (80.0, R_FIN, "f_min"),  # both: 153.4 N below f_min, 145.5 N above f_max
-        (70.0, R_FIN, "f_max"),  # both: 153.4 N below f_min, 155.5 N above f_max
+        (None, R_FIN, "f_min", C_INIT),  # only f_min violated (cable 1:1 at -148 N)
+        (None, R_FIN, "f_min", C_INIT[::-1]),  # the same, the lowest tension not the first cable
+        ("below the largest", R_INIT, "f_max", C_INIT),  # only f_max violated
+        (80.0, R_FIN, "f_min", C_INIT),  # both: 153.4 N below f_min, 145.5 N above f_max
+        (70.0, R_FIN, "f_max", C_INIT),  # both: 153.4 N below f_min, 155.5 N above f_max
     ],
 )
-def test_an_infeasible_pose_names_the_cable_farthest_outside_the_limits(robot, force_max, position, side):
+def test_an_infeasible_pose_names_the_cable_farthest_outside_the_limits(robot, force_max, position, side, cables):
     model = closed_form(robot)
     if force_max == "below the largest":
-        force_max = max(check(model, C_INIT, position).tensions) - 25.0
+        force_max = max(check(model, cables, position).tensions) - 25.0
     if force_max is not None:
         model = closed_form(robot, force_max=force_max)
-    res = check(model, C_INIT, position)
+    res = check(model, cables, position)
     assert res.classification == "infeasible" and res.solvable and not res.tensions_feasible
     j, limit = farthest_outside(model, res.tensions)
-    assert limit.startswith(f"{'<' if side == 'f_min' else '>'} {side}")
-    a, b = C_INIT[j]
+    assert limit.startswith(f"{'<' if side == 'f_min' else '>'} {side}") and (j > 0) == (
+        cables != C_INIT or side == "f_max"
+    )
+    a, b = cables[j]
     assert res.reason == (
         f"no tensions in [{model.force_min:g}, {model.force_max:g}] N balance the wrench; "
         f"the equilibrium nearest to f_ref = {model.reference_tension:g} N needs cable {a}:{b} "
