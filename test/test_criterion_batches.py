@@ -184,3 +184,44 @@ def test_numpy_builds_the_same_batch_from_every_row_or_from_the_feasible_rows(ro
         assert np.all(batch.stiffness[~batch.tensions_feasible] == 0.0)
         assert np.all(batch.code[~batch.tensions_feasible] == 3)
         assert np.isnan(batch.eigenvalues[~batch.tensions_feasible]).all()
+
+
+@pytest.mark.parametrize("turned", [False, True])
+def test_shared_anchors_with_rows_handed_back_match_numpy(robot, monkeypatch, turned):
+    """One configuration's anchors (m, 3) for all rows, a rotation shared or one per row, two rows
+    with a zero-length cable (handed back by the kernel): the rows numpy evaluates are the right ones."""
+    if kernel.library() is None:
+        pytest.skip("no compiled kernel")
+    rng = np.random.default_rng(36)
+    positions = rng.normal(R_INIT, 0.2, (9, 3))
+    angles = rng.normal(0.0, 0.05, 9) if turned else np.zeros(9)
+    quats = np.stack([np.zeros(9), np.zeros(9), np.sin(angles / 2), np.cos(angles / 2)], axis=1)
+    rotations = criterion.rotation_of(quats) if turned else np.eye(3)
+    a, b = anchor_arrays(robot, C_INIT)
+    for i, j in ((2, 0), (6, 5)):  # cable j of row i has zero length
+        positions[i] = a[j] - (rotations[i] if turned else rotations) @ b[j]
+    orientation = quats if turned else None
+    got = criterion.evaluate_poses(robot, C_INIT, positions, orientation)
+    monkeypatch.setattr(kernel, "library", lambda: None)
+    ref = criterion.evaluate_poses(robot, C_INIT, positions, orientation)
+    assert_same_batch(got, ref)
+    assert got.degenerate.tolist() == [i in (2, 6) for i in range(9)]
+    assert (got.code[[2, 6]] == 3).all() and (got.code[[0, 1, 3, 4, 5, 7, 8]] != 3).all()
+
+
+def test_pairs_take_their_configuration_position_and_orientation(robot):
+    configs = [C_INIT, ((9, 1), (11, 2), (13, 3), (15, 4)), C_INIT[:6]]
+    which = [1, 0, 0, 2, 1]
+    rng = np.random.default_rng(37)
+    positions = rng.normal((2.7, 2.0, 1.83), 0.1, (5, 3))
+    angles = rng.normal(0.0, 0.1, 5)
+    quats = np.stack([np.zeros(5), np.zeros(5), np.sin(angles / 2), np.cos(angles / 2)], axis=1)
+    batch = criterion.evaluate_pairs(robot, configs, which, positions, quats)
+    shared = criterion.evaluate_pairs(robot, configs, which, positions, quats[0])
+    for k, (c, p, q) in enumerate(zip(which, positions, quats, strict=True)):
+        for got, orientation in ((batch, q), (shared, quats[0])):
+            one = criterion.check(robot, configs[c], p, orientation)
+            assert got.code[k] == ("stable", "labile", "unstable", "infeasible").index(one.classification)
+            if one.tensions is not None:
+                np.testing.assert_allclose(got.tensions[k, : len(configs[c])], one.tensions, rtol=1e-9, atol=1e-9)
+    assert not np.allclose(batch.tensions[1], shared.tensions[1])  # the orientations matter

@@ -208,3 +208,16 @@ def test_the_zero_tolerance_is_relative_to_the_largest_magnitude_of_each_row():
     )
     np.testing.assert_array_equal(zero_tolerance(lam, 1e-3), [3e-3, 0.0, 5e-4, 0.0])
     np.testing.assert_array_equal(zero_tolerance(lam[:1], 2.0), [6.0])
+
+
+def test_the_force_method_of_a_check_is_the_one_asked_for(robot):
+    """f_min 1 N above the closed form's smallest tension: the closed form is infeasible, the
+    nearest feasible tensions (the robot's default method) lift that cable to f_min."""
+    closed = check(closed_form(robot), C_INIT, R_INIT).tensions
+    model = dataclasses.replace(robot, force_min=min(closed) + 1.0)
+    assert model.criterion.force_method == "nearest-feasible"
+    by_default = check(model, C_INIT, R_INIT)
+    asked = check(model, C_INIT, R_INIT, method="closed-form")
+    assert by_default.tensions_feasible and min(by_default.tensions) == pytest.approx(model.force_min, abs=1e-6)
+    assert not asked.tensions_feasible and asked.classification == "infeasible"
+    np.testing.assert_allclose(asked.tensions, closed, rtol=1e-12)
