@@ -108,3 +108,17 @@ def test_a_rotated_workspace_is_evaluated_at_its_orientation(robot):
     assert not evaluate_poses(robot, C_INIT, beyond, q).minimal_stable.any()
     identity = compute_workspace(robot, C_INIT, None, "minimal-stable", depth=1, tolerance=1e-3, start=R_INIT)
     assert np.abs(identity.distances - ws.distances).max() > 0.01
+
+
+def test_a_short_bar_through_a_plate_overlaps_through_the_bar_edges_alone():
+    """A 0.8 m bar pierces a 2 m plate away from the plate's face diagonals: no vertex of either
+    lies in the other, the bar's edges (none 1 m long) cross the plate's faces, no plate edge
+    crosses the bar's faces; the overlap is found from either side."""
+    from cdpr_reconfig_ros.workspace import _edges_cross
+
+    bar = _hull([0.3, 0.5, -0.4], [0.4, 0.6, 0.4])
+    plate = _hull([-1.0, -1.0, -0.05], [1.0, 1.0, 0.05])
+    assert np.linalg.norm(np.diff(bar.mesh.vertices[bar.mesh.edges_unique], axis=1), axis=2).max() < 1.0
+    assert not bar.contains(plate.mesh.vertices).any() and not plate.contains(bar.mesh.vertices).any()
+    assert _edges_cross(bar.mesh, plate.mesh) and not _edges_cross(plate.mesh, bar.mesh)
+    assert bar.intersects(plate) and plate.intersects(bar)
