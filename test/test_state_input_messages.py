@@ -91,6 +91,11 @@ def test_an_unknown_fault_code_lists_the_known_ones(robot):
     assert err.message == "unknown fault code 7 (known: 0 none, 1 cable-break, 2 winch-jam)"
 
 
+def test_an_empty_message_is_refused_in_words(robot):
+    err = refusal(robot, {key: [] for key in readings(robot)})
+    assert (err.field, err.message) == ("winches", "the message lists no winch")
+
+
 def test_a_duplicate_id_and_an_id_beyond_the_count_are_refused_in_words(robot):
     err = refusal(robot, changed(readings(robot), "ids", 6, 2))
     assert (err.field, err.message) == ("winches[6].winch_id", "2 is listed twice (also winches[1])")
