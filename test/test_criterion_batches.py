@@ -225,3 +225,16 @@ def test_pairs_take_their_configuration_position_and_orientation(robot):
             if one.tensions is not None:
                 np.testing.assert_allclose(got.tensions[k, : len(configs[c])], one.tensions, rtol=1e-9, atol=1e-9)
     assert not np.allclose(batch.tensions[1], shared.tensions[1])  # the orientations matter
+
+
+@pytest.mark.parametrize("scale, feasible", [(None, True), (1.0, False), (1e6, True)])
+def test_the_numpy_path_checks_the_limits_at_the_scale_it_is_given(robot, scale, feasible):
+    """The closed form's smallest tension 1e-7 N below f_min: within the 1e-9 x 1600 N tolerance of
+    the robot's own scale (f_max, taken when none is given), beyond the 1e-9 N of a 1 N scale."""
+    a, b = anchor_arrays(robot, C_INIT)
+    mask, position = np.ones((1, len(C_INIT)), bool), np.array([R_INIT])
+    closed = criterion._evaluate_numpy(robot, a, b, mask, position, np.eye(3), "closed-form")
+    model = dataclasses.replace(robot, force_min=float(closed.tensions.min()) + 1e-7)
+    got = criterion._evaluate_numpy(model, a, b, mask, position, np.eye(3), "closed-form", scale)
+    assert bool(got.tensions_feasible[0]) is feasible and (got.code[0] == 3) is not feasible
+    np.testing.assert_array_equal(got.tensions, closed.tensions)
