@@ -60,6 +60,7 @@ def test_one_position_gives_the_lattice_ball_after_both_ends(robot, settings):
         ((1.0, 2.0, 1.5), (2.0, 2.0, 1.5)),  # along x
         ((2.0, 2.5, 1.0), (1.5, 1.5, 2.0)),  # a diagonal, backwards in x and y
         ((3.0, 1.0, 1.0), (3.0, 1.0, 2.25)),  # along z
+        ((1.0, 2.0, 1.5), (1.5, 2.25, 1.5)),  # shorter than 1 m
     ],
 )
 def test_a_path_gives_the_lattice_capsule_around_it(robot, settings, p0, p1):

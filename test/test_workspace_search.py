@@ -280,6 +280,19 @@ def test_a_hull_that_stays_at_its_start_keeps_one_vertex_per_ray(monkeypatch, bo
     assert np.all(ws.mesh.vertices == start) and ws.volume == 0.0
 
 
+def test_rays_leaving_the_box_within_the_tolerance_are_not_bisected(monkeypatch, box_robot):
+    """A start 0.5 mm above the floor of the box, a criterion holding within 0.3 mm of it: the rays
+    whose box exit fails within the 1 mm tolerance keep the bracket [0, exit] unevaluated."""
+    start = np.array([2.0, 3.0, LO[2] + 5e-4])
+    crit = install(monkeypatch, Criterion(lambda p, rotated: ball(start, 3e-4)(p)))
+    ws = compute_workspace(box_robot, C_INIT, depth=2, tolerance=1e-3, start=start)
+    t_box = exit_distance(start, ws.directions, LO, HI)
+    short = t_box <= 1e-3
+    assert short.sum() > 10 and not ws.hit_box.any()
+    assert np.all(ws.distances == 0.0)
+    assert ws.evaluations == len(crit.evaluated) == expected_evaluations(ws, t_box, 1)
+
+
 def test_the_deepest_sphere_is_allowed(monkeypatch, box_robot):
     install(monkeypatch, Criterion(lambda p, rotated: ball(MS_CENTRE, 0.3)(p)))
     ws = compute_workspace(box_robot, C_INIT, depth=6, tolerance=0.05, start=MS_CENTRE)
