@@ -109,6 +109,12 @@ def test_bad_max_cables_are_refused_by_name(robot, bad):
     assert err.value.message == f"must be an integer >= 1, got {bad!r}"
 
 
+def test_one_cable_is_a_valid_max_cables(robot):
+    result = plan(robot, C_INIT, C_FIN, Pose.of(R_INIT), Pose.of(R_FIN), 1)
+    assert not result.success and result.max_cables == 1
+    assert result.message == "the initial configuration has 8 cables, more than max_cables=1"
+
+
 def test_an_unknown_objective_is_refused_by_name(robot):
     with pytest.raises(InputError) as err:
         plan(robot, C_INIT, C_INIT, Pose.of(R_INIT), Pose.of(R_INIT), objective="best")
@@ -179,6 +185,18 @@ def test_an_end_that_is_not_minimal_stable_is_named_with_the_criterion_reason(ro
     assert result.message == f"the {name} configuration is not minimal-stable at the {name} pose: {reason}"
     both = plan(robot, weak, weak, Pose.of(R_INIT), Pose.of((1.45, 2.0, 1.83)))
     assert both.message.startswith("the initial configuration is not minimal-stable at the initial pose: ")
+
+
+@pytest.mark.parametrize("objective", ["any", "tension-margin"])
+def test_a_reconfiguration_in_place_without_a_sequence_fails_with_its_blocking_step(robot, objective):
+    """Both ends minimal-stable at r_init, no one-cable sequence between them at 8 cables (the
+    mirror symmetry of experiment 2): the plan fails with the search's reason, no split."""
+    tra = transition_candidates(robot, C_INIT, C_FIN, 8, 0, 16)[0]
+    pose = Pose.of(R_INIT)
+    result = plan(robot, C_INIT, tra, pose, pose, 8, objective=objective)
+    ref = search(StateEvaluator(robot, pose, objective), C_INIT, tra, 8, True, objective != "any")
+    assert not ref.found and not result.success and result.steps == () and result.bottleneck is None
+    assert result.message == "no stable reconfiguration sequence: " + ref.blocked
 
 
 # -- the caches ----------------------------------------------------------------------------------------
@@ -353,6 +371,19 @@ def test_a_failed_plan_shows_three_reasons_and_counts_the_rest(robot, objective)
         reasons[:3] + [f"... and {len(reasons) - 3} more options fail"]
     )
     assert result.bottleneck is None and result.max_cables == 8 and result.objective == objective
+
+
+def test_three_failed_options_are_all_shown(robot):
+    """Experiment 2 (8 cables, the paper's poses): C_fin, C_init and the one Eq. (26) candidate
+    fail, also after the splits; all three reasons, nothing more."""
+    ya, yb = Pose.of(R_INIT), Pose.of(R_FIN)
+    reasons = []
+    for label, moving in options(robot, C_INIT, C_FIN, 8):
+        _, why = why_not(robot, C_INIT, ya, moving, C_FIN, yb, 8, "any")
+        reasons.append(f"moving in the {label} {cfg.format_cables(moving)}: {why}")
+    assert len(reasons) == 3
+    result = plan(robot, C_INIT, C_FIN, ya, yb, 8, objective="any", budget=roomy())
+    assert result.message == "no stable reconfiguration sequence: " + "; ".join(reasons)
 
 
 def test_the_via_reasons_name_the_limit_and_the_pose(robot):
