@@ -276,6 +276,43 @@ def test_objective_any_takes_the_first_option_that_works(robot):
     assert result.bottleneck == pytest.approx(score, rel=1e-12)
 
 
+# (C_a, C_b, y_a, y_b) with 10 cables where the best route's weakest state is in its first sequence
+# (the first case) or its second (the second): a score without that leg would pick another route
+# or another value (found by a random search).
+LEGS = {
+    "first": (
+        ((1, 5), (3, 7), (4, 3), (8, 4), (11, 6), (13, 2), (15, 8), (17, 1)),
+        ((1, 6), (3, 7), (4, 1), (7, 8), (11, 2), (12, 5), (15, 4), (16, 3)),
+        (2.133, 1.611, 1.769),
+        (3.088, 1.812, 1.677),
+    ),
+    "second": (
+        ((1, 8), (4, 1), (11, 2), (12, 5), (14, 7), (15, 4), (17, 6), (18, 3)),
+        ((5, 1), (9, 5), (10, 3), (11, 6), (16, 2), (17, 4), (18, 8), (19, 7)),
+        (2.394, 3.108, 1.191),
+        (2.109, 2.612, 1.063),
+    ),
+}
+
+
+@pytest.mark.parametrize("leg", sorted(LEGS))
+def test_a_route_scores_the_weakest_of_its_sequences_and_its_path(robot, leg):
+    ca, cb, ya, yb = LEGS[leg]
+    ya, yb = Pose.of(ya), Pose.of(yb)
+    legs = []
+    for _, moving in options(robot, ca, cb, 10):
+        path = check_path(robot, moving, ya, yb, SPACING, "tension-margin")
+        first = search(StateEvaluator(robot, ya, "tension-margin"), ca, moving, 10)
+        second = search(StateEvaluator(robot, yb, "tension-margin"), moving, cb, 10)
+        if path.ok and first.found and second.found:
+            legs.append((first.bottleneck, path.bottleneck, second.bottleneck))
+    best = max(min(x) for x in legs)
+    dropped = 0 if leg == "first" else 2
+    assert max(min(v for k, v in enumerate(x) if k != dropped) for x in legs) != best
+    result = plan(robot, ca, cb, ya, yb, 10, objective="tension-margin", budget=roomy())
+    assert result.success and result.bottleneck == pytest.approx(best, rel=1e-12, abs=1e-12)
+
+
 def _bounds(robot, ca, ya, movings, cb, yb, m_max, objective):
     """(end bound, full bound) per set: min of the margins of C_a at y_a, M at y_a and y_b, C_b
     at y_b, and with M's path (-inf above max_cables)."""
