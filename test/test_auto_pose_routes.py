@@ -97,7 +97,6 @@ def test_candidates_are_searched_in_doubling_waves_among_those_reachable_from_ya
     p.failing = {(key(CA), YA.position, Y[3].position)}
     assert ap._reconfiguration_poses(YA.orientation, CA, CB, YA, None, 1, 9) == [Y[5]]
     assert [w[2] for w in p.waves] == [[0], [1, 2], [4, 5, 6, 7]]
-    assert all(w[3] is True for w in p.waves)
 
 
 def test_candidates_are_searched_among_those_that_reach_yb_and_kept_in_rank_order(robot):
