@@ -246,6 +246,14 @@ def test_precheck_widens_the_tension_limits_by_the_slack(robot, experiment_1):
         f"{robot.force_max + 0.5:.2f} N beyond f_max = {robot.force_max:g} N"
     )
     assert sp.precheck(robot, step, over, settings, slack=1.0) is None
+    far = dataclasses.replace(
+        eq, tensions=np.where(np.arange(len(eq.tensions)) == 0, robot.force_max + 5.0, eq.tensions)
+    )
+    assert sp.precheck(robot, step, far, settings, slack=1.0).endswith(f"beyond f_max = {robot.force_max + 1.0:g} N")
+    tiny = dataclasses.replace(
+        eq, tensions=np.where(np.arange(len(eq.tensions)) == 0, robot.force_max + 1e-3, eq.tensions)
+    )
+    assert sp.precheck(robot, step, tiny, settings) is None  # within tension_tolerance * f_max = 1.6 mN
 
 
 def test_precheck_words_the_pose_error_and_its_limit(robot, experiment_1):
