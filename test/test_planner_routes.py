@@ -423,6 +423,19 @@ def test_three_failed_options_are_all_shown(robot):
     assert result.message == "no stable reconfiguration sequence: " + "; ".join(reasons)
 
 
+def test_four_failed_options_show_three_and_count_one(robot):
+    """Two 8-cable sets 2.2 m apart with two Eq. (26) candidates (found by a random search):
+    no split, four failed options."""
+    ca = ((5, 7), (6, 3), (9, 8), (10, 2), (11, 1), (15, 4), (16, 5), (19, 6))
+    cb = ((1, 8), (6, 7), (7, 4), (10, 3), (12, 5), (16, 2), (17, 6), (18, 1))
+    assert len(options(robot, ca, cb, 8)) == 4
+    result = plan(
+        with_depth(robot, 0), ca, cb, Pose.of((3.908, 2.114, 1.9)), Pose.of((1.703, 2.078, 1.666)), 8, budget=roomy()
+    )
+    assert not result.success and result.message.count("moving in the ") == 3
+    assert result.message.endswith("; ... and 1 more options fail")
+
+
 def test_the_via_reasons_name_the_limit_and_the_pose(robot):
     planner = Planner(robot, 8, "tension-margin", roomy())
     big = cfg.canonical(set(CA) | {(1, 1)})
