@@ -238,3 +238,16 @@ def test_the_numpy_path_checks_the_limits_at_the_scale_it_is_given(robot, scale,
     got = criterion._evaluate_numpy(model, a, b, mask, position, np.eye(3), "closed-form", scale)
     assert bool(got.tensions_feasible[0]) is feasible and (got.code[0] == 3) is not feasible
     np.testing.assert_array_equal(got.tensions, closed.tensions)
+
+
+def test_configurations_and_pairs_are_evaluated_with_the_force_method_asked_for(robot):
+    """f_min 1 N above the closed form's smallest tension at r_init: the closed form asked for is
+    infeasible there, the robot's default (nearest-feasible) lifts the cable to f_min."""
+    a, b = anchor_arrays(robot, C_INIT)
+    mask = np.ones((1, len(C_INIT)), bool)
+    closed = criterion._evaluate_numpy(robot, a, b, mask, np.array([R_INIT]), np.eye(3), "closed-form")
+    model = dataclasses.replace(robot, force_min=float(closed.tensions.min()) + 1.0)
+    for method, feasible in (("closed-form", False), (None, True), ("nearest-feasible", True)):
+        configs = criterion.evaluate_configurations(model, [C_INIT], R_INIT, None, method)
+        pairs = criterion.evaluate_pairs(model, [C_INIT], [0], [R_INIT], None, method)
+        assert bool(configs.tensions_feasible[0]) is feasible and bool(pairs.tensions_feasible[0]) is feasible
