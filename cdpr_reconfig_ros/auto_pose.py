@@ -80,7 +80,7 @@ class AutoPose:
         p, ya, yb = self.planner, self.ya, self.yb
         keep, tries = p.settings.auto_pose_keep, p.settings.auto_pose_candidates
         if moving is None:
-            pairs = [(y, y) for y in self._reconfiguration_poses(ya.orientation, ca, cb, ya, None, keep, tries)]
+            pairs = [(y, y) for y in self._reconfiguration_poses(ya.orientation, ca, cb, ya, yb, keep, tries)]
         else:
             firsts = self._reconfiguration_poses(ya.orientation, ca, moving, ya, None, keep, tries)
             seconds = self._reconfiguration_poses(yb.orientation, moving, cb, None, yb, keep, tries)
@@ -143,7 +143,8 @@ class AutoPose:
 
     def _ranked(self, orientation, start, goal, keep: int) -> list[Pose]:
         """Up to ``keep`` grid poses by the weakest of: the margins of start and goal, and the best
-        first step start -> goal (symmetric poses where every first step fails rank last)."""
+        first step start -> goal; poses where every first step fails are left out (no sequence
+        starts there; common at symmetric poses)."""
         p = self.planner
         steps = next_states(frozenset(start), frozenset(goal), p.max_cables, p.settings.one_cable_per_frame_anchor)
         idx = np.arange(len(self.grid))

@@ -145,6 +145,20 @@ def test_the_one_pose_route_is_reachable_from_ya(robot):
     assert route.legs[1].sequence.goal == key(CB) and route.transitions == [] and route.score == 100.0
 
 
+@pytest.mark.parametrize("objective", ["any", "tension-margin"])
+def test_the_one_pose_route_reaches_yb_in_c_b(robot, objective):
+    """The final move in C_b from the reconfiguration pose to yb is checked like the first one:
+    candidates whose move fails are skipped, and with none left there is no one-pose route (it
+    was once returned with that move failing and score -inf)."""
+    ap, p = auto(robot, objective=objective)
+    p.failing = {(key(CB), y.position, YB.position) for y in Y[:2]}
+    route = ap._via(CA, None, CB)
+    assert route.legs[1].pose == Y[2] and all(leg.path.ok for leg in route.legs[::2]) and route.score == 100.0
+    ap, p = auto(robot, objective=objective)
+    p.failing = {(key(CB), y.position, YB.position) for y in Y}
+    assert ap._via(CA, None, CB) is None
+
+
 def two_pose_planner(robot, objective):
     """Firsts (C_a -> T): y1 (y0 unreachable from ya), seconds (T -> C_b): y5, y6, y7 (y4 does not
     reach yb); the middle move y1 -> y5 fails."""
