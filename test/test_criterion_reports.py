@@ -9,6 +9,7 @@ import json
 import numpy as np
 import pytest
 from physics_cases import C_INIT, R_FIN, R_INIT, point_platform_robot
+from test_robot_and_check_cli import CHECK_KEYS
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.criterion import (
@@ -22,21 +23,7 @@ from cdpr_reconfig_ros.numfmt import fixed
 
 TOP_FOUR = ((9, 1), (11, 2), (13, 3), (15, 4))
 YAW = (0.0, 0.0, float(np.sin(0.05)), float(np.cos(0.05)))
-CONTRACT_KEYS = {
-    "cables",
-    "position",
-    "orientation",
-    "rank",
-    "rank_extended",
-    "solvable",
-    "tensions",
-    "tensions_feasible",
-    "eigenvalues",
-    "classification",
-    "stable",
-    "minimal_stable",
-    "reason",
-}
+CONTRACT_KEYS = {*CHECK_KEYS, "position", "orientation"}  # check's keys in the JSON of a pose
 
 
 def expected_dict(res):
