@@ -8,6 +8,7 @@ Plus the library and in-process parts: a jam never hides a cable break, a failin
 caught and counted."""
 
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -185,17 +186,6 @@ def test_bad_plan_messages_are_refused_naming_the_field_and_the_node_keeps_servi
 
 
 # -- one instance per name ------------------------------------------------------------------------------
-def start_undiscovering(ros_process, attempts=5):
-    """A sim whose start-up check (0.01 s) is too short to discover the first one. Under load discovery
-    can be that quick: such a start is refused (also right) and tried again."""
-    for _ in range(attempts):
-        try:
-            return start_sim(ros_process, "-p", "single_instance_wait:=0.01")
-        except RuntimeError as exc:
-            assert "exited (2)" in str(exc) and "start refused: another node" in str(exc), exc
-    raise AssertionError(f"every one of {attempts} sims discovered the first within 0.01 s")
-
-
 REFUSED, ACCEPTED = "plans are refused while it is there", "left the graph; plans are accepted again"
 
 
@@ -217,26 +207,22 @@ def test_a_second_sim_in_the_domain_exits_2_naming_the_first(ros_node, ros_proce
     obs.spin_until(lambda: len(obs.states) > seen + 10, 10, "the first sim still publishing")
     assert first.popen.poll() is None and elsewhere.popen.poll() is None
 
-    # the first may have seen the second during its start-up check: wait until it saw it leave, so
-    # that a refusal logged from here on is about the late one (the message names no process)
+    # A node of the name that appears after the start (here one started with the check off: a
+    # discovery slower than the check looks the same to the first) is seen on the graph later,
+    # and the first refuses every plan while it is there. The first may have seen the second
+    # during its start-up check: wait until it saw it leave (the message names no process).
     obs.spin_until(lambda: duplicate_watch(first) != REFUSED, 20, "the first seeing the second leave")
     mark = len(first.lines)
-    late = start_undiscovering(ros_process)
-    for sim, since in ((first, mark), (late, 0)):  # both see the other later and refuse every plan meanwhile
-        line = wait_line(sim, REFUSED, since=since)
-        assert f"another node {SIM_FQN} is running" in line
+    unchecked = start_sim(ros_process, "-p", "single_instance_wait:=0.0")
+    assert f"another node {SIM_FQN} is running" in wait_line(first, REFUSED, since=mark)
     _, handle = send_goal(obs, plan_with_id(experiment_1, "twice-1", obs.node), lambda m: None)
-    result = wait_result(obs, handle, 20).result
-    assert not result.success, result.message
-    # each matched server takes the goal; which one's (or an unknown-goal) result the client gets
-    # first is a race of the two servers, so the refusal is read from the nodes' logs
-    deadline = time.monotonic() + 20
-    while not any("(both would execute it)" in line for sim in (first, late) for line in sim.lines):
-        assert time.monotonic() < deadline, first.output() + late.output()
-        time.sleep(0.1)
+    wait_result(obs, handle, 20)  # each matched server takes the goal: the unchecked one runs it
+    refusal = wait_line(first, "plan twice-1 refused", since=mark)
+    domain = os.environ["ROS_DOMAIN_ID"]
+    assert refusal.endswith(f"another node {SIM_FQN} is running in ROS_DOMAIN_ID {domain} (both would execute it)")
     mark = len(first.lines)
-    late.stop()
-    assert late.popen.returncode == 0, late.output()
+    unchecked.stop()
+    assert unchecked.popen.returncode == 0, unchecked.output()
     wait_line(first, ACCEPTED, since=mark)
     first.stop()
     assert first.popen.returncode == 0, first.output()
