@@ -228,7 +228,7 @@ class PlanExecution:
         """Bookkeeping of the step against the simulated set; None when consistent."""
         have = cfg.as_set(self.sim.configuration())
         after = cfg.as_set(step.configuration)
-        expected = have
+        expected, cable = have, None
         if step.action != MOVE:
             if step.cable is None:
                 return f"the {step.action} step names no cable"
@@ -242,9 +242,9 @@ class PlanExecution:
                 f"its configuration {cfg.format_cables(cfg.canonical(after))} does not follow from "
                 f"{cfg.format_cables(cfg.canonical(have))}"
             )
-        if step.action == ATTACH and not any(w.connection is None and w.fault == NO_FAULT for w in self.sim.winches):
-            a, b = step.cable_pair()
-            return f"no free winch for {a}:{b}"
+        if step.action == ATTACH and cable is not None:
+            if not any(w.connection is None and w.fault == NO_FAULT for w in self.sim.winches):
+                return f"no free winch for {cable[0]}:{cable[1]}"
         return None
 
     def _cable_problem(self, action: str, cable: cfg.Cable, have: frozenset[cfg.Cable]) -> str | None:
@@ -253,9 +253,9 @@ class PlanExecution:
             return f"cable {cable[0]}:{cable[1]} is already attached"
         if action == DETACH and cable not in have:
             return f"cable {cable[0]}:{cable[1]} is not attached"
-        if action == DETACH and self.sim.winch_of(cable).fault == WINCH_JAM:
-            winch = self.sim.winch_of(cable).winch_id
-            return f"cable {cable[0]}:{cable[1]} is on jammed winch {winch}: its tension cannot ramp to 0 N"
+        winch = self.sim.winch_of(cable) if action == DETACH else None
+        if winch is not None and winch.fault == WINCH_JAM:
+            return f"cable {cable[0]}:{cable[1]} is on jammed winch {winch.winch_id}: its tension cannot ramp to 0 N"
         return None
 
     def _physics(self, step: PlanStep) -> str | None:
@@ -372,8 +372,8 @@ class PlanExecution:
             self._stop(IDLE, f"cancelled after step {self.index - 1} of {len(self.steps) - 1}")
 
     def _record(self, index: int, step: PlanStep) -> None:
-        self._planned = dict(zip(cfg.as_cables(step.configuration), step.tensions, strict=False))
         cables = cfg.as_cables(step.configuration)
+        self._planned = dict(zip(cables, step.tensions, strict=False))
         dp, dq = self._pose_errors(step.pose)
         self.reports.append(
             StepReport(index, step.action, cables, tuple(self.sim.tensions(cables)), tuple(step.tensions), dp, dq)

@@ -56,15 +56,20 @@ def quaternion_to_matrix(q, field: str = "orientation") -> np.ndarray:
 def quaternions_to_matrices(q: np.ndarray) -> np.ndarray:
     """Rotation matrices (n, 3, 3) of quaternions (n, 4) (x, y, z, w), normalised, not validated."""
     q = np.asarray(q, dtype=float)
-    rows = _rotation_rows(*(q / np.linalg.norm(q, axis=1, keepdims=True)).T)
-    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+    out = np.empty((len(q), 3, 3))
+    for i, row in enumerate(_rotation_rows(*(q / np.linalg.norm(q, axis=1, keepdims=True)).T)):
+        for j, entry in enumerate(row):
+            out[:, i, j] = entry
+    return out
 
 
 def _rotation_rows(x, y, z, w) -> list:
+    """The 3 x 3 entries of the rotation of the unit quaternion (x, y, z, w) (numbers or arrays)."""
+    xx, yy, zz, xy, xz, yz, xw, yw, zw = x * x, y * y, z * z, x * y, x * z, y * z, x * w, y * w, z * w
     return [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        [1 - 2 * (yy + zz), 2 * (xy - zw), 2 * (xz + yw)],
+        [2 * (xy + zw), 1 - 2 * (xx + zz), 2 * (yz - xw)],
+        [2 * (xz - yw), 2 * (yz + xw), 1 - 2 * (xx + yy)],
     ]
 
 

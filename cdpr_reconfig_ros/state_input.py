@@ -94,7 +94,8 @@ def measured_state(
 
 
 def _check_ids(ids: Sequence[int]) -> None:
-    n, first = len(ids), dict[int, int]()
+    n = len(ids)
+    first: dict[int, int] = {}  # winch id -> the index it is first listed at
     for i, winch in enumerate(ids):
         if not 1 <= winch <= n:
             raise InputError(f"winches[{i}].winch_id", f"{winch} is outside 1..{n} (the message lists {n} winches)")

@@ -105,9 +105,13 @@ class WinchSimulation:
     def attached(self) -> list[Winch]:
         return [w for w in self.winches if w.connection is not None]
 
+    def _connections(self) -> list[cfg.Cable]:
+        """The cables of :meth:`attached`, in winch order (the order of the equilibrium's tensions)."""
+        return [w.connection for w in self.winches if w.connection is not None]
+
     def configuration(self) -> cfg.Configuration:
         """The attached set, canonical order."""
-        return cfg.canonical(w.connection for w in self.winches if w.connection is not None)
+        return cfg.canonical(self._connections())
 
     def winch_of(self, cable: cfg.Cable) -> Winch:
         """The winch holding ``cable``; KeyError when none does."""
@@ -117,12 +121,12 @@ class WinchSimulation:
         return winch
 
     def tension(self, cable: cfg.Cable) -> float:
-        i = self.attached().index(self.winch_of(cable))
-        return float(self.equilibrium.tensions[i])
+        return float(self.tensions([cable])[0])
 
     def tensions(self, cables) -> np.ndarray:
-        """Measured tensions [N] of ``cables`` (order given)."""
-        return np.array([self.tension(c) for c in cables])
+        """Measured tensions [N] of ``cables`` (order given); KeyError for a cable no winch holds."""
+        by_cable = dict(zip(self._connections(), self.equilibrium.tensions, strict=False))
+        return np.array([by_cable[tuple(c)] for c in cables], dtype=float)
 
     def _offsets(self, winches) -> np.ndarray:
         return self.truth.offsets[[w.winch_id - 1 for w in winches]]
@@ -130,8 +134,8 @@ class WinchSimulation:
     def cable_set(self, unstretched: dict | None = None) -> CableSet:
         """The attached cables of the true cell, with l0 overridden per winch id by ``unstretched``
         (encoder units, as commanded)."""
-        att, true = self.attached(), self.truth.robot
-        a, b = cfg.anchor_arrays(true, [w.connection for w in att if w.connection]) if att else (np.zeros((0, 3)),) * 2
+        att, cables, true = self.attached(), self._connections(), self.truth.robot
+        a, b = cfg.anchor_arrays(true, cables) if cables else (np.zeros((0, 3)),) * 2
         l0 = [(unstretched or {}).get(w.winch_id, w.unstretched) for w in att]
         return CableSet(a, b, np.array(l0, dtype=float) - self._offsets(att), true.axial_stiffness)
 
@@ -161,7 +165,7 @@ class WinchSimulation:
         winch = next((w for w in self.winches if w.connection is None and w.fault == NO_FAULT), None)
         if winch is None:
             raise InputError("cable", f"no free winch for {cable[0]}:{cable[1]}")
-        (pair,) = cfg.as_cables([cable])
+        pair = (cable[0], cable[1])
         a, b = cfg.anchor_arrays(self.truth.robot, [pair])
         eq = self.equilibrium
         winch.connection = pair

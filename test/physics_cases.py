@@ -5,8 +5,10 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
+import numpy as np
 import yaml
 
+from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.robot import RobotModel, load_robot, robot_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -74,3 +76,23 @@ def planar_robot() -> RobotModel:
             "cables": {"force_min": 5, "force_max": 1600, "youngs_modulus": 9e10, "diameter": 0.006, "max_cables": 4},
         }
     )
+
+
+# -- the cable geometry from first principles (Eq. 1-3), no project code but the anchor lookup ----
+def _cable_vectors(robot, cables, position, rotation):
+    """Vectors platform anchor -> frame anchor (m, 3) [m] and the rotated platform anchors R b_i."""
+    a, b = anchor_arrays(robot, cables)
+    rb = b @ np.asarray(rotation).T
+    return a - np.asarray(position) - rb, rb
+
+
+def cable_lengths(robot, cables, position, rotation) -> np.ndarray:
+    """Straight-line cable lengths (m,) [m] at the pose (rotation matrix)."""
+    return np.linalg.norm(_cable_vectors(robot, cables, position, rotation)[0], axis=1)
+
+
+def structure_matrix(robot, cables, position, rotation) -> np.ndarray:
+    """A^T (6, m): the unit vectors u_i platform -> frame and their moments R b_i x u_i."""
+    vec, rb = _cable_vectors(robot, cables, position, rotation)
+    u = vec / np.linalg.norm(vec, axis=1)[:, None]
+    return np.vstack([u.T, np.cross(rb, u).T])

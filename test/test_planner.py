@@ -7,11 +7,10 @@ import json
 
 import numpy as np
 import pytest
-from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROOT
+from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROOT, structure_matrix
 from scipy.spatial.transform import Rotation, Slerp
 
 from cdpr_reconfig_ros import cli, sequence
-from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.criterion import evaluate_configurations, evaluate_poses
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import plan
@@ -24,11 +23,7 @@ SCENARIOS = ROOT / "config" / "scenarios.yaml"
 
 def _equilibrium_residual(robot, cables, position, orientation, tensions):
     """|A^T f + w| from first principles (Eq. 3), no project code."""
-    a, b = anchor_arrays(robot, cables)
-    rb = b @ Rotation.from_quat(orientation).as_matrix().T
-    vec = a - np.asarray(position) - rb
-    u = vec / np.linalg.norm(vec, axis=1)[:, None]
-    at = np.vstack([u.T, np.cross(rb, u).T])
+    at = structure_matrix(robot, cables, position, Rotation.from_quat(orientation).as_matrix())
     w = np.concatenate([robot.mass * robot.gravity, np.zeros(3)])
     return np.linalg.norm(at @ np.asarray(tensions) + w)
 

@@ -24,10 +24,6 @@ def _fmt(cables):
     return cfg.format_cables(cfg.canonical(cables))
 
 
-def _parse_set(text):
-    return frozenset(tuple(int(x) for x in c.split(":")) for c in text.split(","))
-
-
 def _least_violated(robot, pose, steps):
     """(action, cable, set) of ``steps`` whose set has the largest tension margin (criterion)."""
     margins = evaluate_configurations(robot, [cfg.canonical(k) for _, _, k in steps], pose).tension_margin
@@ -77,7 +73,7 @@ def test_a_failed_search_names_the_deepest_set_and_its_least_violated_step(robot
     )
     assert m, result.blocked
     assert m[1] == _fmt(tra) and m[2] == _fmt(goal)
-    state = _parse_set(m[5])
+    state = frozenset(cfg.parse_cables(m[5]))
     assert m[5] == _fmt(state)
     assert (int(m[3]), int(m[4])) == (len(state ^ tra), len(tra ^ goal)) == (6, 8)
     values = _reachable_values(robot, DECIDED_POSE, tra, goal, 8)

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 from execution_cases import DT, FAST
-from physics_cases import C_INIT, R_INIT
+from physics_cases import C_INIT, R_INIT, cable_lengths, structure_matrix
 from scipy.linalg import null_space
 from scipy.spatial.transform import Rotation
 
@@ -24,20 +24,6 @@ from cdpr_reconfig_ros.plant import CableSet, Load, solve_equilibrium
 
 def rotation(axis, angle):
     return Rotation.from_rotvec(np.asarray(axis, dtype=float) / np.linalg.norm(axis) * angle).as_matrix()
-
-
-def structure_matrix(robot, cables, position, rot):
-    """A^T (6, m) from first principles: unit vectors platform -> frame and their moments."""
-    a, b = cfg.anchor_arrays(robot, cables)
-    rb = b @ rot.T
-    vec = a - np.asarray(position) - rb
-    u = vec / np.linalg.norm(vec, axis=1)[:, None]
-    return np.vstack([u.T, np.cross(rb, u).T])
-
-
-def lengths(robot, cables, position, rot):
-    a, b = cfg.anchor_arrays(robot, cables)
-    return np.linalg.norm(a - np.asarray(position) - b @ rot.T, axis=1)
 
 
 # -- angles and pose errors -----------------------------------------------------------------------
@@ -152,20 +138,20 @@ def test_closed_loop_lengths_carry_the_measured_error_to_the_set_point(robot):
     sp_pos, sp_rot = np.array(R_INIT), np.eye(3)
     m_pos, m_rot = sp_pos + (0.01, 0.02, -0.005), rotation((0.0, 0.0, 1.0), 0.01)
     error = np.linspace(-0.002, 0.003, len(cables))
-    measured_lengths = lengths(robot, cables, m_pos, m_rot) + error
+    measured_lengths = cable_lengths(robot, cables, m_pos, m_rot) + error
     f = np.linspace(50.0, 400.0, len(cables))
-    target = lengths(robot, cables, sp_pos, sp_rot) + error
+    target = cable_lengths(robot, cables, sp_pos, sp_rot) + error
     expected = robot.axial_stiffness * target / (robot.axial_stiffness + f)
     got = sp.closed_loop(robot, cables, sp_pos, sp_rot, f, measured_lengths, (m_pos, m_rot))
     np.testing.assert_allclose(got, expected, rtol=1e-12)
     # no error: the open-loop l0 of the set-point
-    exact = sp.closed_loop(robot, cables, sp_pos, sp_rot, f, lengths(robot, cables, m_pos, m_rot), (m_pos, m_rot))
+    exact = sp.closed_loop(robot, cables, sp_pos, sp_rot, f, cable_lengths(robot, cables, m_pos, m_rot), (m_pos, m_rot))
     np.testing.assert_allclose(exact, sp.unstretched(robot, cables, sp_pos, sp_rot, f), rtol=1e-12)
 
 
 def test_the_estimate_reads_the_pose_from_the_lengths(robot):
     position, rot = np.array(R_INIT) + (0.03, -0.02, 0.01), rotation((1.0, 0.0, 0.0), 0.02)
-    est = sp.estimate(robot, C_INIT, lengths(robot, C_INIT, position, rot), np.array(R_INIT), np.eye(3))
+    est = sp.estimate(robot, C_INIT, cable_lengths(robot, C_INIT, position, rot), np.array(R_INIT), np.eye(3))
     np.testing.assert_allclose(est.position, position, atol=1e-9)
     np.testing.assert_allclose(est.rotation, rot, atol=1e-9)
 

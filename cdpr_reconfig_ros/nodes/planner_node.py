@@ -209,7 +209,7 @@ class PlannerNode(Node):
         fields = (
             [x.winch_id for x in w],
             [x.attached for x in w],
-            [conv.cables_of([x.connection])[0] for x in w],
+            list(conv.cables_of(x.connection for x in w)),
             [x.cable_length for x in w],
             [x.tension for x in w],
             [x.fault for x in w],

@@ -81,7 +81,7 @@ class StepViews:
         bar = self.fig.colorbar(ScalarMappable(norm=norm, cmap=CMAP), ax=ax, shrink=0.6, pad=0.08)
         bar.set_label("planned cable tension [N]")
         self.title = ax.set_title("step\nplatform", fontsize=10, alpha=0.0)  # placed as a real one, unseen
-        self.fig.canvas.draw()  # fixes the projection the step artists are drawn with
+        self.canvas.draw()  # fixes the projection the step artists are drawn with
         self.background = self.canvas.copy_from_bbox(self.fig.bbox)
         self.title.set_alpha(1.0)
         self.platform_box = _box_edges(robot.platform_anchors.min(axis=0), robot.platform_anchors.max(axis=0))

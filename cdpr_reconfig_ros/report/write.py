@@ -88,10 +88,14 @@ def _tasks(run: RecordedRun, out: Path) -> tuple[list, list[Figure], list[Figure
             notes.append("no robot model (/cdpr/robot_description) in the bag: no 3D step views, no tension margins")
         else:
             views = functools.cache(lambda: fig.StepViews(robot, plan, fig.tension_norm(plan)))
+
+            def view(index: int, path: Path) -> None:  # the figure is made by the first view rendered
+                views().save(index, path)
+
             width = len(str(len(plan.steps) - 1))
             for i, step in enumerate(plan.steps):
                 name = f"{STEP_PREFIX}{i:0{width}d}.png"
-                tasks.append(functools.partial(lambda index, path: views().save(index, path), i, out / name))
+                tasks.append(functools.partial(view, i, out / name))
                 what = "" if step.cable is None else f" {step.cable[0]}:{step.cable[1]}"
                 steps.append(Figure(name, f"step {i}: {step.action}{what}"))
     return tasks, steps, plots, notes
