@@ -68,6 +68,29 @@ def test_sigquit_prints_every_threads_stack_and_the_node_goes_on(script, ros_pro
     assert proc.wait(15) == 0, proc.output()
 
 
+#: A node with nothing to wake it (no timer) whose context is shut down the way rclpy's signal
+#: thread does it, in C and with no wake-up: the race that had bringup SIGKILL a planner under load.
+SHUT_DOWN_UNWOKEN = """
+import threading
+import rclpy
+from cdpr_reconfig_ros.nodes.spin import run
+
+def make():
+    node = rclpy.create_node("stop_probe")
+    threading.Timer(0.5, rclpy.get_default_context().handle.shutdown).start()
+    print("stop_probe ready", flush=True)
+    return node
+
+print("exit", run(make, "stop_probe"), flush=True)
+"""
+
+
+def test_a_context_shut_down_without_a_wake_up_still_ends_the_spin(ros_process):
+    proc = ros_process([sys.executable, "-c", SHUT_DOWN_UNWOKEN], ready="stop_probe ready", timeout_sec=60)
+    assert proc.wait(10) == 0, proc.output()
+    assert proc.lines[-1] == "exit 0" and "Traceback" not in proc.output(), proc.output()
+
+
 @pytest.mark.parametrize("script", ["planner_node", "winch_sim_node"])
 def test_a_node_with_a_bad_kernel_choice_exits_2_naming_the_variable(script):
     env = {**bare_env(), "CDPR_RECONFIG_KERNEL": "fast"}

@@ -12,6 +12,9 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from .. import kernel
 from ..errors import InputError
 
+#: s, the longest the executor waits before it looks at the context again (see :func:`run`).
+WAKE_PERIOD = 0.5
+
 
 def run(make_node, name: str, args=None) -> int:
     """Spin ``make_node()`` until SIGINT/SIGTERM (exit 0); bad parameters, files or
@@ -25,6 +28,10 @@ def run(make_node, name: str, args=None) -> int:
     set, a publish in flight, the clean-up) is part of a clean stop, any other error is not.
     SIGQUIT prints every thread's Python stack to stderr and the node goes on (what ``bringup``
     sends a node that does not stop, before it kills it).
+
+    The wait is bounded by :data:`WAKE_PERIOD`: rclpy's signal thread wakes the executors first and
+    shuts the context down after, without waking them again, so an executor that looked at the
+    context in between would wait for ever (a planner SIGKILLed by ``bringup`` under load).
     """
     faulthandler.register(signal.SIGQUIT, all_threads=True)
     rclpy.init(args=args)
@@ -34,7 +41,8 @@ def run(make_node, name: str, args=None) -> int:
         kernel.library()  # a bad CDPR_RECONFIG_KERNEL refuses the start, not each later request
         node = make_node()  # logs "<name> ready": a signal from then on finds the executor made
         executor.add_node(node)
-        executor.spin()
+        while executor.context.ok():
+            executor.spin_once(timeout_sec=WAKE_PERIOD)
     except InputError as exc:
         print(f"{name}: {exc}", file=sys.stderr)
         return 2
