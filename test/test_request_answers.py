@@ -12,11 +12,11 @@ from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros.budget import Budget
-from cdpr_reconfig_ros.current_state import MeasuredState, assess
+from cdpr_reconfig_ros.current_state import MeasuredState, WinchFault, assess
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.request import Request, answer, validate
-from cdpr_reconfig_ros.vocabulary import ErrorCode
+from cdpr_reconfig_ros.request import Admission, Request, answer, validate
+from cdpr_reconfig_ros.vocabulary import ErrorCode, Fault
 from cdpr_reconfig_ros.winch_sim import WinchSimulation
 
 UP = (0.0, 0.0, 0.0, 1.0)
@@ -136,3 +136,92 @@ def test_a_current_state_that_breaks_a_planner_rule_is_an_invalid_request(robot,
     refused = answer(robot, Request(C_FIN, R_FIN, UP, 12, False), doubled, 12)
     assert refused.code == ErrorCode.INVALID_REQUEST and refused.plan is None
     assert refused.message.startswith("cannot plan from the current state: initial: frame anchor 1 is used twice")
+
+
+JAM_1 = WinchFault(1, Fault.WINCH_JAM, (1, 1), True)  # C_init's cable 1:1 on a jammed winch
+BREAK_7 = WinchFault(7, Fault.CABLE_BREAK, (2, 9), False)  # a free winch's cable broke: winch 7 out of service
+
+
+@pytest.mark.parametrize(
+    ("faults", "held", "hint"),
+    [
+        ((), True, ""),
+        ((JAM_1, BREAK_7), False, " (after {}; {})"),
+        ((JAM_1, BREAK_7), True, " (after {}; {}); a recover request plans back into the limits"),
+    ],
+    ids=["no fault", "faults, not held", "faults, held"],
+)
+def test_a_state_not_minimal_stable_names_its_faults_and_points_to_recover_when_held(
+    robot, at_r_init, faults, held, hint
+):
+    state = dataclasses.replace(
+        at_r_init, reason="cable 1:1 measures 1700.00 N > f_max", faults=faults, held_reason=None if held else "lost"
+    )
+    refused = answer(robot, Request(C_FIN, R_FIN, UP, 0, False), state, 12)
+    assert refused.code == ErrorCode.STATE_NOT_STABLE and refused.plan is None
+    assert refused.message == (
+        "the current state 1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8 is not minimal-stable as measured: "
+        "cable 1:1 measures 1700.00 N > f_max" + hint.format(*(f.describe() for f in faults))
+    )
+
+
+def test_a_recover_request_takes_no_goal_and_plans_with_the_given_objective(robot, at_r_init):
+    recover = Request((), None, None, 0, False, True)
+    with_goal = answer(robot, dataclasses.replace(recover, goal=C_FIN), at_r_init, 12)
+    assert with_goal.code == ErrorCode.INVALID_REQUEST and with_goal.plan is None
+    assert with_goal.message == "goal_configuration: must be empty in a recover request (the recovery chooses the set)"
+    assert robot.planner.objective != "eigenvalue-margin"
+    done = answer(robot, recover, at_r_init, 12, objective="eigenvalue-margin")
+    assert done.code == ErrorCode.NONE and "no step" in done.message and done.message == done.plan.message
+    assert done.plan.objective == "eigenvalue-margin"
+
+
+def test_the_usable_winches_cap_only_a_max_cables_of_0(robot, at_r_init):
+    """Winch 7 out of service leaves 11: max_cables 0 becomes 11, 10 stays 10, 12 is refused."""
+    broken = dataclasses.replace(at_r_init, faults=(BREAK_7,))
+    move = (1.5, 2.1, 1.9)  # held by C_init: a move plan
+    for asked, planned in ((0, 11), (10, 10)):
+        ok = answer(robot, Request(C_INIT, move, UP, asked, False), broken, 12)
+        assert ok.code == ErrorCode.NONE and ok.plan.max_cables == planned, ok.message
+    refused = answer(robot, Request(C_INIT, move, UP, 12, False), broken, 12)
+    assert refused.code == ErrorCode.INVALID_REQUEST
+    assert refused.message == "max_cables: 12 exceeds the 11 winches of the cell"
+
+
+def test_the_request_s_auto_pose_reaches_the_planner(robot, at_r_init):
+    for auto_pose in (True, False):
+        ok = answer(robot, Request(C_INIT, (1.5, 2.1, 1.9), UP, 0, auto_pose), at_r_init, 12)
+        assert ok.code == ErrorCode.NONE and ok.plan.auto_pose == auto_pose, ok.message
+
+
+def test_a_jammed_cable_refuses_auto_pose_even_at_the_current_pose(robot, at_r_init):
+    jammed = dataclasses.replace(at_r_init, faults=(JAM_1,))
+    assert answer(robot, Request(C_INIT, None, None, 0, False), jammed, 12).code == ErrorCode.NONE
+    refused = answer(robot, Request(C_INIT, None, None, 0, True), jammed, 12)
+    assert refused.code == ErrorCode.WINCH_FAULT and refused.plan is None
+    assert refused.message == (
+        "winch 1 (1:1) is jammed: its drum cannot pay cable in or out; its tension would change along a move: "
+        "only reconfigurations at the current pose are planned"
+    )
+
+
+def test_a_plan_whose_state_fails_with_the_jammed_tension_fixed_is_a_winch_fault(robot, at_r_init):
+    """The jammed cable 1:1 measured at 2 f_max (3200 N): the plan found (C_init, no step) cannot
+    hold the platform with that tension fixed."""
+    tensions = (2 * robot.force_max,) + at_r_init.tensions[1:]
+    jammed = dataclasses.replace(at_r_init, faults=(JAM_1,), tensions=tensions)
+    refused = answer(robot, Request(C_INIT, None, None, 0, False), jammed, 12)
+    assert refused.code == ErrorCode.WINCH_FAULT and refused.plan is None
+    assert refused.message.startswith(
+        "the plan found cannot keep the jammed cable(s): step 0 (start 1:1,3:2,4:3,8:4,9:5,11:6,12:7,16:8) "
+        "with 1:1 at 3200.00 N fixed: "
+    ), refused.message
+
+
+def test_a_queue_of_depth_0_refuses_the_second_request_with_none_waiting():
+    queue = Admission(0)
+    assert queue.enter() is None
+    busy = queue.enter()
+    assert busy.code == ErrorCode.BUSY and busy.message == (
+        "the planner is busy: 1 request is being planned and 0 wait (queue_depth 0); call again later"
+    )
