@@ -149,7 +149,7 @@ def answer(
             f"minimal-stable as measured: {assessment.reason}{hint}",
         )
     here = current_pose(assessment)
-    if not request.max_cables and faults.usable_winches < n_winches:
+    if not request.max_cables:
         request = replace(request, max_cables=min(robot.max_cables, faults.usable_winches))
     try:
         goal, goal_pose, m_max = validate(robot, request, assessment.cables, here, faults.usable_winches)

@@ -188,6 +188,16 @@ def test_the_usable_winches_cap_only_a_max_cables_of_0(robot, at_r_init):
     assert refused.message == "max_cables: 12 exceeds the 11 winches of the cell"
 
 
+def test_a_healthy_cell_with_fewer_winches_than_the_robot_caps_max_cables_0_too(robot, at_r_init):
+    """A cell of 10 winches (the simulation's max_cables 10), none faulty: a default request plans
+    with at most 10 cables (it used to be refused as 12 > 10 until a fault appeared); 11 is refused."""
+    move = (1.5, 2.1, 1.9)
+    ok = answer(robot, Request(C_INIT, move, UP, 0, False), at_r_init, 10)
+    assert ok.code == ErrorCode.NONE and ok.plan.max_cables == 10, ok.message
+    refused = answer(robot, Request(C_INIT, move, UP, 11, False), at_r_init, 10)
+    assert refused.message == "max_cables: 11 exceeds the 10 winches of the cell"
+
+
 def test_the_request_s_auto_pose_reaches_the_planner(robot, at_r_init):
     for auto_pose in (True, False):
         ok = answer(robot, Request(C_INIT, (1.5, 2.1, 1.9), UP, 0, auto_pose), at_r_init, 12)
