@@ -4,8 +4,10 @@ The fixtures ``robot`` and ``experiment_1`` live in ``conftest.py``."""
 
 from __future__ import annotations
 
+import numpy as np
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 
+from cdpr_reconfig_ros.current_state import MeasuredState, StateAssessment, assess
 from cdpr_reconfig_ros.execution import Cell, ExecutionSettings
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.planner import plan
@@ -34,3 +36,13 @@ def run(cell, limit=100000):
             return cell.execution.state if cell.execution else None
         cell.tick()
     raise AssertionError("execution did not end")
+
+
+def measured_at_r_init(robot) -> StateAssessment:
+    """The simulated cell's state (C_init at r_init) as its winches measure it, assessed."""
+    sim = WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT))
+    rows = [r for r in sim.readings(DT) if r.connection is not None]
+    state = MeasuredState(
+        tuple(r.connection for r in rows), np.array([r.length for r in rows]), np.array([r.tension for r in rows])
+    )
+    return assess(robot, state, sim.equilibrium.position, sim.equilibrium.rotation)

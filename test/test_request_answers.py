@@ -5,19 +5,17 @@ checked at its own orientation."""
 
 import dataclasses
 
-import numpy as np
 import pytest
-from execution_cases import DT
+from execution_cases import measured_at_r_init
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros.budget import Budget
-from cdpr_reconfig_ros.current_state import MeasuredState, WinchFault, assess
+from cdpr_reconfig_ros.current_state import WinchFault
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.request import Admission, Request, answer, validate
 from cdpr_reconfig_ros.vocabulary import ErrorCode, Fault
-from cdpr_reconfig_ros.winch_sim import WinchSimulation
 
 UP = (0.0, 0.0, 0.0, 1.0)
 HERE = Pose.of(R_INIT, (0.0, 0.0, 0.1, 0.99498743710662))  # the estimated current pose, slightly turned
@@ -95,12 +93,7 @@ def test_a_well_formed_request_gets_its_defaults(robot):
 @pytest.fixture(scope="module")
 def at_r_init(robot):
     """The simulated cell's state (C_init at r_init) as measured and assessed."""
-    sim = WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT))
-    rows = [r for r in sim.readings(DT) if r.connection is not None]
-    state = MeasuredState(
-        tuple(r.connection for r in rows), np.array([r.length for r in rows]), np.array([r.tension for r in rows])
-    )
-    return assess(robot, state, sim.equilibrium.position, sim.equilibrium.rotation)
+    return measured_at_r_init(robot)
 
 
 def test_without_a_goal_pose_the_goal_is_checked_at_the_current_pose(robot, at_r_init):

@@ -6,18 +6,16 @@ a current state that breaks a planner rule is an invalid request."""
 
 import dataclasses
 
-import numpy as np
 import pytest
-from execution_cases import DT
+from execution_cases import measured_at_r_init
 from physics_cases import C_INIT, R_INIT
 
 from cdpr_reconfig_ros.budget import Budget
 from cdpr_reconfig_ros.criterion import check
-from cdpr_reconfig_ros.current_state import MeasuredState, WinchFault, assess
+from cdpr_reconfig_ros.current_state import WinchFault
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.request import Request, answer, current_pose, validate
 from cdpr_reconfig_ros.vocabulary import ErrorCode, Fault
-from cdpr_reconfig_ros.winch_sim import WinchSimulation
 
 UP = (0.0, 0.0, 0.0, 1.0)
 NEAR = (1.5, 2.1, 1.9)  # m: held by C_init, 0.23 m from r_init
@@ -28,12 +26,7 @@ NOWHERE = (5.3, 0.1, 3.6)  # m: a top corner no generated configuration holds
 @pytest.fixture(scope="module")
 def at_r_init(robot):
     """The simulated cell's state (C_init at r_init) as measured and assessed."""
-    sim = WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT))
-    rows = [r for r in sim.readings(DT) if r.connection is not None]
-    state = MeasuredState(
-        tuple(r.connection for r in rows), np.array([r.length for r in rows]), np.array([r.tension for r in rows])
-    )
-    assessed = assess(robot, state, sim.equilibrium.position, sim.equilibrium.rotation)
+    assessed = measured_at_r_init(robot)
     assert assessed.minimal_stable and assessed.held and assessed.cables == C_INIT
     return assessed
 
