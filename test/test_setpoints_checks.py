@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 from execution_cases import DT, FAST
-from physics_cases import C_INIT, R_INIT, cable_lengths, structure_matrix
+from physics_cases import C_INIT, R_INIT, cable_lengths, point_platform_robot, structure_matrix
 from scipy.linalg import null_space
 from scipy.spatial.transform import Rotation
 
@@ -125,6 +125,19 @@ def test_the_internal_trim_is_the_null_space_part_paid_out_over_the_stiffness(ro
         assert null.shape[1] == 2 and np.abs(got).max() > 1e-9
         trimmed = -got * robot.axial_stiffness / l0  # the tension change: moves no wrench
         np.testing.assert_allclose(at @ trimmed, 0.0, atol=1e-9)
+
+
+def test_one_cable_through_the_platform_origin_has_no_trim():
+    """One cable straight down from its frame anchor to a platform anchor at the platform's origin:
+    its column of A^T is (0, 0, 1, 0, 0, 0), the one singular value exactly 1, rank 1 and no null
+    space, so no part of a tension error is self-balanced (a rank test reading 1 as 0 would trim
+    the whole error away)."""
+    robot = point_platform_robot()
+    cable = ((1, 9),)
+    position = robot.frame_anchor(1) - (0.0, 0.0, 1.5)
+    assert np.array_equal(np.linalg.svd(structure_matrix(robot, cable, position, np.eye(3)), compute_uv=False), [1.0])
+    got = sp.internal_trim(robot, cable, (position, np.eye(3)), [1.5], [40.0])
+    assert np.array_equal(got, [0.0])
 
 
 def test_no_cable_has_no_trim(robot):
