@@ -29,9 +29,11 @@ def run(make_node, name: str, args=None) -> int:
     SIGQUIT prints every thread's Python stack to stderr and the node goes on (what ``bringup``
     sends a node that does not stop, before it kills it).
 
-    The wait is bounded by :data:`WAKE_PERIOD`: rclpy's signal thread wakes the executors first and
-    shuts the context down after, without waking them again, so an executor that looked at the
-    context in between would wait for ever (a planner SIGKILLed by ``bringup`` under load).
+    A timer of :data:`WAKE_PERIOD` with nothing to do wakes the executor: rclpy's signal thread wakes
+    the executors first and shuts the context down after, without waking them again, so an executor
+    that looked at the context in between would wait for ever (a planner SIGKILLed by ``bringup``
+    under load). A bounded ``spin_once`` would do it too, but makes a timer per callback (2 % of a
+    core more for each node).
     """
     faulthandler.register(signal.SIGQUIT, all_threads=True)
     rclpy.init(args=args)
@@ -40,9 +42,9 @@ def run(make_node, name: str, args=None) -> int:
         executor = SingleThreadedExecutor()
         kernel.library()  # a bad CDPR_RECONFIG_KERNEL refuses the start, not each later request
         node = make_node()  # logs "<name> ready": a signal from then on finds the executor made
+        node.create_timer(WAKE_PERIOD, lambda: None)  # see the docstring: a wake-up, no work
         executor.add_node(node)
-        while executor.context.ok():
-            executor.spin_once(timeout_sec=WAKE_PERIOD)
+        executor.spin()
     except InputError as exc:
         print(f"{name}: {exc}", file=sys.stderr)
         return 2
