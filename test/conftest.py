@@ -339,6 +339,17 @@ def experiment_1(robot):
 
 
 @pytest.fixture(scope="module")
+def at_r_init(robot):
+    """The simulated cell's state (C_init at r_init) as its winches measure it, assessed."""
+    from execution_cases import measured_at_r_init
+    from physics_cases import C_INIT
+
+    assessed = measured_at_r_init(robot)
+    assert assessed.minimal_stable and assessed.held and assessed.cables == C_INIT
+    return assessed
+
+
+@pytest.fixture(scope="module")
 def cell():
     """winch_sim_node (experiment 1's C_init at r_init, fast ramps) and planner_node as processes
     for the module (one start-up cost); the command lines are ``test_planner_node``'s."""

@@ -3,7 +3,7 @@ counting every cable twice doubles J^T J, J^T r and the cost, and must not chang
 
 import numpy as np
 import pytest
-from physics_cases import C_INIT, R_INIT
+from physics_cases import C_INIT, R_INIT, cable_lengths
 from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros import forward_kinematics
@@ -22,7 +22,7 @@ def test_every_cable_counted_twice_takes_the_same_steps(robot, monkeypatch, iter
     would weigh 4 times less against the doubled J^T J)."""
     monkeypatch.setattr(forward_kinematics, "MAX_ITERATIONS", iterations)
     a, b = anchor_arrays(robot, C_INIT)
-    lengths = np.linalg.norm(a - TRUTH - b, axis=1)
+    lengths = cable_lengths(robot, C_INIT, TRUTH, np.eye(3))
     position = TRUTH + offset * np.array([1.0, -0.5, 0.3])
     rotation = Rotation.from_rotvec(angle * np.array([0.6, 0.8, 0.0])).as_matrix()
     once = estimate_pose(a, b, lengths, position, rotation)

@@ -23,10 +23,10 @@ ACROSS = (4.5, 1.0, 1.0)  # m: far side of the frame, low
 NOWHERE = (5.3, 0.1, 3.6)  # m: a top corner no generated configuration holds (best margin about -47 N)
 
 
-def unhurried() -> Budget:
+def unhurried(robot) -> Budget:
     """The robot file's evaluation limit with room in wall time: a plan that must succeed does not
     depend on the machine's speed (under mutation testing's trampolines and load, 8 s ran out)."""
-    return Budget(60.0, 300000)
+    return Budget(60.0, robot.planner.budget_evaluations)
 
 
 def _checked(robot, result, goal: Pose, m_max=12):
@@ -40,7 +40,7 @@ def _checked(robot, result, goal: Pose, m_max=12):
 
 def test_goal_at_experiment_1_r_fin(robot):
     goal = Pose.of(R_FIN)
-    result = plan_to_pose(robot, C_INIT, Pose.of(R_INIT), goal, 12, budget=unhurried())
+    result = plan_to_pose(robot, C_INIT, Pose.of(R_INIT), goal, 12, budget=unhurried(robot))
     _checked(robot, result, goal)
     assert set(result.final) != set(C_INIT)  # C_init does not hold r_fin: another set was chosen
     assert not check(robot, C_INIT, R_FIN).minimal_stable
@@ -50,7 +50,7 @@ def test_goal_at_experiment_1_r_fin(robot):
 def test_goal_across_the_frame_reconfigures_twice(robot):
     """Neither end set holds the other end's pose: the plan reconfigures at two poses, moving between."""
     goal = Pose.of(ACROSS)
-    result = plan_to_pose(robot, C_INIT, Pose.of(R_INIT), goal, 12, budget=unhurried())
+    result = plan_to_pose(robot, C_INIT, Pose.of(R_INIT), goal, 12, budget=unhurried(robot))
     _checked(robot, result, goal)
     assert not check(robot, C_INIT, ACROSS).minimal_stable
     assert not check(robot, result.final, R_INIT).minimal_stable
@@ -70,7 +70,7 @@ def test_chained_through_a_station_when_one_route_cannot_span_the_frame(robot, m
 
     monkeypatch.setattr(goal_pose, "_route", short)
     goal = Pose.of(ACROSS)
-    result = plan_to_pose(robot, C_INIT, Pose.of(R_INIT), goal, 12, budget=unhurried())
+    result = plan_to_pose(robot, C_INIT, Pose.of(R_INIT), goal, 12, budget=unhurried(robot))
     _checked(robot, result, goal)
     assert "1 intermediate station(s)" in result.message
     station = [s for s in result.steps if s.action == "move"]
@@ -80,14 +80,14 @@ def test_chained_through_a_station_when_one_route_cannot_span_the_frame(robot, m
 
 def test_rotated_goal(robot):
     goal = Pose.of((2.0, 2.3, 1.7), Rotation.from_euler("z", 10, degrees=True).as_quat())
-    result = plan_to_pose(robot, C_INIT, Pose.of(R_INIT), goal, 12, budget=unhurried())
+    result = plan_to_pose(robot, C_INIT, Pose.of(R_INIT), goal, 12, budget=unhurried(robot))
     _checked(robot, result, goal)
 
 
 def test_goal_held_by_the_current_set_is_a_move(robot):
     goal = Pose.of((1.5, 2.1, 1.9))
     assert check(robot, C_INIT, goal.position).minimal_stable
-    result = plan_to_pose(robot, C_INIT, Pose.of(R_INIT), goal, 12, budget=unhurried())
+    result = plan_to_pose(robot, C_INIT, Pose.of(R_INIT), goal, 12, budget=unhurried(robot))
     _checked(robot, result, goal)
     assert set(result.final) == set(C_INIT) and [s.action for s in result.steps] == ["start", "move"]
 

@@ -6,7 +6,6 @@ checked at its own orientation."""
 import dataclasses
 
 import pytest
-from execution_cases import measured_at_r_init
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 from scipy.spatial.transform import Rotation
 
@@ -88,12 +87,6 @@ def test_a_well_formed_request_gets_its_defaults(robot):
     )
     assert m_max == 9 and pose == Pose((4.05, 2.0, 1.83), (0.0, 0.0, 0.0, -1.0))
     assert all(isinstance(x, float) for x in pose.position)
-
-
-@pytest.fixture(scope="module")
-def at_r_init(robot):
-    """The simulated cell's state (C_init at r_init) as measured and assessed."""
-    return measured_at_r_init(robot)
 
 
 def test_without_a_goal_pose_the_goal_is_checked_at_the_current_pose(robot, at_r_init):

@@ -6,8 +6,6 @@ a current state that breaks a planner rule is an invalid request."""
 
 import dataclasses
 
-import pytest
-from execution_cases import measured_at_r_init
 from physics_cases import C_INIT, R_INIT
 
 from cdpr_reconfig_ros.budget import Budget
@@ -21,14 +19,6 @@ UP = (0.0, 0.0, 0.0, 1.0)
 NEAR = (1.5, 2.1, 1.9)  # m: held by C_init, 0.23 m from r_init
 ACROSS = (4.5, 1.0, 1.0)  # m: far side of the frame, low (several reconfigurations)
 NOWHERE = (5.3, 0.1, 3.6)  # m: a top corner no generated configuration holds
-
-
-@pytest.fixture(scope="module")
-def at_r_init(robot):
-    """The simulated cell's state (C_init at r_init) as measured and assessed."""
-    assessed = measured_at_r_init(robot)
-    assert assessed.minimal_stable and assessed.held and assessed.cables == C_INIT
-    return assessed
 
 
 def by_pose(position, max_cables=0):
