@@ -6,6 +6,7 @@ user's (tensions are reported in it); set semantics (:func:`as_set`) drive the p
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 
 import numpy as np
@@ -18,19 +19,23 @@ Cable = tuple[int, int]
 Configuration = tuple[Cable, ...]
 
 
+#: an anchor id as text: ASCII digits (``int()`` also takes ``1_6``, full-width or Arabic-Indic digits)
+_ANCHOR_ID = re.compile(r"[ \t]*[+-]?[0-9]+[ \t]*", re.ASCII)
+
+
 def parse_cables(text: str, field: str = "--cables") -> Configuration:
-    """Parse ``"1:1,3:2,..."`` into ``((1, 1), (3, 2), ...)``; syntax only, see :func:`validate`."""
+    """Parse ``"1:1,3:2,..."`` into ``((1, 1), (3, 2), ...)``, ids in ASCII digits; syntax only,
+    see :func:`validate`."""
     if not isinstance(text, str) or not text.strip():
         raise InputError(field, "expected a comma-separated list of frame:platform anchor pairs, e.g. 1:1,3:2")
     cables = []
     for item in text.split(","):
-        parts = item.strip().split(":")
+        parts = item.split(":")  # blanks around an id are ASCII ones (the pattern), not any str.strip() removes
         if len(parts) != 2:
             raise InputError(field, f"{item.strip()!r} is not a pair a:b (frame anchor : platform anchor)")
-        try:
-            cables.append((int(parts[0]), int(parts[1])))
-        except ValueError:
-            raise InputError(field, f"{item.strip()!r}: anchor ids must be integers") from None
+        if not all(_ANCHOR_ID.fullmatch(part) for part in parts):
+            raise InputError(field, f"{item.strip()!r}: anchor ids must be integers in ASCII digits 0-9")
+        cables.append((int(parts[0]), int(parts[1])))
     return tuple(cables)
 
 

@@ -12,7 +12,10 @@ f_i [N]) the configuration is the attached set and the pose is estimated by forw
 
 The platform is *held* when the pose is observable, the tensions balance it and K has no
 negative eigenvalue, whatever the limits: a state outside [f_min, f_max] after a fault is held
-(and recoverable, :mod:`.recovery`), a lost or swinging platform is not.
+(and recoverable, :mod:`.recovery`), a lost or swinging platform is not. When the lengths do not
+determine the pose (rank < 6, e.g. four cables left), balance and K cannot be evaluated; the
+platform counts as held when the tensions can carry its weight (their sum, which bounds their
+resultant, reaches m g), and the state is not minimal-stable as measured: its pose is unknown.
 """
 
 from __future__ import annotations
@@ -112,20 +115,29 @@ def assess(
     res_f, res_m = float(np.linalg.norm(wrench[:3])), float(np.linalg.norm(wrench[3:]))
     fit, unstable = _fit_reason(cables, est, res_f, res_m, force_tolerance), _unstable_reason(robot, lam)
     reason = fit or _limit_reason(robot, cables, f) or unstable
-    return StateAssessment(cables, est, res_f, res_m, lam, reason, state.faults, tuple(map(float, f)), fit or unstable)
+    held = (fit or unstable) if est.observable else _carry_reason(robot, f, force_tolerance)
+    return StateAssessment(cables, est, res_f, res_m, lam, reason, state.faults, tuple(map(float, f)), held)
 
 
 def _fit_reason(cables, est, res_f, res_m, tol) -> str | None:
     if not est.observable:
         return (
             f"the pose is not determined by the {len(cables)} measured cable lengths "
-            f"(rank {est.rank} < 6), so the state cannot be checked"
+            f"(rank {est.rank} < 6 of the structure matrix), so the state cannot be checked"
         )
     if res_f > tol or res_m > tol:
         return (
             f"the measured tensions do not balance the platform at the estimated pose: residual "
             f"{res_f:.3g} N, {res_m:.3g} N m (tolerance {tol:g})"
         )
+    return None
+
+
+def _carry_reason(robot: RobotModel, f: np.ndarray, tol: float) -> str | None:
+    """Why tensions f [N] cannot hold the platform at any pose (sum f_i < m g - ``tol``), or None."""
+    total, weight = float(np.sum(np.maximum(f, 0.0))), float(np.linalg.norm(robot.gravity_wrench()))
+    if total < weight - tol:
+        return f"the measured tensions, {total:.1f} N in all, cannot carry the platform's weight of {weight:.1f} N"
     return None
 
 

@@ -38,7 +38,7 @@ jammed winches as they are) and must be held minimal-stably (Hessian >= 0) with 
 current state held. During a step the cell holds when a measured tension leaves its limits (the
 cable being attached or detached [0, f_max], the attached one [f_min, f_max] at the end of its
 ramp) or the estimated pose is off the set-point beyond the limits; a lost or unstable platform
-is a fault.
+is a fault, and so is a plan that ran to its end while a winch faulted (a jam that tripped no limit).
 The set-points and the checks are the functions of :mod:`.setpoints`; :class:`PlanExecution` is
 the state machine.
 """
@@ -141,7 +141,7 @@ class PlanExecution:
         self.state, self.message = EXECUTING, "executing"
         self.index, self.tick_in_step, self.completed = 0, 0, 0
         self.reports: list[StepReport] = []
-        self.cancel_requested = False
+        self.stop_request: tuple[str, str] | None = None  # (state, why) to stop in at the end of the step
         self.segment: Segment | None = None
         self._planned: dict[cfg.Cable, float] = {}
         eq = sim.equilibrium  # only the warm start of the first estimate
@@ -149,6 +149,7 @@ class PlanExecution:
         self._jump = np.zeros(6)  # of the estimate at cable-set changes, not yet taken out [m, rotation vector rad]
         self._measured: tuple[cfg.Configuration, np.ndarray] = ((), np.zeros(0))  # cables, their lengths [m]
         self._trim = self._initial_trim()
+        self._faults = {w.winch_id: w.fault for w in sim.winches}  # the ones the plan was made with
         why = self._start_mismatch()
         if why:
             self.state, self.message = REFUSED, why
@@ -363,13 +364,25 @@ class PlanExecution:
         self.segment = None
         self.index += 1
         if self.index == len(self.steps):
-            self._stop(
-                DONE,
+            done = (
                 f"plan executed: {len(self.steps) - 1} steps after START, configuration "
-                f"{cfg.format_cables(self.sim.configuration())}",
+                f"{cfg.format_cables(self.sim.configuration())}"
             )
-        elif self.cancel_requested:
-            self._stop(IDLE, f"cancelled after step {self.index - 1} of {len(self.steps) - 1}")
+            struck = self._new_faults()
+            if struck:  # a jam that tripped no limit: the cell reports the fault, so the plan is not DONE
+                self._stop(FAULT, f"{done}, but {struck}")
+            else:
+                self._stop(DONE, done)
+        elif self.stop_request is not None:
+            state, why = self.stop_request
+            self._stop(state, f"{why} after step {self.index - 1} of {len(self.steps) - 1}")
+
+    def _new_faults(self) -> str | None:
+        """The winches that faulted since the plan started, worded; None when none did."""
+        new = [w for w in self.sim.winches if w.fault != self._faults.get(w.winch_id, NO_FAULT)]
+        cables = [f" ({w.connection[0]}:{w.connection[1]})" if w.connection else "" for w in new]
+        named = [f"winch {w.winch_id}{c} reports {w.fault}" for w, c in zip(new, cables, strict=True)]
+        return f"{', '.join(named)} since the plan started" if named else None
 
     def _record(self, index: int, step: PlanStep) -> None:
         cables = cfg.as_cables(step.configuration)
@@ -384,10 +397,22 @@ class PlanExecution:
         self.state, self.message = state, message
 
     def cancel(self) -> None:
-        """Stop at the end of the current step (a checked state)."""
-        self.cancel_requested = True
+        """Stop at the end of the current step (a checked state), idle."""
+        self.stop_at_step_end(IDLE, "cancelled")
+
+    def stop_at_step_end(self, state: str, why: str) -> None:
+        """Stop in ``state`` (IDLE or HOLDING) at the end of the current step, saying ``why``; the
+        first request counts."""
+        if self.stop_request is None:
+            self.stop_request = (state, why)
         if self.state == EXECUTING and self.segment is None:
-            self._stop(IDLE, f"cancelled before step {self.index} of {len(self.steps) - 1}")
+            self._stop(state, f"{why} before step {self.index} of {len(self.steps) - 1}")
+
+    def hold(self, message: str) -> None:
+        """Hold in place now: the winches keep their last set-point, a state between two checked
+        ones (a ramp's tensions balance the same pose all along, a move's path was checked)."""
+        if self.state == EXECUTING:
+            self._stop(HOLDING, message)
 
     def fault(self, message: str) -> None:
         if self.state == EXECUTING:

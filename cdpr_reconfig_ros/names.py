@@ -21,6 +21,7 @@ MARKERS = "markers"
 PLAN_RECONFIGURATION = "plan_reconfiguration"
 INJECT_FAULT = "sim/inject_fault"
 EXECUTE_RECONFIGURATION = "execute_reconfiguration"
+VERIFY_PLAN = "verify_plan"
 # nodes (the two servers, then the short-lived client nodes of the command line)
 PLANNER_NODE = "planner_node"
 WINCH_SIM_NODE = "winch_sim_node"

@@ -227,13 +227,16 @@ class Recovery:
 def recover(robot: RobotModel, assessment: StateAssessment, n_winches: int, objective: str | None = None) -> Recovery:
     """The recovery plan from the measured state (see the module doc), or why none exists:
     ERROR_PLATFORM_LOST when the measured state does not hold the platform, ERROR_NO_PLAN
-    when no sequence within :data:`RECOVERY_DEPTH` steps restores the limits."""
+    when its pose is unknown (held, but the lengths do not determine it) or no sequence within
+    :data:`RECOVERY_DEPTH` steps restores the limits."""
     t0 = time.perf_counter()
     objective = objective or robot.planner.objective
     if not assessment.held:
         return Recovery(
             ErrorCode.PLATFORM_LOST, f"the measured state does not hold the platform: {assessment.held_reason}"
         )
+    if not assessment.estimate.observable:
+        return Recovery(ErrorCode.NO_PLAN, _unobservable(robot, assessment))
     faults = cell_faults(assessment, n_winches)
     here = Pose.of_matrix(assessment.estimate.position, assessment.estimate.rotation)
     current = cfg.canonical(assessment.cables)
@@ -277,6 +280,18 @@ def recover(robot: RobotModel, assessment: StateAssessment, n_winches: int, obje
         f"{cfg.format_cables(path[-1].cables)}, minimal-stable at the current pose ({usable})"
     )
     return Recovery(ErrorCode.NONE, msg, plan(True, msg, path, explored))
+
+
+def _unobservable(robot: RobotModel, assessment: StateAssessment) -> str:
+    """Why nothing is planned from a held state whose pose the measured lengths do not determine."""
+    n, rank = len(assessment.cables), assessment.estimate.rank
+    after = "; ".join(f.describe() for f in assessment.faults)
+    return (
+        f"the platform is held by its {n} cables {cfg.format_cables(assessment.cables)} as far as their tensions "
+        f"tell ({sum(assessment.tensions):.1f} N in all, its weight {np.linalg.norm(robot.gravity_wrench()):.1f} N), "
+        f"but the pose is not determined by their {n} measured lengths (rank {rank} < 6 of the structure matrix), "
+        "so nothing can be planned from it" + (f" (after {after})" if after else "")
+    )
 
 
 def _jammed_outside(robot: RobotModel, faults: CellFaults) -> str | None:

@@ -20,7 +20,8 @@ error code of ``PlanReconfiguration.srv`` (:class:`.vocabulary.ErrorCode`):
    from the current configuration at the estimated pose.
 
 A ``recover`` request (empty goal) is answered by :func:`.recovery.recover` instead:
-ERROR_PLATFORM_LOST, ERROR_NO_PLAN with the reason, or the recovery plan.
+ERROR_PLATFORM_LOST, ERROR_NO_PLAN with the reason (also for a held state whose pose the
+measured lengths do not determine), or the recovery plan.
 
 A *goal by pose* (an empty goal with a goal pose) skips 4: the planner chooses the final
 configuration (:mod:`.goal_pose`); ERROR_NO_PLAN says when no candidate holds the pose (naming
@@ -142,7 +143,8 @@ def answer(
         hint = ""
         if assessment.faults:
             hint = f" (after {'; '.join(f.describe() for f in assessment.faults)})"
-            hint += "; a recover request plans back into the limits" if assessment.held else ""
+            recoverable = assessment.held and assessment.estimate.observable  # else recover cannot plan either
+            hint += "; a recover request plans back into the limits" if recoverable else ""
         return Answer(
             ErrorCode.STATE_NOT_STABLE,
             f"the current state {cfg.format_cables(assessment.cables)} is not "

@@ -12,6 +12,8 @@ as ``winches[i].<field>`` (``i`` the 0-based index in the message):
 :func:`assess_checked` then estimates the pose and refuses the state when the forward-kinematics
 fit misses the lengths by more than ``residual_tolerance`` [m] rms, or the estimate is not finite
 or lies outside ``frame.bounds`` widened by :data:`POSE_MARGIN`. Every refusal is an InputError.
+Whether a message is plausible as the cell's current state (its stamp, frame, and the cable
+motion since the last accepted one) is :mod:`.state_intake`'s, which calls these.
 """
 
 from __future__ import annotations

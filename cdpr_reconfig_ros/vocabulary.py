@@ -102,3 +102,11 @@ class ErrorCode(Code):
     WINCH_FAULT = 10
     PLATFORM_LOST = 11
     EXECUTING = 12
+
+
+class Verdict(Code):
+    """``VerifyPlan.Response.VERDICT_*``: what the planner says of a plan it is shown."""
+
+    ISSUED = 0
+    UNKNOWN = 1
+    ALTERED = 2

@@ -17,6 +17,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ExecutionStatus.msg"
   "srv/PlanReconfiguration.srv"
   "srv/InjectFault.srv"
+  "srv/VerifyPlan.srv"
   "action/ExecuteReconfiguration.action"
   DEPENDENCIES action_msgs builtin_interfaces geometry_msgs std_msgs
 )

@@ -28,6 +28,7 @@ import sys
 import tempfile
 import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -213,6 +214,17 @@ class RosProcess:
                 self.popen.wait(timeout=timeout_sec)
         self._reader.join(timeout=5)
         return self.popen.returncode
+
+
+@contextmanager
+def running(args, ready: str, timeout_sec: float = 60.0):
+    """A RosProcess for a module-scoped fixture: started, its ``ready`` line awaited, stopped at the end."""
+    proc = RosProcess(args)
+    try:
+        proc.wait_for_line(ready, timeout_sec)
+        yield proc
+    finally:
+        proc.stop()
 
 
 @pytest.fixture

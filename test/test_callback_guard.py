@@ -4,8 +4,8 @@ own error reply, and the next call runs normally; after a shutdown signal it pas
 
 import pytest
 from physics_cases import reference_robot
-from test_planner_adversarial import states_msg
 from test_state_input import readings
+from winch_state_messages import states_msg
 
 rclpy = pytest.importorskip("rclpy")
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration  # noqa: E402

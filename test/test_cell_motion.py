@@ -53,6 +53,15 @@ def executing_since(obs, index):
 
 
 # -- library and in-process ------------------------------------------------------------------------
+def finished(coroutine):
+    """The value of a coroutine that completes without waiting (a drill's plan needs no planner)."""
+    try:
+        coroutine.send(None)
+    except StopIteration as done:
+        return done.value
+    raise AssertionError("the coroutine waited")
+
+
 def test_a_jam_on_a_broken_winch_is_refused_and_the_break_code_stays():
     from execution_cases import new_cell
 
@@ -67,12 +76,13 @@ def test_a_jam_on_a_broken_winch_is_refused_and_the_break_code_stays():
 def test_a_failing_callback_is_logged_counted_and_the_node_keeps_ticking(experiment_1):
     from cdpr_reconfig_ros.nodes.winch_sim_node import WinchSimNode
 
-    rclpy.init(args=["--ros-args", "-p", "single_instance_wait:=0.0", "-r", "__ns:=/guard_test"])
+    drill = ["-p", "drill_accept_unverified_plans:=true"]  # no planner vouches for the test's plan
+    rclpy.init(args=["--ros-args", "-p", "single_instance_wait:=0.0", *drill, "-r", "__ns:=/guard_test"])
     try:
         node = WinchSimNode()
         tick = next(t for t in node.timers if abs(t.timer_period_ns - node.dt * 1e9) < 1)
         steps = conv.plan_msg(experiment_1, "copacabana", "world")
-        execution, _ = node._start(steps)
+        execution, _ = finished(node._start(steps))
         assert execution is not None and node.cell.busy
         real_tick, calls = node.cell.tick, []
 

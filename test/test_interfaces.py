@@ -16,7 +16,7 @@ from cdpr_reconfig_interfaces.msg import (
     WinchState,
     WinchStates,
 )
-from cdpr_reconfig_interfaces.srv import InjectFault, PlanReconfiguration
+from cdpr_reconfig_interfaces.srv import InjectFault, PlanReconfiguration, VerifyPlan
 from geometry_msgs.msg import Point, Pose, Quaternion
 from rclpy.serialization import deserialize_message, serialize_message
 from std_msgs.msg import Header
@@ -141,6 +141,11 @@ SAMPLES = {
     ),
     "InjectFault.Response": (InjectFault.Response, lambda: InjectFault.Response(success=True, message="broke")),
     "ExecuteReconfiguration.Goal": (ExecuteReconfiguration.Goal, lambda: ExecuteReconfiguration.Goal(plan=make_plan())),
+    "VerifyPlan.Request": (VerifyPlan.Request, lambda: VerifyPlan.Request(plan=make_plan())),
+    "VerifyPlan.Response": (
+        VerifyPlan.Response,
+        lambda: VerifyPlan.Response(verdict=VerifyPlan.Response.VERDICT_ISSUED, age=2.5, message="issued 2.5 s ago"),
+    ),
     "ExecuteReconfiguration.Result": (
         ExecuteReconfiguration.Result,
         lambda: ExecuteReconfiguration.Result(

@@ -13,9 +13,10 @@ import pytest
 from physics_cases import C_FIN, C_INIT, R_FIN, reference_robot
 from test_planner_node import PLANNER, goal_request
 from test_state_input import changed, readings
+from winch_state_messages import states_msg
 
 rclpy = pytest.importorskip("rclpy")
-from cdpr_reconfig_interfaces.msg import CableConnection, ReconfigurationPlan, WinchState, WinchStates  # noqa: E402
+from cdpr_reconfig_interfaces.msg import ReconfigurationPlan, WinchStates  # noqa: E402
 from cdpr_reconfig_interfaces.srv import PlanReconfiguration  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 
@@ -28,43 +29,22 @@ QUEUE_DEPTH = 8
 STATE_TIMEOUT = 2.0  # s, the planner's state_timeout here: under load its intake may not stall for half of it
 
 
-def states_msg(r, seq=0) -> WinchStates:
-    """A WinchStates message of ``readings``; ``seq`` goes into the stamp's seconds."""
-    msg = WinchStates()
-    msg.header.frame_id = "world"
-    msg.header.stamp.sec = int(seq)
-    msg.winches = [
-        WinchState(
-            winch_id=int(i),
-            attached=bool(att),
-            connection=CableConnection(frame_anchor=int(c[0]), platform_anchor=int(c[1])),
-            cable_length=float(length),
-            tension=float(t),
-            fault=int(f),
-        )
-        for i, att, c, length, t, f in zip(
-            *(r[k] for k in ("ids", "attached", "connections", "lengths", "tensions", "faults")), strict=True
-        )
-    ]
-    return msg
-
-
 class Cell:
     """A publisher of hand-made winch states at RATE on its own thread (node ``name``)."""
 
     def __init__(self, ros_node, name, r, namespace=names.NAMESPACE):
         self.node, _ = ros_node(name)
         self.pub = self.node.create_publisher(WinchStates, names.absolute(names.WINCH_STATES, namespace), STATE)
-        self.readings, self.seq, self.published = r, 0, []  # published: (seq, monotonic time)
+        self.readings, self.published = r, []  # published: (stamp [ns], monotonic time)
         self.running = True
         self.thread = threading.Thread(target=self._loop, daemon=True)
         self.thread.start()
 
     def _loop(self):
         while self.running:
-            self.seq += 1
-            self.pub.publish(states_msg(self.readings, self.seq))
-            self.published.append((self.seq, time.monotonic()))
+            stamp_ns = time.time_ns()
+            self.pub.publish(states_msg(self.readings, stamp_ns))
+            self.published.append((stamp_ns, time.monotonic()))
             time.sleep(1.0 / RATE)
 
     def stop(self):
@@ -83,12 +63,13 @@ class Client:
         self.client = self.node.create_client(
             PlanReconfiguration, names.absolute(names.PLAN_RECONFIGURATION, namespace), qos_profile=SERVICE
         )
-        self.estimated = []  # (stamp seconds, position, monotonic receipt time)
+        self.estimated = []  # (stamp [ns], position, monotonic receipt time)
         self.node.create_subscription(PoseStamped, names.absolute(names.ESTIMATED_POSE, namespace), self._on_pose, 1000)
 
     def _on_pose(self, msg):
         p = msg.pose.position
-        self.estimated.append((msg.header.stamp.sec, (p.x, p.y, p.z), time.monotonic()))
+        stamp_ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        self.estimated.append((stamp_ns, (p.x, p.y, p.z), time.monotonic()))
 
     def call(self, service_caller, request, timeout=30.0):
         return service_caller(self.executor, self.client, request, call_timeout_sec=timeout, attempts=2)
@@ -106,16 +87,11 @@ class Client:
 
 @pytest.fixture(scope="module")
 def planner():
-    from conftest import RosProcess
+    from conftest import running
 
-    proc = RosProcess(
-        PLANNER + ["--ros-args", "-p", f"state_timeout:={STATE_TIMEOUT}", "-p", f"queue_depth:={QUEUE_DEPTH}"]
-    )
-    try:
-        proc.wait_for_line("planner_node ready", 30)
+    args = PLANNER + ["--ros-args", "-p", f"state_timeout:={STATE_TIMEOUT}", "-p", f"queue_depth:={QUEUE_DEPTH}"]
+    with running(args, "planner_node ready", 30) as proc:
         yield proc
-    finally:
-        proc.stop()
 
 
 HERE = goal_request(C_INIT)  # the current set at the current pose: a cheap good request
@@ -248,7 +224,9 @@ def test_waves_of_fifty_concurrent_calls_from_five_clients_are_all_answered(plan
         f"{times[len(times) // 2]:.2f} s; {kept:.0%} of {len(window)} winch states ({RATE:g} Hz) estimated meanwhile"
     )
     taken = [s for s in window if s in seen]
-    gap = max(b - a for a, b in zip([window[0] - 1, *taken], [*taken, window[-1] + 1], strict=True)) / RATE
+    period_ns = round(1e9 / RATE)  # the window's edges: one period before its first state, after its last
+    edges = [window[0] - period_ns, *taken], [*taken, window[-1] + period_ns]
+    gap = max(b - a for a, b in zip(*edges, strict=True)) / 1e9
     assert len(window) >= 0.8 * RATE * LOAD_S and gap <= STATE_TIMEOUT / 2, (
         f"the intake stalled for {gap:.2f} s ({kept:.0%} of the {len(window)} winch states taken during the load)"
     )

@@ -9,7 +9,7 @@ from cdpr_reconfig_ros import names, vocabulary
 
 pytest.importorskip("cdpr_reconfig_interfaces")
 from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationStep, WinchState  # noqa: E402
-from cdpr_reconfig_interfaces.srv import InjectFault, PlanReconfiguration  # noqa: E402
+from cdpr_reconfig_interfaces.srv import InjectFault, PlanReconfiguration, VerifyPlan  # noqa: E402
 
 CASES = [
     (vocabulary.Action, ReconfigurationStep, "ACTION_"),
@@ -17,6 +17,7 @@ CASES = [
     (vocabulary.ExecutionState, ExecutionStatus, "STATE_"),
     (vocabulary.Fault, WinchState, "FAULT_"),
     (vocabulary.ErrorCode, PlanReconfiguration.Response, "ERROR_"),
+    (vocabulary.Verdict, VerifyPlan.Response, "VERDICT_"),
 ]
 
 

@@ -29,7 +29,12 @@ from cdpr_reconfig_ros.nodes import conversions as conv  # noqa: E402
 from cdpr_reconfig_ros.nodes.qos import FEEDBACK  # noqa: E402
 
 NODE = str(Path(sys.executable).with_name("winch_sim_node"))
-FAST = ["--ros-args", "-p", "ramp_time:=0.05", "-p", "move_speed:=2.0", "-p", "rate:=50.0"]
+# No planner runs beside these simulations: the drill override lets them execute the tests' own
+# plans (robot_name is still checked); test_plan_provenance.py runs the cell without it.
+FAST = [
+    "--ros-args", "-p", "ramp_time:=0.05", "-p", "move_speed:=2.0", "-p", "rate:=50.0",
+    "-p", "drill_accept_unverified_plans:=true",
+]  # fmt: skip
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 ALL = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 

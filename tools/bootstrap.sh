@@ -166,7 +166,7 @@ if [ ! -e "$VENV/.stamp-msgs-$MSG_HASH" ]; then
   run_logged msgs-check "$VPY" -c '
 from cdpr_reconfig_interfaces.msg import CableConnection, ExecutionStatus, ReconfigurationPlan, ReconfigurationStep, WinchState, WinchStates
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
-from cdpr_reconfig_interfaces.srv import PlanReconfiguration
+from cdpr_reconfig_interfaces.srv import PlanReconfiguration, VerifyPlan
 from rclpy.serialization import serialize_message, deserialize_message
 m = CableConnection(frame_anchor=1, platform_anchor=2)
 assert deserialize_message(serialize_message(m), CableConnection) == m

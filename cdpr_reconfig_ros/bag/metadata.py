@@ -10,6 +10,7 @@ ros_distro. Times in ns since the epoch; a bag without messages starts at 2^63 -
 
 from __future__ import annotations
 
+from contextlib import suppress
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -113,12 +114,25 @@ def dumps(information: dict, wrapped: bool = True) -> str:
     return yaml.dump(data, Dumper=_Dumper, sort_keys=False, default_flow_style=False, allow_unicode=True)
 
 
+def stage(directory: Path, information: dict) -> Path:
+    """Write the text of ``DIR/metadata.yaml`` to ``DIR/metadata.yaml.tmp`` and return that path
+    (replacing metadata.yaml with it commits it). OSError naming metadata.yaml when it cannot be
+    written; no .tmp file is left behind then."""
+    path = Path(directory) / FILE_NAME
+    tmp = path.with_suffix(".yaml.tmp")
+    try:
+        tmp.write_text(dumps(information), encoding="utf-8")
+    except OSError as exc:
+        with suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
+    return tmp
+
+
 def write(directory: Path, information: dict) -> Path:
     """Write ``DIR/metadata.yaml`` (via a temporary file, so a reader never sees half of it)."""
     path = Path(directory) / FILE_NAME
-    tmp = path.with_suffix(".yaml.tmp")
-    tmp.write_text(dumps(information), encoding="utf-8")
-    tmp.replace(path)
+    stage(directory, information).replace(path)
     return path
 
 

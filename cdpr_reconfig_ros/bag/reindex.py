@@ -10,6 +10,7 @@ short again loses about as little as a recording.
 from __future__ import annotations
 
 import struct
+from contextlib import suppress
 from dataclasses import dataclass
 from io import BytesIO
 from pathlib import Path
@@ -20,7 +21,7 @@ from mcap.stream_reader import MAGIC_SIZE, StreamReader, breakup_chunk
 from . import metadata as meta
 from .qos import parse_profiles
 from .reader import BAD_MCAP, BagError, storage_files
-from .writer import FLUSH_PERIOD, McapBagFile, finalise
+from .writer import FLUSH_PERIOD, RESERVE_MARGIN, RESERVE_NAME, BagWriteError, McapBagFile, bag_information, reason
 
 MAGIC = b"\x89MCAP0\r\n"
 RECORD_HEAD = struct.Struct("<BQ")  # opcode, record length (MCAP spec)
@@ -103,46 +104,95 @@ def _require_mcap_storage(directory: Path) -> None:
 
 def reindex(directory: str | Path) -> dict:
     """Rewrite every .mcap file of the bag and its metadata.yaml; returns
-    {"files", "message_count", "topics" (name -> count), "dropped_bytes"}."""
+    {"files", "message_count", "topics" (name -> count), "dropped_bytes"}. Each file is rebuilt
+    as a copy beside it and metadata.yaml as a temporary file; only when all of them are written
+    do they replace the originals, so a BagWriteError (naming the file and the OS's reason) leaves
+    the bag as it was."""
     directory = Path(directory)
     _require_mcap_storage(directory)
-    files, dropped = [], 0
-    for path in storage_files(directory, use_metadata=False):
-        got = recover(path)
-        dropped += got.dropped_bytes
-        tmp = path.with_name(path.name + ".reindex")
-        tmp.unlink(missing_ok=True)
-        out = McapBagFile(tmp, flush_period=float("inf"))
-        for channel in got.channels.values():
-            schema = got.schemas.get(channel.schema_id)
-            try:
-                profiles = parse_profiles(channel.metadata.get("offered_qos_profiles", ""))
-            except (ValueError, KeyError, TypeError):
-                profiles = []
-            out.add_topic(
-                meta.TopicInfo(
-                    channel.topic,
-                    schema.name if schema else "",
-                    profiles,
-                    channel.metadata.get("topic_type_hash", ""),
-                    channel.message_encoding,
-                ),
-                (schema.encoding, schema.data.decode("utf-8", "replace")) if schema else ("", ""),
-            )
-        chunk_start = None
-        for message in sorted(got.messages, key=lambda m: m.log_time):
-            if chunk_start is None or message.log_time - chunk_start >= FLUSH_PERIOD_NS:
-                out.flush()
-                chunk_start = message.log_time
-            out.write(got.channels[message.channel_id].topic, message.data, message.log_time, message.publish_time)
-        out.stats.path = path.name
-        files.append((out, tmp, path))
-    info = finalise(directory, [f for f, _, _ in files])
-    for _, tmp, path in files:
-        tmp.replace(path)
+    sources = storage_files(directory, use_metadata=False)
+    with suppress(OSError):  # left by a killed recorder: its room is the copies' now
+        (directory / RESERVE_NAME).unlink(missing_ok=True)
+    copies = {path: path.with_name(path.name + ".reindex") for path in sources}
+    files: list[McapBagFile] = []
+    dropped = 0
+    try:
+        for path, copy in copies.items():
+            got = recover(path)
+            dropped += got.dropped_bytes
+            copy.unlink(missing_ok=True)
+            files.append(McapBagFile(copy, flush_period=float("inf")))
+            _rewrite(got, files[-1])
+            files[-1].stats.path = path.name
+        info = bag_information(files)
+        for f in files:
+            f.finish(meta.dumps(info, wrapped=False))
+        staged = meta.stage(directory, info)
+    except BaseException as exc:
+        for f in files:
+            f.abandon()
+        for copy in copies.values():
+            with suppress(OSError):
+                copy.unlink(missing_ok=True)
+        if isinstance(exc, (OSError, BagWriteError)):
+            raise _unchanged(directory, exc, sources) from None
+        raise
+    try:
+        for path, copy in copies.items():
+            copy.replace(path)
+        staged.replace(directory / meta.FILE_NAME)
+    except OSError as exc:  # a rename: needs no space, fails only on a failing disk
+        raise BagWriteError(exc.filename or directory, reason(exc)) from None
     return {
-        "files": [str(p) for _, _, p in files],
+        "files": [str(p) for p in sources],
         "message_count": info["message_count"],
         "topics": {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]},
         "dropped_bytes": dropped,
     }
+
+
+def _rewrite(got: Recovered, out: McapBagFile) -> None:
+    """Write what was recovered of one file, a chunk per FLUSH_PERIOD of log time."""
+    for channel in got.channels.values():
+        schema = got.schemas.get(channel.schema_id)
+        try:
+            profiles = parse_profiles(channel.metadata.get("offered_qos_profiles", ""))
+        except (ValueError, KeyError, TypeError):
+            profiles = []
+        out.add_topic(
+            meta.TopicInfo(
+                channel.topic,
+                schema.name if schema else "",
+                profiles,
+                channel.metadata.get("topic_type_hash", ""),
+                channel.message_encoding,
+            ),
+            (schema.encoding, schema.data.decode("utf-8", "replace")) if schema else ("", ""),
+        )
+    chunk_start = None
+    for message in sorted(got.messages, key=lambda m: m.log_time):
+        if chunk_start is None or message.log_time - chunk_start >= FLUSH_PERIOD_NS:
+            out.flush()
+            chunk_start = message.log_time
+        out.write(got.channels[message.channel_id].topic, message.data, message.log_time, message.publish_time)
+
+
+def _unchanged(directory: Path, exc: OSError | BagWriteError, sources: list[Path]) -> BagWriteError:
+    """The error of a reindex that wrote nothing: the file, the OS's reason, and the room it needs."""
+    if isinstance(exc, BagWriteError):
+        path, why = exc.path, exc.reason
+    else:
+        path, why = Path(exc.filename or directory), reason(exc)
+    if path.name.endswith(".reindex"):
+        path = path.with_name(f"{path.name} (the rebuilt copy of {path.name.removesuffix('.reindex')})")
+    need = sum(p.stat().st_size for p in sources) + RESERVE_MARGIN
+    return BagWriteError(
+        path,
+        why,
+        f"cannot write {path}: {why}; {directory} is unchanged "
+        f"(rebuilding it takes about {_size(need)} free beside it: a copy of its .mcap files and metadata.yaml)",
+    )
+
+
+def _size(n: int) -> str:
+    return f"{n / 1e6:.1f} MB" if n >= 1e6 else f"{max(1, round(n / 1e3))} kB"

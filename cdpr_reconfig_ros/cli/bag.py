@@ -2,7 +2,10 @@
 mcap``, ``ros2 bag reindex``, ``ros2 bag play`` without a ROS 2 installation).
 
 ``record`` and ``replay`` stop on Ctrl-C or SIGTERM (exit 0, the bag finalised); exit 2 bad
-input (an existing output directory, a missing or unreadable bag, a bad rate, offset or topic).
+input (an existing output directory, a missing or unreadable bag, a bad rate, offset or topic)
+or a bag that cannot be written: ``record`` stops on a full disk, a removed output directory or
+any write error with one line saying what it kept (the bag finished with every message written,
+or that ``reindex`` recovers them), ``reindex`` names the file and leaves the bag as it was.
 ``replay`` never drives a live cell unasked: it exits 3 when nodes of this package (planner_node,
 winch_sim_node, a plan service or execute action server) are on the graph where it would publish,
 unless ``--force``; ``--namespace NS`` publishes everything under NS instead.
@@ -92,22 +95,30 @@ def run_record(args):
         if not topic.startswith("/"):
             raise InputError("--topics", f"a topic name starts with '/', got {topic!r}")
     from .. import names
-    from ..bag.writer import FLUSH_PERIOD, BagWriter
+    from ..bag.writer import FLUSH_PERIOD, BagWriteError, BagWriter
     from ..nodes.operator import client_node
     from ..nodes.recorder import Recorder
 
     try:
         writer = BagWriter(out, flush_period=FLUSH_PERIOD)
-    except OSError as exc:
-        raise InputError("--output", f"cannot create {str(out)!r}: {exc.strerror}") from None
+    except (OSError, BagWriteError) as exc:
+        why = exc.reason if isinstance(exc, BagWriteError) else exc.strerror
+        raise InputError("--output", f"cannot create {str(out)!r}: {why}") from None
     started = time.monotonic()
-    with stop_requested() as stop, writer, client_node(names.RECORDER_NODE) as (node, executor):
-        recorder = Recorder(node, writer, args.topics, echo=lambda line: print(line, flush=True))
-        what = "topics " + " ".join(args.topics) if args.topics else "every /cdpr/* topic"
-        print(f"record: recording to {out} ({what}); Ctrl-C stops", flush=True)
-        while not stop:
-            executor.spin_once(timeout_sec=0.1)
-    info = writer.close()  # closed by the with already: the finished bag's information
+    recorder = None
+    try:
+        with stop_requested() as stop, client_node(names.RECORDER_NODE) as (node, executor):
+            recorder = Recorder(node, writer, args.topics, echo=lambda line: print(line, flush=True))
+            what = "topics " + " ".join(args.topics) if args.topics else "every /cdpr/* topic"
+            print(f"record: recording to {out} ({what}); Ctrl-C stops", flush=True)
+            while not stop and recorder.failure is None:
+                executor.spin_once(timeout_sec=0.1)
+    finally:
+        closed = _close(writer)
+    failure = recorder.failure if recorder else None
+    if failure or isinstance(closed, BagWriteError):
+        raise InputError("--output", _record_failure(out, writer, failure, closed))
+    info = closed
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
     payload = {
         "bag": str(out),
@@ -115,13 +126,42 @@ def run_record(args):
         "topics": counts,
         "duration_s": info["duration"]["nanoseconds"] / 1e9,
         "wall_time_s": time.monotonic() - started,
-        "not_recorded": sorted(recorder.skipped),
+        "not_recorded": sorted(recorder.skipped) if recorder else [],
     }
     return payload, _counts_table(
         f"recorded {info['message_count']} messages on {len(counts)} topics over "
         f"{payload['duration_s']:.1f} s to {out}",
         counts,
     )
+
+
+def _close(writer):
+    """The finished bag's information, or the BagWriteError that kept it from being finished."""
+    from ..bag.writer import BagWriteError
+
+    try:
+        return writer.close()
+    except BagWriteError as exc:
+        return exc
+
+
+def _record_failure(out: Path, writer, failure, closed) -> str:
+    """One line: why the recording stopped (``failure``, a BagWriteError, or None when it was
+    stopped) and what became of the bag (``closed``: its information, or why it is unfinished)."""
+    from ..bag.writer import BagRemoved, BagWriteError
+
+    unfinished = closed if isinstance(closed, BagWriteError) else None
+    received = writer.file.stats.message_count
+    head = f"{failure}; recording stopped after {received} messages" if failure else "recording stopped"
+    if isinstance(failure, BagRemoved):
+        return f"{head}, nothing is left to finish"
+    if unfinished:
+        unfinished_why = "" if str(unfinished) == str(failure) else f" ({unfinished})"
+        return (
+            f"{head}; the bag could not be finished{unfinished_why}: `cdpr-reconfig reindex {out}` "
+            f"recovers the {writer.file.written_messages} messages written (given room for a copy of the file)"
+        )
+    return f"{head}, all of them in the finished bag ({out / 'metadata.yaml'} written)"
 
 
 def _counts_table(title: str, counts: dict) -> str:
@@ -132,13 +172,12 @@ def _counts_table(title: str, counts: dict) -> str:
 def run_reindex(args):
     from ..bag.reader import BagError
     from ..bag.reindex import reindex
+    from ..bag.writer import BagWriteError
 
     try:
         result = reindex(args.bag)
-    except BagError as exc:
+    except (BagError, BagWriteError) as exc:  # unreadable, or a file that cannot be written (nothing changed)
         raise InputError("DIR", str(exc)) from None
-    except OSError as exc:  # a bag directory or file that cannot be written
-        raise InputError("DIR", f"cannot write {exc.filename}: {exc.strerror}") from None
     result["bag"] = args.bag
     title = f"reindexed {args.bag}: {result['message_count']} messages recovered"
     if result["dropped_bytes"]:

@@ -9,6 +9,7 @@ import re
 import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
+from typing import NoReturn
 
 from ..errors import InputError
 from ..numfmt import general
@@ -27,14 +28,84 @@ def stop_requested() -> Iterator[list]:
             signal.signal(sig, handler)
 
 
+#: numbers on the command line: ASCII digits with an optional sign, point and exponent around
+#: ASCII blanks (``int()``/``float()`` also take ``1_6``, full-width or Arabic-Indic digits);
+#: ``nan``/``inf`` are read as floats and left to each option's range check
+_INTEGER = re.compile(r"[ \t]*[+-]?[0-9]+[ \t]*", re.ASCII)
+_REAL = re.compile(
+    r"[ \t]*[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:e[+-]?[0-9]+)?|inf|infinity|nan)[ \t]*", re.ASCII | re.IGNORECASE
+)
+
+
+def decimal_int(text: str) -> int:
+    """``int(text)`` for ASCII decimal notation only; ValueError otherwise (argparse: "invalid int value")."""
+    if not _INTEGER.fullmatch(text):
+        raise ValueError(f"not an integer in ASCII decimal notation: {text!r}")
+    return int(text)
+
+
+def decimal_float(text: str) -> float:
+    """``float(text)`` for ASCII decimal notation (and nan, inf) only; ValueError otherwise."""
+    if not _REAL.fullmatch(text):
+        raise ValueError(f"not a number in ASCII decimal notation: {text!r}")
+    return float(text)
+
+
+class Parser(argparse.ArgumentParser):
+    """The parser of ``cdpr-reconfig`` and of its commands (``add_subparsers`` passes the class on):
+    ``type=int`` and ``type=float`` read ASCII decimal notation only, and an error is one line
+    ``PROG: error: FIELD: message`` on stderr, exit 2 (argparse prints the usage too)."""
+
+    commands: argparse._SubParsersAction | None = None  # the sub-command action, when added
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.register("type", int, decimal_int)
+        self.register("type", float, decimal_float)
+
+    def add_subparsers(self, **kwargs):
+        self.commands = super().add_subparsers(**kwargs)
+        return self.commands
+
+    def parse_args(self, args=None, namespace=None):
+        """As argparse's, but an unrecognized argument is the error of the command it was given to."""
+        parsed, extras = self.parse_known_args(args, namespace)
+        if extras:
+            command = self if self.commands is None else self.commands.choices.get(getattr(parsed, self.commands.dest))
+            rest = f"; also {' '.join(extras[1:])}" if extras[1:] else ""
+            (command or self).error(f"{extras[0]}: unrecognized argument{rest}")
+        return parsed
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {one_line_error(message)}\n")
+
+
+_REQUIRED = "the following arguments are required: "
+_AMBIGUOUS = re.compile(r"ambiguous option: (\S+) could match (.*)")
+
+
+def one_line_error(message: str) -> str:
+    """argparse's error message as ``FIELD: message`` on one line (``argument --x: ...`` -> ``--x: ...``)."""
+    message = " ".join(message.splitlines())
+    ambiguous = _AMBIGUOUS.fullmatch(message)
+    if ambiguous:
+        return f"{ambiguous[1]}: ambiguous option, could match {ambiguous[2]}"
+    if message.startswith(_REQUIRED):
+        return f"{message[len(_REQUIRED) :]}: required"
+    if message.startswith("argument "):
+        return message[len("argument ") :]
+    return message
+
+
 def parse_vector(text: str, size: int, field: str):
-    """``"x,y,z"`` -> numpy array of ``size`` finite numbers; raises InputError naming ``field``."""
+    """``"x,y,z"`` -> numpy array of ``size`` finite numbers (ASCII decimal notation); raises
+    InputError naming ``field``."""
     import numpy as np
 
     try:
-        values = [float(v) for v in text.split(",")]
+        values = [decimal_float(v) for v in text.split(",")]
     except (AttributeError, ValueError):
-        raise InputError(field, f"expected {size} comma-separated numbers, got {text!r}") from None
+        raise InputError(field, f"expected {size} comma-separated numbers (ASCII decimal), got {text!r}") from None
     if len(values) != size or not all(math.isfinite(v) for v in values):
         raise InputError(field, f"expected {size} comma-separated finite numbers, got {text!r}")
     return np.array(values)

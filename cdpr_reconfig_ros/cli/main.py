@@ -14,6 +14,7 @@ from collections.abc import Callable
 
 from ..errors import BagError, InputError, NoAnswer
 from . import bag, bringup, check, live, operate, plan, report, workspace
+from .common import Parser
 
 COMMAND_MODULES = (check, workspace, plan, operate, bringup, report, bag, live)
 
@@ -30,10 +31,11 @@ conventions:
               message on stderr names the argument, or the file, key and value), 130
               interrupted (Ctrl-C); the ROS commands request/status/execute: 0 answered,
               3 refused (an error code, or an execution refused/stopped/cancelled), 4 no
-              service, action or topic answered within --timeout; bringup: 0 stopped,
-              4 a node not ready in time, 5 a node exited on its own; record and replay
-              stop with 0 on Ctrl-C or SIGTERM (the bag finalised); execute treats SIGTERM
-              as Ctrl-C (130); status exits 4 when a node is missing; any command whose
+              service, action or topic answered within --timeout (execute then cancels
+              its goal); bringup: 0 stopped, 4 a node not ready in time, 5 a node exited
+              and was not restarted; record and replay stop with 0 on Ctrl-C or SIGTERM
+              (the bag finalised), record with 2 when the bag cannot be written; execute
+              treats SIGTERM as Ctrl-C (130); status exits 4 when a node is missing; any command whose
               output pipe closes (| head) stops quietly with 141
 The robot and scenario file formats and the JSON keys of every command are documented in
 docs/contract.md of the cdpr_reconfig_ros repository; `cdpr-reconfig COMMAND --help` lists
@@ -41,7 +43,8 @@ the options of one command."""
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    """The parser; its errors are one line naming the argument, its numbers ASCII (:class:`.common.Parser`)."""
+    parser = Parser(
         prog="cdpr-reconfig",
         description=DESCRIPTION,
         epilog=EPILOG,

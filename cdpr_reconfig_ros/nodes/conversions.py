@@ -4,6 +4,7 @@ float (the rclpy wheels serialise an int in a float64 field as garbage)."""
 from __future__ import annotations
 
 import math
+import numbers
 
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
 from cdpr_reconfig_interfaces.msg import (
@@ -183,3 +184,21 @@ def report_feedback(report: StepReport, step_count: int) -> ExecuteReconfigurati
         position_error=float(report.position_error),
         orientation_error=float(report.orientation_error),
     )
+
+
+def content(msg) -> bytes:
+    """A canonical text of a message's fields (floats exact, in hex), for content digests: the CDR
+    bytes of equal messages can differ (alignment padding is not cleared)."""
+    return repr(_fields(msg)).encode()
+
+
+def _fields(value):
+    if hasattr(value, "get_fields_and_field_types"):
+        return tuple((name, _fields(getattr(value, name))) for name in value.get_fields_and_field_types())
+    if isinstance(value, float):
+        return value.hex()
+    if isinstance(value, (str, bytes)):
+        return value
+    if isinstance(value, numbers.Integral):  # int, bool, numpy's integers (fixed-size arrays)
+        return int(value)
+    return tuple(_fields(x) for x in value)  # sequences, arrays

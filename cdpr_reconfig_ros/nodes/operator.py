@@ -33,6 +33,8 @@ DISCOVERY_TIMEOUT = 10.0  # s to find the service or action server, before a cal
 MATCH_SETTLE = 0.5  # s the service must stay available before the one call is sent (rmw_fastrtps #842)
 STATUS_SLACK = 0.25  # s beyond STATUS_PERIOD a current status may lag the winch states (ticks, delivery)
 VANISHED_AFTER = 3.0  # s without the action server in the graph or a winch state: the server is gone
+CANCEL_TIMEOUT = 5.0  # s to wait for the answer to a cancel
+VANISHED_CANCEL_TIMEOUT = 1.0  # s to wait for it from a server that vanished
 PLAN_SERVICE = names.absolute(names.PLAN_RECONFIGURATION)
 EXECUTE_ACTION = names.absolute(names.EXECUTE_RECONFIGURATION)
 WINCH_STATES_TOPIC = names.absolute(names.WINCH_STATES)
@@ -223,6 +225,10 @@ def latest_plan(timeout: float, stop: Flag = ()) -> ReconfigurationPlan:
     return got[-1]
 
 
+class ServerVanished(NoAnswer):
+    """The action server left the graph or fell silent during an execution."""
+
+
 class ServerWatch:
     """Tells when the action server vanished: out of the graph, or no winch state (50 Hz from the
     same node) for :data:`VANISHED_AFTER` s. Rather than the graph alone: a killed process stays
@@ -250,7 +256,7 @@ class ServerWatch:
             why = f"silent: no {WINCH_STATES_TOPIC}"
         else:
             return
-        raise NoAnswer(
+        raise ServerVanished(
             f"the action server {EXECUTE_ACTION} ({names.WINCH_SIM_NODE}) vanished during the execution: {why} "
             f"for more than {VANISHED_AFTER:g} s; the cell's state is unknown, check it with `cdpr-reconfig status`"
         )
@@ -265,7 +271,9 @@ def execute(
 ) -> ExecuteReconfiguration.Result:
     """Send the plan to the execute action and wait for the result, watching the server.
     ``stop`` set while the plan runs cancels the goal (effective at the end of the current step),
-    waits for the result (``on_cancel`` gets a line) and raises KeyboardInterrupt."""
+    waits for the result (``on_cancel`` gets a line) and raises KeyboardInterrupt. A wait given up
+    (the timeout, the server vanished) cancels the goal too and says so in its NoAnswer: no plan
+    runs on unwatched (the server also holds at the end of the step once this client is gone)."""
     with client_node(names.EXECUTE_NODE) as (node, executor):
         client = ActionClient(node, ExecuteReconfiguration, EXECUTE_ACTION, feedback_sub_qos_profile=FEEDBACK)
         watch = ServerWatch(node, client)
@@ -288,11 +296,29 @@ def execute(
         result = handle.get_result_async()
         try:
             spin_until(executor, result.done, deadline, "execution result", watch, stop)
+        except NoAnswer as exc:  # a vanished server is given a short while only: it cannot answer
+            wait = VANISHED_CANCEL_TIMEOUT if isinstance(exc, ServerVanished) else CANCEL_TIMEOUT
+            raise NoAnswer(f"{exc}; {_give_up(executor, handle, wait)}") from None
         except KeyboardInterrupt:
             on_cancel("cancelling: the execution stops at the end of the current step")
             cancel = handle.cancel_goal_async()
-            spin_until(executor, cancel.done, time.monotonic() + 5, "cancel response", watch)
+            spin_until(executor, cancel.done, time.monotonic() + CANCEL_TIMEOUT, "cancel response", watch)
             spin_until(executor, result.done, time.monotonic() + 60, "execution result after cancel", watch)
             on_cancel(f"cancelled: {result.result().result.message}")
             raise
         return result.result().result
+
+
+def _give_up(executor, handle, wait: float) -> str:
+    """Cancel a goal whose wait is given up, waiting ``wait`` [s] for the answer; what came of it."""
+    cancel = handle.cancel_goal_async()
+    try:
+        spin_until(executor, cancel.done, time.monotonic() + wait, "cancel response")
+    except NoAnswer:
+        return (
+            f"its cancel was sent but not confirmed within {wait:g} s (the cell holds at the end "
+            "of the current step once this client is gone)"
+        )
+    if cancel.result().goals_canceling:
+        return "the goal was cancelled: the cell stops at the end of the current step"
+    return "the goal had already ended when it was cancelled"

@@ -1,17 +1,21 @@
 """``planner_node``: reconfiguration planning as a ROS 2 service over the live robot state.
 
-Subscribes /cdpr/winch_states. Every message is validated at the edge (:mod:`..state_input`); a
-good one becomes the current state: the attached set is the current configuration, the pose is
-estimated from the measured cable lengths (forward kinematics, warm-started) and published on
-/cdpr/estimated_pose. A rejected message changes nothing (the last good state is kept and goes
-stale in time); it is logged once per kind every few seconds, and requests answer
-ERROR_INVALID_STATE with its reason until a good message comes. States are also rejected while
-a replay (node ``cdpr_reconfig_replay``) or more than one node publishes the winch-state topic.
+Subscribes /cdpr/winch_states. Every message is validated at the edge (:mod:`..state_intake`:
+its stamp, frame and cable motion, then :mod:`..state_input`); a good one becomes the current
+state: the attached set is the current configuration, the pose is estimated from the measured
+cable lengths (forward kinematics, warm-started) and published on /cdpr/estimated_pose with the
+state's stamp. A rejected message changes nothing (the last good state is kept and goes stale in
+time); it is logged once per kind every few seconds, with the counts per kind, and requests
+answer ERROR_INVALID_STATE with its reason until a good message comes. States are also rejected
+while a replay (node ``cdpr_reconfig_replay``) or more than one node publishes the winch-state
+topic (the node asks the graph; the intake takes its verdict).
 
 Serves /cdpr/plan_reconfiguration (the whole answer is :func:`..request.answer`; a ``recover``
 request is refused ERROR_EXECUTING while /cdpr/execution_status says a plan executes); after each
 successful request publishes the plan, with a new ``plan_id``, on /cdpr/reconfiguration_plan
-(reliable, transient local, depth 1) unless no client of the service is left. Publishes the robot
+(reliable, transient local, depth 1) unless no client of the service is left, and records it:
+/cdpr/verify_plan tells a cell whether this run issued a plan, unchanged (:mod:`..provenance`).
+Publishes the robot
 model YAML on /cdpr/robot_description (transient local). Requests are planned one at a time on a
 planning thread while a single-threaded executor keeps taking state updates; up to
 ``queue_depth`` wait, any further one is answered ERROR_BUSY at once. A shutdown ends a running
@@ -21,18 +25,16 @@ search through its planning budget. Endpoints are relative names in the node's n
 
 from __future__ import annotations
 
-import re
 import sys
 import threading
 import time
 import uuid
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
-from cdpr_reconfig_interfaces.srv import PlanReconfiguration
+from cdpr_reconfig_interfaces.srv import PlanReconfiguration, VerifyPlan
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
@@ -42,12 +44,22 @@ from std_msgs.msg import String
 from .. import configuration as cfg
 from .. import names
 from ..budget import Budget
-from ..current_state import FORCE_TOLERANCE, StateAssessment
+from ..current_state import FORCE_TOLERANCE
 from ..errors import InputError
+from ..provenance import PlanRecord, digest
 from ..request import Admission, Answer, Request, answer, current_pose
 from ..robot import OBJECTIVES, RobotModel, load_robot
-from ..state_input import LENGTH_RESIDUAL_TOLERANCE, assess_checked, measured_state
-from ..vocabulary import ErrorCode, ExecutionState, Fault
+from ..state_input import LENGTH_RESIDUAL_TOLERANCE
+from ..state_intake import (
+    CABLE_LENGTH_SLACK,
+    MAX_CABLE_SPEED,
+    MAX_STAMP_LEAD,
+    Limits,
+    StateIntake,
+    StateMessage,
+    kind_of,
+)
+from ..vocabulary import ErrorCode, ExecutionState
 from . import conversions as conv
 from . import graph
 from .guard import CallbackGuard
@@ -88,29 +100,49 @@ PARAMETERS = [
         1e-6,
         1.0,
     ),
+    ParamSpec(
+        "max_stamp_lead",
+        MAX_STAMP_LEAD,
+        "a winch state stamped further ahead of the planner's clock [s] is rejected",
+        0.0,
+        3600.0,
+    ),
+    ParamSpec(
+        "max_stamp_age",
+        0.0,
+        "a winch state stamped further behind the planner's clock [s] is rejected (0 = state_timeout)",
+        0.0,
+        86400.0,
+    ),
+    ParamSpec(
+        "max_cable_speed",
+        MAX_CABLE_SPEED,
+        "a winch state whose cable moved faster [m/s] since the last accepted one (+ cable_length_slack) is rejected",
+        0.001,
+        1000.0,
+    ),
+    ParamSpec(
+        "cable_length_slack",
+        CABLE_LENGTH_SLACK,
+        "cable length change allowed beyond max_cable_speed [m]: one control tick of the fastest cable",
+        0.0,
+        10.0,
+    ),
     graph.SINGLE_INSTANCE_WAIT,
     ParamSpec("queue_depth", 8, "requests that may wait while one is planned; more are answered ERROR_BUSY", 0, 1000),
 ]
 PUBLISHER_CHECK_PERIOD = 0.5  # s: how long the publishers of the winch-state topic are cached
 LOG_PERIOD = 5.0  # s: one log line per kind of rejection at most this often
-
-
-@dataclass(frozen=True)
-class Good:
-    """The last accepted winch state: receipt time (monotonic, s), winches listed, assessment."""
-
-    time: float
-    n_winches: int
-    assessment: StateAssessment
-
-
-@dataclass(frozen=True)
-class Rejection:
-    """The newest winch-state message was rejected: when (monotonic, s), why, how many in a row."""
-
-    time: float
-    reason: str
-    count: int
+LIMITS = (  # the parameters of the state intake (state_intake.Limits)
+    "frame_id",
+    "state_timeout",
+    "max_stamp_lead",
+    "max_stamp_age",
+    "max_cable_speed",
+    "cable_length_slack",
+    "equilibrium_tolerance",
+    "length_residual_tolerance",
+)
 
 
 class PlannerNode(Node):
@@ -122,10 +154,6 @@ class PlannerNode(Node):
         path = self.params["robot_file"] or default_robot_file()
         self.robot: RobotModel = load_robot(path)
         self.robot_yaml = Path(path).read_text(encoding="utf-8")
-        self.latest: Good | None = None
-        self._latest_key = None  # what the latest state's assessment is a function of (see _take)
-        self.rejection: Rejection | None = None  # None while the newest message was good
-        self.connections: dict[int, cfg.Cable] = {}  # winch id -> connection in the last good state
         self._logged: dict[str, tuple[float, int]] = {}  # rejection kind -> (last logged, suppressed since)
         self._publisher_check: tuple[float, str | None] = (-np.inf, None)  # (checked at, problem)
         self.admission = Admission(self.params["queue_depth"])
@@ -141,6 +169,7 @@ class PlannerNode(Node):
             STATE,
             callback_group=MutuallyExclusiveCallbackGroup(),
         )
+        self.intake = StateIntake(self.robot, self._limits(), self.states_sub.topic_name)
         self.execution: ExecutionStatus | None = (
             None  # the cell's last execution status (recover refuses while executing)
         )
@@ -159,6 +188,14 @@ class PlannerNode(Node):
             qos_profile=SERVICE,
             callback_group=ReentrantCallbackGroup(),  # a request is taken (admitted or refused) while others wait
         )
+        self.record = PlanRecord()  # the plans this run issued, for the cells that ask (verify_plan)
+        self.create_service(
+            VerifyPlan,
+            names.VERIFY_PLAN,
+            self.guard.wrap("verify_plan", self._on_verify, self._verify_failed),
+            qos_profile=SERVICE,
+            callback_group=MutuallyExclusiveCallbackGroup(),
+        )
         self.context.on_shutdown(self._stop_planning)
         self.requests = 0  # requests planned
         self.calls = 0  # calls taken (planned or refused busy)
@@ -173,6 +210,11 @@ class PlannerNode(Node):
         self.pool.shutdown(wait=False, cancel_futures=True)
         super().destroy_node()
 
+    def begin_stop(self, why: str):
+        """The node's stop (:func:`.spin.run`): end the running search; done once it has ended."""
+        self._stop_planning()
+        return lambda: self.running is None
+
     def _stop_planning(self) -> None:
         """End the running search at its next budget charge (a chunk, about 0.2 s) and refuse new ones."""
         self.stopping.set()
@@ -183,64 +225,47 @@ class PlannerNode(Node):
     def _on_params(self, changed: dict):
         self.params = {**self.params, **changed}
         self.admission.depth = self.params["queue_depth"]
+        self.intake.limits = self._limits()
+
+    def _limits(self) -> Limits:
+        return Limits(**{name: self.params[name] for name in LIMITS})
 
     # -- state --------------------------------------------------------------------------------
     def _on_status(self, msg: ExecutionStatus):
         self.execution = msg
+
+    @property
+    def latest(self):
+        """The last accepted winch state (:class:`..state_intake.Good`), or None."""
+        return self.intake.latest
+
+    @property
+    def rejection(self):
+        """The rejection of the newest winch-state message (:class:`..state_intake.Rejection`), or None."""
+        return self.intake.rejection
 
     def _on_states(self, msg: WinchStates):
         now = time.monotonic()
         try:
             self._take(msg, now)
         except InputError as exc:
-            self._reject(now, exc.field, str(exc))
+            self._log_rejection(now, exc.field, str(exc))
 
     def _states_failed(self, exc: Exception, msg: WinchStates) -> None:
-        self._reject(time.monotonic(), "internal", f"internal error on a winch state: {exc!r}")
+        now, reason = time.monotonic(), f"internal error on a winch state: {exc!r}"
+        self.intake.reject(now, "internal", reason)
+        self._log_rejection(now, "internal", reason)
 
     def _take(self, msg: WinchStates, now: float) -> None:
-        """Validate ``msg`` and make it the current state; raises InputError naming the bad field.
-        A state equal to the last accepted one (every winch field but the velocity, the remembered
-        connections, the tolerances) keeps its assessment: the estimate is a function of them."""
-        problem = self._publisher_problem(now)
-        if problem:
-            raise InputError(self.states_sub.topic_name, problem)
-        w = msg.winches
-        fields = (
-            [x.winch_id for x in w],
-            [x.attached for x in w],
-            list(conv.cables_of(x.connection for x in w)),
-            [x.cable_length for x in w],
-            [x.tension for x in w],
-            [x.fault for x in w],
+        """Hand ``msg`` to the intake (raises InputError naming the bad field) and publish the
+        estimate of an accepted state with its stamp."""
+        good = self.intake.take(
+            state_message(msg), self.get_clock().now().nanoseconds, now, self._publisher_problem(now)
         )
-        tolerances = self.params["equilibrium_tolerance"], self.params["length_residual_tolerance"]
-        key = (fields, sorted(self.connections.items()), tolerances)
-        previous = self.latest
-        if previous is not None and key == self._latest_key:
-            assessment = previous.assessment
-        else:
-            state = measured_state(self.robot, *fields, self.connections)
-            if previous is not None:
-                start = previous.assessment.estimate.position, previous.assessment.estimate.rotation
-            else:  # first estimate: start from the centre of the frame box, level
-                start = 0.5 * (self.robot.bounds_min + self.robot.bounds_max), np.eye(3)
-            assessment = assess_checked(self.robot, state, *start, *tolerances)
-        self.latest, self.rejection, self._latest_key = Good(now, len(w), assessment), None, key
-        self._remember_connections(w)
         self.states_received += 1
-        pose = PoseStamped(pose=conv.pose_msg(current_pose(assessment)))
+        pose = PoseStamped(pose=conv.pose_msg(current_pose(good.assessment)))
         pose.header.stamp, pose.header.frame_id = msg.header.stamp, self.params["frame_id"]
         self.pose_pub.publish(pose)
-
-    def _remember_connections(self, winches) -> None:
-        """The connection of every attached winch; a healthy detached one has none (a broken
-        cable keeps the one it had, for the fault's message)."""
-        for x in winches:
-            if x.attached:
-                self.connections[x.winch_id] = conv.cables_of([x.connection])[0]
-            elif x.fault == Fault.NONE:
-                self.connections.pop(x.winch_id, None)
 
     def _publisher_problem(self, now: float) -> str | None:
         """Why the winch states cannot be the live cell's (a replay, several publishers), or None;
@@ -261,17 +286,18 @@ class PlannerNode(Node):
         self._publisher_check = (now, problem)
         return problem
 
-    def _reject(self, now: float, field: str, reason: str) -> None:
-        """Keep the last good state, remember the rejection, log one line per kind per LOG_PERIOD."""
-        previous = self.rejection
-        self.rejection = Rejection(now, reason, 1 if previous is None else previous.count + 1)
-        kind = re.sub(r"\[\d+\]", "[]", field)
+    def _log_rejection(self, now: float, field: str, reason: str) -> None:
+        """One log line per kind of rejection per LOG_PERIOD, with the counts per kind."""
+        kind = kind_of(field)
         logged, suppressed = self._logged.get(kind, (-np.inf, 0))
         if now - logged < LOG_PERIOD:
             self._logged[kind] = (logged, suppressed + 1)
             return
         more = f" ({suppressed} more of this kind since the last line)" if suppressed else ""
-        self.get_logger().warning(f"winch state rejected, the last good one is kept: {reason}{more}")
+        counts = ", ".join(f"{k} {n}" for k, n in sorted(self.intake.rejections.items()))
+        self.get_logger().warning(
+            f"winch state rejected, the last good one is kept: {reason}{more} [rejected so far: {counts}]"
+        )
         self._logged[kind] = (now, 0)
 
     # -- requests -----------------------------------------------------------------------------
@@ -287,7 +313,21 @@ class PlannerNode(Node):
         plan_id = uuid.uuid4().hex if result.success else ""
         response.plan = conv.plan_msg(result.plan, self.robot.name, self.params["frame_id"], stamp, plan_id)
         if result.success:
+            self.record.issue(plan_id, digest(conv.content(response.plan)), time.monotonic())
             self._publish(response.plan)
+        return response
+
+    def _on_verify(self, request, response):
+        """Whether this planner run issued the plan shown, unchanged, and how long ago."""
+        plan = request.plan
+        check = self.record.check(plan.plan_id, digest(conv.content(plan)), time.monotonic())
+        response.verdict, response.age, response.message = int(check.verdict), float(check.age), check.message
+        return response
+
+    @staticmethod
+    def _verify_failed(exc: Exception, request, response):
+        response.verdict, response.age = int(VerifyPlan.Response.VERDICT_UNKNOWN), 0.0
+        response.message = f"internal planner error: {exc!r}"
         return response
 
     @staticmethod
@@ -347,22 +387,9 @@ class PlannerNode(Node):
     def _answer(self, request) -> Answer:
         if self.stopping.is_set():
             return Answer(ErrorCode.NOT_READY, "planner_node is shutting down")
-        rejection, latest = self.rejection, self.latest
-        if rejection is not None:
-            return Answer(
-                ErrorCode.INVALID_STATE,
-                f"the last winch-state message ({time.monotonic() - rejection.time:.2f} s ago, {rejection.count} "
-                f"rejected in a row) was rejected: {rejection.reason}",
-            )
-        if latest is None:
-            return Answer(ErrorCode.NOT_READY, f"no winch state received on {self.states_sub.topic_name} yet")
-        age = time.monotonic() - latest.time
-        if age > self.params["state_timeout"]:
-            return Answer(
-                ErrorCode.STALE_STATE,
-                f"the last winch state is {age:.2f} s old (state_timeout "
-                f"{self.params['state_timeout']:g} s); is the cell publishing?",
-            )
+        latest = self.intake.current(time.monotonic())
+        if isinstance(latest, Answer):  # not ready, stale, or the newest state rejected
+            return latest
         req = request_of(request, self.params["max_cables"])
         status = self.execution
         if req.recover and status is not None and status.state == ExecutionState.EXECUTING:
@@ -381,6 +408,21 @@ class PlannerNode(Node):
             return answer(self.robot, req, latest.assessment, latest.n_winches, objective, budget)
         finally:
             self.running = None
+
+
+def state_message(msg: WinchStates) -> StateMessage:
+    """The plain values of a winch-state message (stamp in ns)."""
+    w = msg.winches
+    return StateMessage(
+        int(msg.header.stamp.sec) * 10**9 + int(msg.header.stamp.nanosec),
+        msg.header.frame_id,
+        [x.winch_id for x in w],
+        [x.attached for x in w],
+        list(conv.cables_of(x.connection for x in w)),
+        [x.cable_length for x in w],
+        [x.tension for x in w],
+        [x.fault for x in w],
+    )
 
 
 def request_of(msg, default_max_cables: int) -> Request:

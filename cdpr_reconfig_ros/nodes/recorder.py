@@ -6,7 +6,8 @@ subscribed with raw (serialized) messages and a QoS that matches all its publish
 local when they all offer it, so the latched plan and status are recorded), and its publishers'
 offered profiles and type hash go into the bag. The open chunk is flushed to the file every
 ``FLUSH_PERIOD`` s (checked on every message and every ``FLUSH_CHECK_PERIOD`` s), so a recorder
-killed with SIGKILL loses at most the last second.
+killed with SIGKILL loses at most the last second. A bag that cannot be written (a full disk, its
+directory removed) stops the recording: ``Recorder.failure`` says why, the caller finishes the bag.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from collections.abc import Callable
 from functools import partial
 
 from .. import names
-from ..bag.writer import BagWriter
+from ..bag.writer import BagWriteError, BagWriter
 from .message_types import message_class
 from .qos import profile_dict, subscription_profile
 
@@ -81,21 +82,31 @@ class TopicFollower:
 
 class Recorder(TopicFollower):
     """Subscribes the wanted topics of ``node``'s graph and writes every message to ``writer``.
-    ``topics`` None records the :func:`default_topic` ones; ``echo`` gets one line per topic recorded."""
+    ``topics`` None records the :func:`default_topic` ones; ``echo`` gets one line per topic recorded.
+    ``failure`` is the first BagWriteError of the writer (the spin loop stops on it)."""
 
     VERB = "recording"
 
     def __init__(self, node, writer: BagWriter, topics: list[str] | None, echo: Callable[[str], None]):
         self.writer = writer
+        self.failure: BagWriteError | None = None
         super().__init__(node, (lambda name: name in topics) if topics else default_topic, echo)
-        node.create_timer(FLUSH_CHECK_PERIOD, writer.flush_if_due)
+        node.create_timer(FLUSH_CHECK_PERIOD, partial(self._guarded, writer.flush_if_due))
+
+    def _guarded(self, call, *args) -> None:
+        """A write to the bag; its BagWriteError becomes ``failure`` instead of leaving the callback."""
+        try:
+            call(*args)
+        except BagWriteError as exc:
+            self.failure = self.failure or exc
 
     def follow(self, name: str, type_name: str, msg_type, infos):
-        self.writer.add_topic(name, type_name, [profile_dict(i.qos_profile) for i in infos], type_hash_string(infos))
+        offers = [profile_dict(i.qos_profile) for i in infos]
+        self._guarded(self.writer.add_topic, name, type_name, offers, type_hash_string(infos))
         qos = subscription_profile([i.qos_profile for i in infos])
         self.echo(f"recording {name} ({type_name}, {qos.reliability.name.lower()}, {qos.durability.name.lower()})")
         return self.node.create_subscription(msg_type, name, partial(self._write, name), qos, raw=True)
 
     def _write(self, topic: str, data: bytes, info) -> None:
         """rosbag2's times: log time = when received [ns], publish time = the source timestamp."""
-        self.writer.write(topic, data, time.time_ns(), info.get("source_timestamp") or None)
+        self._guarded(self.writer.write, topic, data, time.time_ns(), info.get("source_timestamp") or None)

@@ -5,15 +5,22 @@ from __future__ import annotations
 import faulthandler
 import signal
 import sys
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 from .. import kernel
 from ..errors import InputError
 
 #: s, the longest the executor waits before it looks at the context again (see :func:`run`).
 WAKE_PERIOD = 0.5
+#: s, the longest a node's own stop (``begin_stop``) may take after SIGINT/SIGTERM.
+STOP_GRACE = 3.0
+#: s the node keeps spinning after its stop, so that its last replies and messages reach their readers.
+STOP_LINGER = 0.3
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def run(make_node, name: str, args=None) -> int:
@@ -23,28 +30,40 @@ def run(make_node, name: str, args=None) -> int:
     One thread: a callback that waits (the planner's service, the simulation's action) is a
     coroutine awaiting a future, in a reentrant callback group. rclpy's multi-threaded executor
     busy-waits while a mutually exclusive group is busy, starves the other threads of the GIL and
-    cost the idle simulation 7 % of a core more. A signal shuts the
-    context down from its handler; whatever then fails because the context is gone (the next wait
-    set, a publish in flight, the clean-up) is part of a clean stop, any other error is not.
-    SIGQUIT prints every thread's Python stack to stderr and the node goes on (what ``bringup``
-    sends a node that does not stop, before it kills it).
+    cost the idle simulation 7 % of a core more.
 
-    A timer of :data:`WAKE_PERIOD` with nothing to do wakes the executor: rclpy's signal thread wakes
-    the executors first and shuts the context down after, without waking them again, so an executor
-    that looked at the context in between would wait for ever (a planner SIGKILLed by ``bringup``
-    under load). A bounded ``spin_once`` would do it too, but makes a timer per callback (2 % of a
-    core more for each node).
+    The signals are this function's, not rclpy's: SIGINT and SIGTERM only set a flag, which the
+    loop reads between callbacks, so a node can finish its stop over DDS before its context goes:
+    a node with a ``begin_stop(why)`` method is asked to stop (the simulation holds its execution
+    and publishes its final status) and spun until the predicate it returns is true, at most
+    :data:`STOP_GRACE` s. A timer of :data:`WAKE_PERIOD` with nothing to do makes ``spin_once``
+    return at least that often, so the flag is seen however quiet the node is (a bounded
+    ``spin_once`` would make a timer per call: 2 % of a core more for each node). SIGQUIT prints
+    every thread's Python stack to stderr and the node goes on (what ``bringup`` sends a node that
+    does not stop, before it kills it).
     """
     faulthandler.register(signal.SIGQUIT, all_threads=True)
-    rclpy.init(args=args)
+    signals: list[int] = []
+    previous = {sig: signal.signal(sig, lambda signum, _frame: signals.append(signum)) for sig in STOP_SIGNALS}
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = executor = None
     try:
         executor = SingleThreadedExecutor()
         kernel.library()  # a bad CDPR_RECONFIG_KERNEL refuses the start, not each later request
-        node = make_node()  # logs "<name> ready": a signal from then on finds the executor made
+        node = make_node()  # logs "<name> ready"
         node.create_timer(WAKE_PERIOD, lambda: None)  # see the docstring: a wake-up, no work
         executor.add_node(node)
-        executor.spin()
+        while not signals and node.context.ok():
+            executor.spin_once()
+        begin_stop = getattr(node, "begin_stop", None)
+        if signals and begin_stop is not None:
+            done = begin_stop(f"{signal.Signals(signals[0]).name} received")
+            deadline = time.monotonic() + STOP_GRACE
+            while not done() and time.monotonic() < deadline and node.context.ok():
+                executor.spin_once()
+            linger = time.monotonic() + STOP_LINGER  # what the stop sent is delivered before the context goes
+            while time.monotonic() < linger and node.context.ok():
+                executor.spin_once()
     except InputError as exc:
         print(f"{name}: {exc}", file=sys.stderr)
         return 2
@@ -59,6 +78,8 @@ def run(make_node, name: str, args=None) -> int:
         if node is not None:
             _after_shutdown(node.destroy_node)
         rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return 0
 
 

@@ -3,12 +3,18 @@
 In the /cdpr namespace (``names.NAMESPACE``; relative names from :mod:`..names`). Subscribes
 reconfiguration_plan (reliable, transient local) and, when ``auto_execute``, executes a plan only
 when asked: it has a ``plan_id`` this cell has not taken before and was made after the node
-started (unless ``execute_latched_on_start``). Serves the action execute_reconfiguration (any
-plan whose id it has not taken) and the service sim/inject_fault; publishes winch_states and
+started (unless ``execute_latched_on_start``). Serves the action execute_reconfiguration (a
+plan whose id it has not taken, see below) and the service sim/inject_fault; publishes winch_states and
 platform_pose every control tick and execution_status (transient local, with the plan's id) on
 every change and at 2 Hz. Refuses to start while another node of its name runs in the domain,
 and refuses plans while one appears later. Every callback is guarded: an exception is logged and
 counted, never the end of the node.
+
+Supervision: a plan runs only when the planner serving the cell vouches for it on verify_plan
+(the rules of :mod:`..provenance`; ``drill_accept_unverified_plans`` for drills); a goal whose
+action client is gone holds at the end of its step; a control loop that missed its ticks for
+longer than ``watchdog_timeout`` holds in place; SIGINT/SIGTERM hold a running execution in
+place and publish its final status before the node exits (:meth:`WinchSimNode.begin_stop`).
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ from pathlib import Path
 
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration
 from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
-from cdpr_reconfig_interfaces.srv import InjectFault
+from cdpr_reconfig_interfaces.srv import InjectFault, VerifyPlan
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -32,23 +38,26 @@ from visualization_msgs.msg import MarkerArray
 from .. import configuration as cfg
 from .. import names
 from ..errors import InputError
-from ..execution import DONE, EXECUTING, Cell, ExecutionSettings, PlanExecution
+from ..execution import DONE, EXECUTING, HOLDING, Cell, ExecutionSettings, PlanExecution
 from ..kinematics import Pose, unit_quaternion
 from ..model_error import FIELDS, ModelError, sigma_problem
+from ..provenance import Check, Refusal, refusal
 from ..robot import load_robot
 from ..scenario import load_scenario
-from ..vocabulary import ExecutionState, Fault
+from ..vocabulary import ExecutionState, Fault, Verdict
 from ..winch_sim import WinchSimulation
 from . import conversions as conv
 from . import graph
 from .guard import CallbackGuard
 from .markers import cell_markers
 from .parameters import ParamSpec, declare, default_robot_file
-from .qos import FEEDBACK, LATCHED, STATE, STATUS, STATUS_PERIOD
+from .qos import FEEDBACK, LATCHED, SERVICE, STATE, STATUS, STATUS_PERIOD
 from .spin import run
 
 FEEDBACK_PERIOD = 0.2  # s between progress feedbacks of the action
 GRAPH_PERIOD = 1.0  # s between checks of the graph for a second node of this name
+WATCH_PERIOD = 0.5  # s between checks that an action goal's client is still there (dead-man)
+VERIFY_ATTEMPT = 0.5  # s one verify_plan call may take before it is sent again (a reply can be lost)
 
 
 PARAMETERS = [
@@ -90,6 +99,34 @@ PARAMETERS = [
         "with auto_execute, also execute a plan on /cdpr/reconfiguration_plan stamped before this node "
         "started (the latched plan of an earlier run)",
         read_only=True,
+    ),
+    ParamSpec(
+        "plan_max_age",
+        60.0,
+        "a plan the planner issued longer ago than this [s] is refused as stale (provenance rule 'stale')",
+        0.1,
+        86400.0,
+    ),
+    ParamSpec(
+        "verify_timeout",
+        2.0,
+        "how long [s] the planner may take to vouch for a plan on /cdpr/verify_plan before the plan is refused",
+        0.1,
+        60.0,
+    ),
+    ParamSpec(
+        "drill_accept_unverified_plans",
+        False,
+        "drills on the simulation only: execute plans no planner vouches for (replayed, hand-made, stale); "
+        "robot_name is still checked",
+        read_only=True,
+    ),
+    ParamSpec(
+        "watchdog_timeout",
+        1.0,
+        "a control loop that misses its ticks for longer than this [s] holds the execution in place",
+        0.05,
+        60.0,
     ),
     graph.SINGLE_INSTANCE_WAIT,
     *(
@@ -198,6 +235,9 @@ class WinchSimNode(Node):
         self.cell = Cell(sim, self._settings(self.params), self.dt)
         self.taken: dict[str, PlanExecution] = {}  # plan_id -> the execution this cell made of it (at most once)
         self.plan_id = ""  # the plan being or last executed
+        self.stopping: str | None = None  # why the node stops (begin_stop), None while it serves
+        self.goals = 0  # action goals being served (their coroutines run)
+        self._last_tick: float | None = None  # monotonic time of the last control tick [s]
         self.plan_topic = self.resolve_topic_name(names.RECONFIGURATION_PLAN)
         self.states_pub = self.create_publisher(WinchStates, names.WINCH_STATES, STATE)
         self.pose_pub = self.create_publisher(PoseStamped, names.PLATFORM_POSE, STATE)
@@ -214,6 +254,8 @@ class WinchSimNode(Node):
             callback_group=MutuallyExclusiveCallbackGroup(),
         )
         services = ReentrantCallbackGroup()
+        self.verifier = self.create_client(VerifyPlan, names.VERIFY_PLAN, qos_profile=SERVICE, callback_group=services)
+        self.feedback_topic = self.resolve_topic_name(names.EXECUTE_RECONFIGURATION) + "/_action/feedback"
         if self.params["single_instance_wait"] > 0:
             self.create_timer(GRAPH_PERIOD, guarded("graph", self._watch_graph), callback_group=services)
         self.create_subscription(
@@ -288,6 +330,7 @@ class WinchSimNode(Node):
         stamp = self.get_clock().now().to_msg()
         frame = self.params["frame_id"]
         self.ticks += 1
+        self._watchdog()
         self.cell.tick()
         readings = self.cell.sim.readings(self.dt)
         pose = self.cell.sim.pose
@@ -302,6 +345,34 @@ class WinchSimNode(Node):
         pose_msg.header.stamp, pose_msg.header.frame_id = stamp, frame
         self.pose_pub.publish(pose_msg)
         self._publish_status(status, stamp)
+
+    def _watchdog(self) -> None:
+        """Hold the execution in place when the control loop missed its ticks for longer than
+        ``watchdog_timeout`` (the process was stopped, starved or blocked): nothing moves on by itself
+        after such a gap, the plan is over and a new one is needed."""
+        now = time.monotonic()
+        gap, self._last_tick = (0.0 if self._last_tick is None else now - self._last_tick), now
+        running = self.cell.running
+        if running is None or gap <= self.params["watchdog_timeout"]:
+            return
+        running.hold(
+            f"holding in place in step {running.index}: the control loop missed its ticks for {gap:.2f} s "
+            f"(watchdog_timeout {self.params['watchdog_timeout']:g} s); the plan is over, request a new one"
+        )
+        self.get_logger().error(running.message)
+
+    def begin_stop(self, why: str):
+        """The node's stop (:func:`.spin.run`): hold a running execution in place, refuse new plans;
+        done once every action goal has its result and a tick has published the final status."""
+        self.stopping = f"winch_sim_node is stopping ({why})"
+        running = self.cell.running
+        if running is not None:
+            running.hold(f"holding in place in step {running.index}: {self.stopping}")
+            self.get_logger().warning(running.message)
+        else:
+            self.cell.idle_message = f"idle: {self.stopping}"
+        ticks = self.ticks
+        return lambda: self.goals == 0 and self.ticks > ticks
 
     def _next_tick(self) -> Future:
         """A future the next control tick completes (what the action's coroutine waits on)."""
@@ -325,17 +396,17 @@ class WinchSimNode(Node):
         self.status_pub.publish(msg)
 
     # -- plans ------------------------------------------------------------------------------------
-    def _start(self, plan_msg: ReconfigurationPlan):
-        """Start executing a plan message (at most once per plan_id); returns (execution or None, message)."""
+    async def _start(self, plan_msg: ReconfigurationPlan):
+        """Start executing a plan message (at most once per plan_id, only one its planner vouches
+        for); returns (execution or None, message)."""
         plan_id = plan_msg.plan_id
         name = f"plan {plan_id}" if plan_id else "plan (without plan_id)"
-        if plan_id in self.taken:
-            return None, (
-                f"{name} refused: this cell took it before ({self.taken[plan_id].message}); "
-                "a plan is executed at most once"
-            )
-        if self.duplicate:
-            return None, f"{name} refused: {self.duplicate} (both would execute it)"
+        why = self._not_startable(plan_id)
+        if why is None:
+            problem = await self._provenance(plan_msg)
+            why = str(problem) if problem else self._not_startable(plan_id)  # again: it took a while
+        if why:
+            return None, f"{name} refused: {why}"
         try:
             execution = self.cell.execute(plan_steps(self.cell.sim.robot, plan_msg))
         except InputError as exc:
@@ -344,6 +415,47 @@ class WinchSimNode(Node):
             self.taken[plan_id] = execution
         self.plan_id = plan_id
         return execution, execution.message
+
+    def _not_startable(self, plan_id: str) -> str | None:
+        """Why no plan of this id can start now (taken before, a duplicate node, stopping), or None."""
+        if plan_id in self.taken:
+            return f"this cell took it before ({self.taken[plan_id].message}); a plan is executed at most once"
+        if self.duplicate:
+            return f"{self.duplicate} (both would execute it)"
+        return self.stopping
+
+    async def _provenance(self, msg: ReconfigurationPlan) -> Refusal | None:
+        """The provenance rule the plan breaks (:mod:`..provenance`), asking the planner when it must."""
+        robot, drill = self.cell.sim.robot.name, self.params["drill_accept_unverified_plans"]
+        check, unanswered = None, ""
+        if not drill and msg.plan_id and msg.robot_name == robot:
+            check, unanswered = await self._ask_planner(msg)
+        return refusal(robot, msg.robot_name, msg.plan_id, check, self.params["plan_max_age"], drill, unanswered)
+
+    async def _ask_planner(self, msg: ReconfigurationPlan) -> tuple[Check | None, str]:
+        """The planner's answer on verify_plan within ``verify_timeout`` (a call whose reply is lost
+        is sent again), or (None, why there is none)."""
+        timeout = self.params["verify_timeout"]
+        deadline, asked = time.monotonic() + timeout, False
+        while time.monotonic() < deadline:
+            if not self.verifier.service_is_ready():
+                await self._next_tick()
+                continue
+            asked, future = True, self.verifier.call_async(VerifyPlan.Request(plan=msg))
+            attempt_end = min(deadline, time.monotonic() + VERIFY_ATTEMPT)
+            while not future.done() and time.monotonic() < attempt_end:
+                await self._next_tick()
+            if not future.done():
+                self.verifier.remove_pending_request(future)
+                continue
+            answer = future.result()
+            if answer.verdict not in set(Verdict):
+                return None, f"the planner answered the unknown verdict {answer.verdict}"
+            return Check(Verdict(answer.verdict), float(answer.age)), ""
+        service = self.resolve_service_name(names.VERIFY_PLAN)
+        if asked:
+            return None, f"the planner did not answer on {service} within {timeout:g} s (verify_timeout)"
+        return None, f"no planner serves {service}"
 
     def _not_auto_executed(self, msg: ReconfigurationPlan) -> str | None:
         """Why a plan from the topic is not executed on its own, or None."""
@@ -357,7 +469,7 @@ class WinchSimNode(Node):
             )
         return None
 
-    def _on_plan(self, msg: ReconfigurationPlan):
+    async def _on_plan(self, msg: ReconfigurationPlan):
         name = f"plan {msg.plan_id or '(without plan_id)'}"
         if not self.params["auto_execute"]:
             self.get_logger().info(f"{name} received ({len(msg.steps)} steps); auto_execute is false, not executed")
@@ -367,8 +479,9 @@ class WinchSimNode(Node):
             self.get_logger().warning(f"{name} on {self.plan_topic} not auto-executed: {why}")
             self.cell.idle_message = f"idle: {name} not auto-executed: {why}"
             return
-        execution, message = self._start(msg)
+        execution, message = await self._start(msg)
         if execution is None:
+            self.cell.idle_message = f"idle: {message}"
             self.get_logger().warning(f"{name} on {self.plan_topic} not executed: {message}")
         else:
             self.get_logger().info(f"executing {name} from the topic ({len(msg.steps)} steps): {message}")
@@ -376,14 +489,27 @@ class WinchSimNode(Node):
     async def _execute(self, goal_handle):
         """The action: start the plan, then once per control tick send the new step reports (and
         the status every FEEDBACK_PERIOD) until the execution ends."""
+        self.goals += 1
+        try:
+            return await self._serve(goal_handle)
+        finally:
+            self.goals -= 1
+
+    async def _serve(self, goal_handle):
         result = ExecuteReconfiguration.Result(failed_step=-1)
-        execution, message = self._start(goal_handle.request.plan)
+        execution, message = await self._start(goal_handle.request.plan)
         if execution is None:
             return self._finish(goal_handle, result, None, message, aborted=True)
-        sent, last_feedback = 0, 0.0
+        sent, last_feedback, last_watch = 0, 0.0, time.monotonic()
+        watchers = self._goal_clients()
         while self.context.ok():  # a shutdown signal ends the wait (the process exits)
             if goal_handle.is_cancel_requested:
                 execution.cancel()
+            if time.monotonic() - last_watch >= WATCH_PERIOD:
+                last_watch, present = time.monotonic(), self._goal_clients()
+                if watchers and not watchers & present:
+                    execution.stop_at_step_end(HOLDING, "held: the goal's client is gone (dead-man)")
+                watchers = watchers or present  # its client, seen late under a slow discovery
             reports, status, state = list(execution.reports), execution.status(), execution.state
             for report in reports[sent:]:
                 goal_handle.publish_feedback(conv.report_feedback(report, status.step_count))
@@ -409,6 +535,11 @@ class WinchSimNode(Node):
             cancelled=goal_handle.is_cancel_requested and state != DONE,
             aborted=state != DONE,
         )
+
+    def _goal_clients(self) -> set[bytes]:
+        """The endpoints subscribed to the action's feedback now: every action client has one, so
+        the goal's client is among those there when it sent the goal (lost on exit or lease expiry)."""
+        return {bytes(info.endpoint_gid) for info in self.get_subscriptions_info_by_topic(self.feedback_topic)}
 
     def _finish(self, goal_handle, result, state, message, cancelled=False, aborted=False):
         result.final_configuration = conv.cables_msg(self.cell.sim.configuration())
