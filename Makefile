@@ -42,11 +42,13 @@ test-fast: $(STAMP)
 	$(COMPILE)
 	$(ROS_ENV) $(PYC) $(VPY) -m pytest test -q -n 2 -m "not ros"
 
-# The lint gate (CI runs it before the tests): ruff's rules, its formatter and mypy, zero findings.
+# The lint gate (CI runs it before the tests): ruff's rules, its formatter, mypy and the import
+# contracts of pyproject.toml (layers, no cycle; lint-imports), zero findings.
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
+	$(ROS_ENV) $(VENV)/bin/lint-imports --no-cache
 
 # Apply the formatter and ruff's safe fixes.
 format: $(STAMP)
@@ -81,12 +83,13 @@ clean:
 # Mutation testing of the core modules with mutmut (not in CI: hours on 2 cores). The modules to
 # mutate, the runner (the fast library tests) and the tool's settings are in pyproject.toml
 # [tool.mutmut]; mutmut and its dependencies are pinned here and installed by this target only
-# (nothing else needs them). MODULES=motion,plant mutates only those modules (default: all core
+# (nothing else needs them; click, rich and markdown-it-py come with the venv). MODULES=planning.motion,cell.plant
+# mutates only those modules, named from the package down (default: all core
 # modules); results accumulate in mutants/ and the table printed at the end counts them per
 # module. Runs at nice 19, at most MUTATION_TIMEOUT s.
 .PHONY: mutation
-MUTMUT_PINS := mutmut==3.10.0 click==8.5.1 libcst==1.9.0 linkify-it-py==2.2.1 markdown-it-py==4.3.0 \
-	mdit-py-plugins==0.7.0 mdurl==0.1.2 platformdirs==4.15.0 rich==15.0.0 setproctitle==1.3.8 textual==8.2.8
+MUTMUT_PINS := mutmut==3.10.0 libcst==1.9.0 linkify-it-py==2.2.1 mdit-py-plugins==0.7.0 platformdirs==4.15.0 \
+	setproctitle==1.3.8 textual==8.2.8
 MODULES ?=
 MUTATION_TIMEOUT ?= 21600
 comma := ,
@@ -96,4 +99,4 @@ mutation: $(STAMP)
 		$(foreach m,$(subst $(comma), ,$(MODULES)),'cdpr_reconfig_ros.$(m).*')
 	@echo "== mutants per module and status"
 	@$(VENV)/bin/mutmut results --all true \
-		| sed -nE 's/^ *cdpr_reconfig_ros\.([a-z_]+)\.[^:]*: (.*)$$/\1\t\2/p' | sort | uniq -c
+		| sed -nE 's/^ *cdpr_reconfig_ros\.([a-z_.]+)\.[^.:]*: (.*)$$/\1\t\2/p' | sort | uniq -c

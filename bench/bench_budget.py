@@ -19,11 +19,11 @@ import numpy as np
 from common import ROBOT_FILE, SCENARIOS_FILE, pin_one_core
 
 from cdpr_reconfig_ros.budget import Budget
-from cdpr_reconfig_ros.criterion import evaluate_configurations
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import plan
+from cdpr_reconfig_ros.planning.planner import plan
 from cdpr_reconfig_ros.robot import load_robot
 from cdpr_reconfig_ros.scenario import load_scenario
+from cdpr_reconfig_ros.stability.criterion import evaluate_configurations
 
 CENTRE = Pose.of((2.7, 2.0, 1.83))
 DIFFERENCES = (8, 10, 12, 14, 16, 18)

@@ -8,8 +8,8 @@ Target: >= 300,000 poses/s batched on one core (20,000 poses; issue 19). Run: ma
 import numpy as np
 from common import C_INIT, ROBOT_FILE, exact, fast_path, median_time, pin_one_core, side_by_side
 
-from cdpr_reconfig_ros.criterion import evaluate_poses
 from cdpr_reconfig_ros.robot import load_robot
+from cdpr_reconfig_ros.stability.criterion import evaluate_poses
 
 N_BATCH, N_SINGLE = 20_000, 500
 

@@ -27,16 +27,17 @@ import numpy as np
 from common import ROBOT_FILE, SCENARIOS_FILE
 
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros.execution import DONE, Cell, ExecutionSettings
-from cdpr_reconfig_ros.planner import plan
-from cdpr_reconfig_ros.plant import solve_equilibrium
-from cdpr_reconfig_ros.recovery import reading_state
-from cdpr_reconfig_ros.request import Request, answer
+from cdpr_reconfig_ros.cell.execution import DONE, Cell
+from cdpr_reconfig_ros.cell.plant import solve_equilibrium
+from cdpr_reconfig_ros.cell.setpoints import ExecutionSettings
+from cdpr_reconfig_ros.cell.winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
+from cdpr_reconfig_ros.operation.recovery import reading_state
+from cdpr_reconfig_ros.operation.request import Request, answer
+from cdpr_reconfig_ros.operation.state_input import assess_checked
+from cdpr_reconfig_ros.planning.planner import plan
 from cdpr_reconfig_ros.robot import load_robot
 from cdpr_reconfig_ros.scenario import load_scenario
-from cdpr_reconfig_ros.state_input import assess_checked
 from cdpr_reconfig_ros.vocabulary import ErrorCode
-from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
 
 DT = 0.05  # s, control period
 SETTINGS = ExecutionSettings(ramp_time=0.5, move_speed=1.0)

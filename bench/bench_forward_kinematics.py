@@ -8,9 +8,9 @@ import numpy as np
 from common import C_INIT, R_INIT, ROBOT_FILE, median_time, pin_one_core
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
-from cdpr_reconfig_ros.forward_kinematics import estimate_pose
 from cdpr_reconfig_ros.kinematics import rotation_vector_matrix
 from cdpr_reconfig_ros.robot import load_robot
+from cdpr_reconfig_ros.stability.forward_kinematics import estimate_pose
 
 CALLS = 1000
 

@@ -1,4 +1,4 @@
-"""Benchmark: goal given as a pose over the whole frame box (:mod:`cdpr_reconfig_ros.goal_pose`).
+"""Benchmark: goal given as a pose over the whole frame box (:mod:`cdpr_reconfig_ros.planning.goal_pose`).
 
 From experiment 1's C_init at r_init with m_max 12: a 6 x 4 x 4 grid of goal positions
 (identity orientation) and four rotated goals. Per goal: reached, no candidate holds it, or held
@@ -22,8 +22,8 @@ from scipy.spatial.transform import Rotation
 sys.path.insert(0, str(ROOT / "test"))
 from test_planner import verify  # noqa: E402 - the suite's independent plan checker
 
-from cdpr_reconfig_ros.goal_pose import plan_to_pose, reconfigurations  # noqa: E402
 from cdpr_reconfig_ros.kinematics import Pose  # noqa: E402
+from cdpr_reconfig_ros.planning.goal_pose import plan_to_pose, reconfigurations  # noqa: E402
 from cdpr_reconfig_ros.robot import load_robot  # noqa: E402
 
 M_MAX = 12

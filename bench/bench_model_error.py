@@ -22,12 +22,13 @@ from multiprocessing import Pool
 import numpy as np
 from common import ROBOT_FILE, ROOT, SCENARIOS_FILE
 
-from cdpr_reconfig_ros.execution import DONE, Cell, ExecutionSettings
-from cdpr_reconfig_ros.model_error import ModelError
-from cdpr_reconfig_ros.planner import plan
+from cdpr_reconfig_ros.cell.execution import DONE, Cell
+from cdpr_reconfig_ros.cell.model_error import ModelError
+from cdpr_reconfig_ros.cell.setpoints import ExecutionSettings
+from cdpr_reconfig_ros.cell.winch_sim import WinchSimulation
+from cdpr_reconfig_ros.planning.planner import plan
 from cdpr_reconfig_ros.robot import load_robot
 from cdpr_reconfig_ros.scenario import load_scenario
-from cdpr_reconfig_ros.winch_sim import WinchSimulation
 
 FAST = ExecutionSettings(ramp_time=0.1, move_speed=2.0)
 DT = 0.02  # s

@@ -8,7 +8,7 @@ Targets on one core (issue 19): experiment 1 at the paper's poses < 0.01 s, expe
 
 from common import ROBOT_FILE, SCENARIOS_FILE, exact, fast_path, median_time, pin_one_core, side_by_side
 
-from cdpr_reconfig_ros.planner import plan
+from cdpr_reconfig_ros.planning.planner import plan
 from cdpr_reconfig_ros.robot import load_robot
 from cdpr_reconfig_ros.scenario import load_scenario
 

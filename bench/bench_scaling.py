@@ -19,12 +19,12 @@ import time
 import numpy as np
 from common import ROBOT_FILE, pin_one_core
 
-from cdpr_reconfig_ros.criterion import evaluate, pad_configurations
-from cdpr_reconfig_ros.goal_pose import plan_to_pose
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import plan
+from cdpr_reconfig_ros.planning.goal_pose import plan_to_pose
+from cdpr_reconfig_ros.planning.planner import plan
 from cdpr_reconfig_ros.robot import load_robot, robot_from_dict
-from cdpr_reconfig_ros.workspace import compute_workspace
+from cdpr_reconfig_ros.stability.criterion import evaluate, pad_configurations
+from cdpr_reconfig_ros.stability.workspace import compute_workspace
 
 SWAPS = (4, 8, 12, 16)  # |C_init delta C_fin|
 SCENARIOS_PER_SWAP = 8

@@ -16,11 +16,12 @@ from pathlib import Path
 from common import ROBOT_FILE, SCENARIOS_FILE, pin_one_core
 
 from cdpr_reconfig_ros import names
-from cdpr_reconfig_ros.execution import Cell, ExecutionSettings
-from cdpr_reconfig_ros.planner import plan
+from cdpr_reconfig_ros.cell.execution import Cell
+from cdpr_reconfig_ros.cell.setpoints import ExecutionSettings
+from cdpr_reconfig_ros.cell.winch_sim import WinchSimulation
+from cdpr_reconfig_ros.planning.planner import plan
 from cdpr_reconfig_ros.robot import load_robot
 from cdpr_reconfig_ros.scenario import load_scenario
-from cdpr_reconfig_ros.winch_sim import WinchSimulation
 
 
 def experiment_1():

@@ -8,7 +8,7 @@ Run: make bench (or .venv/bin/python bench/bench_workspace.py)
 from common import C_INIT, ROBOT_FILE, exact, fast_path, median_time, pin_one_core, side_by_side
 
 from cdpr_reconfig_ros.robot import load_robot
-from cdpr_reconfig_ros.workspace import compute_workspace
+from cdpr_reconfig_ros.stability.workspace import compute_workspace
 
 
 def main() -> None:

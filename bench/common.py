@@ -27,7 +27,7 @@ def cpu_seconds(pid: int) -> float:
 
 def fast_path() -> str:
     """Which fast path the criterion runs: the compiled kernel (built by make venv) or numpy."""
-    from cdpr_reconfig_ros import kernel
+    from cdpr_reconfig_ros.stability import kernel
 
     if kernel.library() is None:
         return f"fast path: numpy ({kernel.ENV}=numpy, or the kernel is not built)"

@@ -7,11 +7,12 @@ from __future__ import annotations
 import numpy as np
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 
-from cdpr_reconfig_ros.current_state import MeasuredState, StateAssessment, assess
-from cdpr_reconfig_ros.execution import Cell, ExecutionSettings
+from cdpr_reconfig_ros.cell.execution import Cell
+from cdpr_reconfig_ros.cell.setpoints import ExecutionSettings
+from cdpr_reconfig_ros.cell.winch_sim import WinchSimulation
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import plan
-from cdpr_reconfig_ros.winch_sim import WinchSimulation
+from cdpr_reconfig_ros.operation.current_state import MeasuredState, StateAssessment, assess
+from cdpr_reconfig_ros.planning.planner import plan
 
 FAST = ExecutionSettings(ramp_time=0.1, move_speed=2.0)
 DT = 0.02  # s, control period

@@ -5,7 +5,7 @@ import os
 
 import pytest
 
-from cdpr_reconfig_ros import kernel
+from cdpr_reconfig_ros.stability import kernel
 
 
 @pytest.fixture(params=["compiled", "numpy"])

@@ -16,11 +16,11 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros import names
-from cdpr_reconfig_ros.execution import Cell
-from cdpr_reconfig_ros.forward_kinematics import estimate_pose
+from cdpr_reconfig_ros.cell.execution import Cell
+from cdpr_reconfig_ros.cell.winch_sim import CABLE_BREAK
 from cdpr_reconfig_ros.kinematics import quaternion_to_matrix
+from cdpr_reconfig_ros.stability.forward_kinematics import estimate_pose
 from cdpr_reconfig_ros.vocabulary import Action, Classification, ExecutionState, Fault
-from cdpr_reconfig_ros.winch_sim import CABLE_BREAK
 
 MSG_DIR = Path(sys.prefix) / "share" / "cdpr_reconfig_interfaces" / "msg"
 PKG = "cdpr_reconfig_interfaces/msg/"

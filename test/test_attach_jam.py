@@ -10,13 +10,13 @@ from __future__ import annotations
 import pytest
 from execution_cases import DT, new_cell, run
 
-from cdpr_reconfig_ros.execution import DONE, FAULT
-from cdpr_reconfig_ros.plans import ATTACH
-from cdpr_reconfig_ros.recovery import reading_state
-from cdpr_reconfig_ros.request import Request, answer
-from cdpr_reconfig_ros.state_input import assess_checked
+from cdpr_reconfig_ros.cell.execution import DONE, FAULT
+from cdpr_reconfig_ros.cell.winch_sim import CABLE_BREAK, WINCH_JAM
+from cdpr_reconfig_ros.operation.recovery import reading_state
+from cdpr_reconfig_ros.operation.request import Request, answer
+from cdpr_reconfig_ros.operation.state_input import assess_checked
+from cdpr_reconfig_ros.planning.plans import ATTACH
 from cdpr_reconfig_ros.vocabulary import ErrorCode
-from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM
 
 RECOVER = Request((), None, None, 0, False, True)
 

@@ -10,8 +10,8 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from cdpr_reconfig_ros.auto_pose import grid
 from cdpr_reconfig_ros.kinematics import Pose
+from cdpr_reconfig_ros.planning.auto_pose import grid
 
 SPACING, RADIUS = 0.25, 0.5
 

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from physics_cases import C_INIT
 
-from cdpr_reconfig_ros import auto_pose
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros.auto_pose import AutoPose
 from cdpr_reconfig_ros.budget import Budget
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.plans import Move, Reconfigure
+from cdpr_reconfig_ros.planning import auto_pose
+from cdpr_reconfig_ros.planning.auto_pose import AutoPose
+from cdpr_reconfig_ros.planning.routes import Move, Reconfigure
 
 CA = C_INIT
 CB = tuple(c for c in C_INIT if c != (16, 8)) + ((15, 8),)

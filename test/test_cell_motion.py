@@ -20,8 +20,8 @@ from physics_cases import C_FIN, C_INIT, reference_robot
 from test_winch_sim_node import Observer, plan_with_id, send_goal, start_sim, wait_result
 
 from cdpr_reconfig_ros import names
+from cdpr_reconfig_ros.cell.winch_sim import CABLE_BREAK, WINCH_JAM
 from cdpr_reconfig_ros.errors import InputError
-from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM
 
 rclpy = pytest.importorskip("rclpy")
 from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan  # noqa: E402

@@ -4,8 +4,10 @@ through them: every step of experiment 1 round-trips, the values are the interfa
 
 import pytest
 
-from cdpr_reconfig_ros import criterion, execution, plans, winch_sim
+from cdpr_reconfig_ros.cell import execution, winch_sim
 from cdpr_reconfig_ros.errors import InputError
+from cdpr_reconfig_ros.planning import plans
+from cdpr_reconfig_ros.stability import criterion
 from cdpr_reconfig_ros.vocabulary import Action, ExecutionState, Fault
 
 pytest.importorskip("cdpr_reconfig_interfaces")

@@ -6,7 +6,7 @@ from kernel_paths import criterion_path  # noqa: F401 - the fixture
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, planar_robot, point_platform_robot
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
-from cdpr_reconfig_ros.criterion import check, evaluate_configurations, evaluate_poses
+from cdpr_reconfig_ros.stability.criterion import check, evaluate_configurations, evaluate_poses
 
 G = 9.81
 pytestmark = pytest.mark.usefixtures("criterion_path")  # every test on the compiled kernel and on numpy

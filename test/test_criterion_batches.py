@@ -13,9 +13,9 @@ import pytest
 from physics_cases import C_INIT, R_INIT, reference_robot
 from test_criterion_paths import FIELDS, random_cases
 
-from cdpr_reconfig_ros import criterion, forces, kernel
 from cdpr_reconfig_ros.configuration import anchor_arrays
-from cdpr_reconfig_ros.criterion import evaluate, pad_configurations
+from cdpr_reconfig_ros.stability import criterion, forces, kernel
+from cdpr_reconfig_ros.stability.criterion import evaluate, pad_configurations
 
 
 @pytest.fixture

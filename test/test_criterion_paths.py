@@ -15,15 +15,15 @@ from kernel_paths import criterion_path  # noqa: F401 - the fixture
 from physics_cases import C_INIT, R_INIT, ROBOT_FILE, planar_robot, point_platform_robot, reference_robot
 from scipy.spatial.transform import Rotation
 
-from cdpr_reconfig_ros import criterion, kernel
 from cdpr_reconfig_ros.configuration import anchor_arrays
-from cdpr_reconfig_ros.criterion import _classify, evaluate, pad_configurations
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import cable_geometry, external_wrench
 from cdpr_reconfig_ros.linalg import positive_definite
-from cdpr_reconfig_ros.planner import plan
+from cdpr_reconfig_ros.planning.planner import plan
 from cdpr_reconfig_ros.scenario import load_scenario
-from cdpr_reconfig_ros.solvability import solvability
+from cdpr_reconfig_ros.stability import criterion, kernel
+from cdpr_reconfig_ros.stability.criterion import _classify, evaluate, pad_configurations
+from cdpr_reconfig_ros.stability.solvability import solvability
 
 FIELDS = ("code", "rank", "rank_extended", "solvable", "degenerate", "tensions_feasible")
 

@@ -12,14 +12,14 @@ from physics_cases import C_INIT, R_FIN, R_INIT, point_platform_robot
 from test_robot_and_check_cli import CHECK_KEYS
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
-from cdpr_reconfig_ros.criterion import (
+from cdpr_reconfig_ros.numfmt import fixed
+from cdpr_reconfig_ros.stability.criterion import (
     check,
     evaluate_configurations,
     evaluate_poses,
     pose_check,
     zero_tolerance,
 )
-from cdpr_reconfig_ros.numfmt import fixed
 
 TOP_FOUR = ((9, 1), (11, 2), (13, 3), (15, 4))
 YAW = (0.0, 0.0, float(np.sin(0.05)), float(np.cos(0.05)))

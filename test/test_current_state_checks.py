@@ -14,16 +14,16 @@ import numpy as np
 import pytest
 from physics_cases import C_INIT, R_INIT, cable_lengths, reference_dict, structure_matrix, variant
 
+from cdpr_reconfig_ros.cell.plant import CableSet, Load, gradient_hessian, unstretched_for
 from cdpr_reconfig_ros.configuration import anchor_arrays
-from cdpr_reconfig_ros.criterion import check
-from cdpr_reconfig_ros.current_state import (
+from cdpr_reconfig_ros.operation.current_state import (
     LIMIT_TOLERANCE,
     MeasuredState,
     WinchFault,
     _unstable_reason,
     assess,
 )
-from cdpr_reconfig_ros.plant import CableSet, Load, gradient_hessian, unstretched_for
+from cdpr_reconfig_ros.stability.criterion import check
 from cdpr_reconfig_ros.vocabulary import Fault
 
 WARM = np.asarray(R_INIT) + [0.01, -0.01, 0.01]  # the estimate's warm start, 1.7 cm off

@@ -6,11 +6,11 @@ import numpy as np
 from execution_cases import DT, FAST
 from physics_cases import C_INIT, R_INIT
 
-from cdpr_reconfig_ros.execution import Cell
+from cdpr_reconfig_ros.cell.execution import Cell
+from cdpr_reconfig_ros.cell.model_error import ModelError
+from cdpr_reconfig_ros.cell.winch_sim import WinchSimulation
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.model_error import ModelError
-from cdpr_reconfig_ros.plans import MOVE
-from cdpr_reconfig_ros.winch_sim import WinchSimulation
+from cdpr_reconfig_ros.planning.plans import MOVE
 
 ERROR = ModelError(anchor=0.002, platform_anchor=0.002, mass=0.02, stiffness=0.05, length_offset=0.002, seed=3)
 

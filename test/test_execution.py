@@ -9,11 +9,12 @@ from execution_cases import DT, FAST, new_cell, run
 from physics_cases import C_FIN, C_INIT, R_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros.criterion import check
-from cdpr_reconfig_ros.execution import DONE, FAULT, HOLDING, IDLE, REFUSED, ExecutionSettings
+from cdpr_reconfig_ros.cell.execution import DONE, FAULT, HOLDING, IDLE, REFUSED
+from cdpr_reconfig_ros.cell.setpoints import ExecutionSettings
+from cdpr_reconfig_ros.cell.winch_sim import CABLE_BREAK, WINCH_JAM
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.plans import DETACH, PlanStep
-from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM
+from cdpr_reconfig_ros.planning.plans import DETACH, PlanStep
+from cdpr_reconfig_ros.stability.criterion import check
 
 
 def test_experiment_1_executes_to_c_fin_keeping_poses_and_tensions(robot, experiment_1):

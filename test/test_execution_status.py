@@ -10,13 +10,13 @@ from execution_cases import FAST, new_cell, run
 from physics_cases import C_INIT, R_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros.criterion import check
+from cdpr_reconfig_ros.cell.execution import DONE, EXECUTING, FAULT, IDLE, REFUSED
+from cdpr_reconfig_ros.cell.setpoints import ticks
+from cdpr_reconfig_ros.cell.winch_sim import CABLE_BREAK, WINCH_JAM
 from cdpr_reconfig_ros.errors import InputError
-from cdpr_reconfig_ros.execution import DONE, EXECUTING, FAULT, IDLE, REFUSED
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.plans import DETACH, MOVE, START, PlanStep
-from cdpr_reconfig_ros.setpoints import ticks
-from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM
+from cdpr_reconfig_ros.planning.plans import DETACH, MOVE, START, PlanStep
+from cdpr_reconfig_ros.stability.criterion import check
 
 RAMP_TICKS = ticks(FAST.ramp_time, 0.02)  # the ticks of one attach/detach ramp (execution_cases.DT)
 

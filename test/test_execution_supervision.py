@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from execution_cases import experiment_1_plan, new_cell, run
 
-from cdpr_reconfig_ros.execution import EXECUTING, HOLDING, IDLE
-from cdpr_reconfig_ros.plans import MOVE
+from cdpr_reconfig_ros.cell.execution import EXECUTING, HOLDING, IDLE
+from cdpr_reconfig_ros.planning.plans import MOVE
 
 
 @pytest.fixture(scope="module")

@@ -6,8 +6,8 @@ from physics_cases import C_INIT
 from scipy.optimize import linprog
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
-from cdpr_reconfig_ros.criterion import evaluate_configurations, evaluate_poses
 from cdpr_reconfig_ros.kinematics import cable_geometry, external_wrench
+from cdpr_reconfig_ros.stability.criterion import evaluate_configurations, evaluate_poses
 
 
 def _lp_feasible(robot, cables, position):
@@ -93,8 +93,8 @@ def test_batch_infeasibility_needs_no_lp_fallback(robot):
 
 def _systems(robot, rng, count):
     """Random cable sets at random poses as forces.distribute takes them: A^T, w, limits, f_ref."""
-    from cdpr_reconfig_ros.criterion import pad_configurations
-    from cdpr_reconfig_ros.solvability import solvability
+    from cdpr_reconfig_ros.stability.criterion import pad_configurations
+    from cdpr_reconfig_ros.stability.solvability import solvability
 
     sets = _random_sets(robot, rng, count, sizes=[7, 8, 10, 12])
     frame, platform, mask = pad_configurations(robot, sets)
@@ -110,7 +110,7 @@ def test_systems_the_newton_solve_leaves_undecided_go_to_the_lp_and_are_counted(
     """With no Newton iteration every system the closed form and the Farkas test leave open is
     handed to the LP: it finds balancing tensions within the limits exactly where the Newton solve
     does, and the fallback count is the number of LP calls."""
-    from cdpr_reconfig_ros import forces
+    from cdpr_reconfig_ros.stability import forces
 
     at, w, solv, (lower, upper, f_ref) = _systems(robot, np.random.default_rng(4), 300)
     newton = forces.distribute(at, w, solv, lower, upper, f_ref)
@@ -132,7 +132,7 @@ def test_the_line_search_takes_the_full_step_or_the_largest_halving_that_passes_
     q(mu) = mu.w - |mu|^2 / 2, so along step = lam w it is q(t) = s t (1 - t / t0) with slope
     s = lam |w|^2 and t0 = 2 / lam, and the gradient after the full step is (1 - lam) w. Armijo
     (q(t) >= 1e-4 t s) holds for t <= t0 (1 - 1e-4)."""
-    from cdpr_reconfig_ros import forces
+    from cdpr_reconfig_ros.stability import forces
 
     w = np.array([[3.0, -4.0, 12.0, 1.0, -2.0, 2.0], [0.03, -0.04, 0.0, 0.0, 0.02, 0.07]])
     cases = [  # (w, lam, t expected)
@@ -162,7 +162,7 @@ def _is_certificate(at, w, lo, hi, mu, scale):
 def test_one_newton_iteration_certifies_exactly_the_systems_its_point_or_its_step_proves_infeasible(robot, monkeypatch):
     """From the closed form's y, one iteration reports -1 for a system exactly when y or the first
     Newton step from it is a Farkas certificate (both tests count), and each is infeasible (LP)."""
-    from cdpr_reconfig_ros import forces
+    from cdpr_reconfig_ros.stability import forces
 
     at, w, solv, (lo, hi, f_ref) = _systems(robot, np.random.default_rng(4), 200)
     scale = max(float(hi.max()), float(np.linalg.norm(w, axis=1).max()), 1.0)
@@ -195,7 +195,7 @@ def test_a_farkas_certificate_certifies_at_every_scale_of_mu_and_only_beyond_rou
     gives min over the box of mu^T (A^T f + w) = c d at every scale c (the test is homogeneous in
     mu): a certificate for d > 0 beyond the round-off of the system's scale (1e-11 size), none for
     d < 0 (feasible) or d = 1e-12 size (within _within's 1e-9 size tolerance)."""
-    from cdpr_reconfig_ros import forces
+    from cdpr_reconfig_ros.stability import forces
 
     c = 10.0 ** np.arange(-6, 7)
     n = len(c)
@@ -207,7 +207,7 @@ def test_a_farkas_certificate_certifies_at_every_scale_of_mu_and_only_beyond_rou
 
 
 def test_an_unknown_force_method_is_refused_by_name(robot):
-    from cdpr_reconfig_ros import forces
+    from cdpr_reconfig_ros.stability import forces
 
     at, w, solv, (lower, upper, f_ref) = _systems(robot, np.random.default_rng(1), 3)
     with pytest.raises(ValueError, match="unknown force method 'simplex'"):

@@ -7,7 +7,7 @@ from physics_cases import C_FIN, C_INIT, R_INIT
 from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
-from cdpr_reconfig_ros.forward_kinematics import estimate_pose
+from cdpr_reconfig_ros.stability.forward_kinematics import estimate_pose
 
 
 def lengths_at(a, b, position, rotation):

@@ -6,9 +6,9 @@ import pytest
 from physics_cases import C_INIT, R_INIT, cable_lengths
 from scipy.spatial.transform import Rotation
 
-from cdpr_reconfig_ros import forward_kinematics
 from cdpr_reconfig_ros.configuration import anchor_arrays
-from cdpr_reconfig_ros.forward_kinematics import estimate_pose
+from cdpr_reconfig_ros.stability import forward_kinematics
+from cdpr_reconfig_ros.stability.forward_kinematics import estimate_pose
 
 TRUTH = np.asarray(R_INIT, float)
 

@@ -5,7 +5,7 @@ rotation is; with the u_i along the axes every singular value is exactly 1."""
 import numpy as np
 import pytest
 
-from cdpr_reconfig_ros.forward_kinematics import estimate_pose
+from cdpr_reconfig_ros.stability.forward_kinematics import estimate_pose
 
 AXES = np.eye(3)
 

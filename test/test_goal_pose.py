@@ -10,14 +10,15 @@ from physics_cases import C_INIT, R_FIN, R_INIT, ROBOT_FILE
 from scipy.spatial.transform import Rotation
 from test_planner import verify
 
-from cdpr_reconfig_ros import cli, goal_pose
+from cdpr_reconfig_ros import cli
 from cdpr_reconfig_ros.budget import Budget
 from cdpr_reconfig_ros.configuration import parse_cables
-from cdpr_reconfig_ros.criterion import check
 from cdpr_reconfig_ros.errors import InputError
-from cdpr_reconfig_ros.goal_pose import candidates, plan_to_pose, reconfigurations, template_sets
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import Planner
+from cdpr_reconfig_ros.planning import goal_pose
+from cdpr_reconfig_ros.planning.goal_pose import candidates, plan_to_pose, reconfigurations, template_sets
+from cdpr_reconfig_ros.planning.search import Planner
+from cdpr_reconfig_ros.stability.criterion import check
 
 ACROSS = (4.5, 1.0, 1.0)  # m: far side of the frame, low
 NOWHERE = (5.3, 0.1, 3.6)  # m: a top corner no generated configuration holds (best margin about -47 N)

@@ -14,9 +14,9 @@ from physics_cases import C_INIT, ROBOT_FILE
 from scipy.spatial import Delaunay
 
 from cdpr_reconfig_ros import cli
-from cdpr_reconfig_ros.hull_check import _vertex_faces, check_hull, hull_distance
 from cdpr_reconfig_ros.numfmt import fixed, general
-from cdpr_reconfig_ros.workspace import Workspace, compute_workspace
+from cdpr_reconfig_ros.stability.hull_check import _vertex_faces, check_hull, hull_distance
+from cdpr_reconfig_ros.stability.workspace import Workspace, compute_workspace
 
 TOP_ONLY = ((9, 1), (11, 2), (13, 3), (15, 4))
 ROLL_30 = (np.sin(np.pi / 12), 0.0, 0.0, np.cos(np.pi / 12))

@@ -9,9 +9,9 @@ import trimesh
 from physics_cases import C_INIT
 from test_hull_check import _radial_workspace, _unit
 
-from cdpr_reconfig_ros import hull_check
-from cdpr_reconfig_ros.hull_check import FACE_SAMPLES, INSIDE_SAMPLES, check_hull
-from cdpr_reconfig_ros.workspace import compute_workspace
+from cdpr_reconfig_ros.stability import hull_check
+from cdpr_reconfig_ros.stability.hull_check import FACE_SAMPLES, INSIDE_SAMPLES, check_hull
+from cdpr_reconfig_ros.stability.workspace import compute_workspace
 
 TOP_ONLY = ((9, 1), (11, 2), (13, 3), (15, 4))
 ROLL_30 = (np.sin(np.pi / 12), 0.0, 0.0, np.cos(np.pi / 12))

@@ -10,12 +10,12 @@ from execution_cases import DT, FAST, new_cell, run
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
+from cdpr_reconfig_ros.cell.execution import DONE, HOLDING, Cell
+from cdpr_reconfig_ros.cell.model_error import ModelError, true_cell
+from cdpr_reconfig_ros.cell.setpoints import estimate, internal_trim, unstretched
+from cdpr_reconfig_ros.cell.winch_sim import WinchSimulation
 from cdpr_reconfig_ros.errors import InputError
-from cdpr_reconfig_ros.execution import DONE, HOLDING, Cell
 from cdpr_reconfig_ros.kinematics import Pose, cable_geometry, quaternion_to_matrix
-from cdpr_reconfig_ros.model_error import ModelError, true_cell
-from cdpr_reconfig_ros.setpoints import estimate, internal_trim, unstretched
-from cdpr_reconfig_ros.winch_sim import WinchSimulation
 
 MIXED = ModelError(anchor=0.002, platform_anchor=0.002, mass=0.02, stiffness=0.05, length_offset=0.002, seed=3)
 

@@ -10,11 +10,11 @@ import pytest
 from physics_cases import C_INIT, R_INIT
 from scipy.spatial.transform import Rotation, Slerp
 
-from cdpr_reconfig_ros.criterion import check, evaluate_poses
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.motion import check_path, interpolate, midpoint, path_samples
-from cdpr_reconfig_ros.planner import plan
-from cdpr_reconfig_ros.plans import MOVE
+from cdpr_reconfig_ros.planning.motion import check_path, interpolate, midpoint, path_samples
+from cdpr_reconfig_ros.planning.planner import plan
+from cdpr_reconfig_ros.planning.plans import MOVE
+from cdpr_reconfig_ros.stability.criterion import check, evaluate_poses
 
 SPACING = 0.002  # m between the poses re-checked along a move (the planner samples every 1 cm)
 

@@ -3,8 +3,8 @@ end pose, not from the platform's pose now, which may be metres away."""
 
 from execution_cases import new_cell, run
 
-from cdpr_reconfig_ros import plant
-from cdpr_reconfig_ros.execution import DONE
+from cdpr_reconfig_ros.cell import plant
+from cdpr_reconfig_ros.cell.execution import DONE
 
 
 def test_the_end_state_of_a_long_move_is_solved_from_the_moves_end(robot, experiment_1, monkeypatch):

@@ -10,13 +10,14 @@ import pytest
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROOT, structure_matrix
 from scipy.spatial.transform import Rotation, Slerp
 
-from cdpr_reconfig_ros import cli, sequence
-from cdpr_reconfig_ros.criterion import evaluate_configurations, evaluate_poses
+from cdpr_reconfig_ros import cli
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import plan
+from cdpr_reconfig_ros.planning import sequence
+from cdpr_reconfig_ros.planning.planner import plan
+from cdpr_reconfig_ros.planning.sequence import StateEvaluator, last_steps, next_states, search, search_many
+from cdpr_reconfig_ros.planning.transition import transition_candidates
 from cdpr_reconfig_ros.scenario import load_scenario
-from cdpr_reconfig_ros.sequence import StateEvaluator, last_steps, next_states, search, search_many
-from cdpr_reconfig_ros.transition import transition_candidates
+from cdpr_reconfig_ros.stability.criterion import evaluate_configurations, evaluate_poses
 
 SCENARIOS = ROOT / "config" / "scenarios.yaml"
 

@@ -11,16 +11,17 @@ import pytest
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros import planner as planner_module
 from cdpr_reconfig_ros.budget import Budget
-from cdpr_reconfig_ros.criterion import check, evaluate_poses
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.motion import check_path, path_samples
-from cdpr_reconfig_ros.planner import Planner, plan
-from cdpr_reconfig_ros.plans import MOVE
-from cdpr_reconfig_ros.sequence import StateEvaluator, search
-from cdpr_reconfig_ros.transition import transition_candidates
+from cdpr_reconfig_ros.planning.motion import check_path, path_samples
+from cdpr_reconfig_ros.planning.planner import plan
+from cdpr_reconfig_ros.planning.plans import MOVE
+from cdpr_reconfig_ros.planning.routes import Route
+from cdpr_reconfig_ros.planning.search import Planner
+from cdpr_reconfig_ros.planning.sequence import StateEvaluator, search
+from cdpr_reconfig_ros.planning.transition import transition_candidates
+from cdpr_reconfig_ros.stability.criterion import check, evaluate_poses
 
 SPACING = 0.01  # the robot file's planner.path_spacing
 # Two 8-cable sets minimal-stable at their own pose, 0.66 m apart, where no set works along the
@@ -341,7 +342,7 @@ def test_best_first_order_and_pruning(robot):
 
     def run(score):
         planner = Planner(robot, 12, "tension-margin", roomy())
-        best = None if score is None else planner_module.Route([], score)
+        best = None if score is None else Route([], score)
         got = list(planner._best_first(C_INIT, ya, movings, C_FIN, yb, lambda: best))
         checked = {k[0] for k in planner._paths}
         return got, checked, planner

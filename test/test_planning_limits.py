@@ -19,8 +19,8 @@ from cdpr_reconfig_ros import cli
 from cdpr_reconfig_ros.budget import CHUNK, Budget, BudgetExhausted
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import plan
-from cdpr_reconfig_ros.sequence import StateEvaluator
+from cdpr_reconfig_ros.planning.planner import plan
+from cdpr_reconfig_ros.planning.sequence import StateEvaluator
 
 CENTRE = (2.7, 2.0, 1.83)
 # Two minimal-stable sets at CENTRE differing by 16 cables on 16 different frame anchors: the

@@ -6,10 +6,7 @@ import pytest
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, point_platform_robot
 from scipy.spatial.transform import Rotation
 
-from cdpr_reconfig_ros.configuration import anchor_arrays
-from cdpr_reconfig_ros.criterion import check
-from cdpr_reconfig_ros.kinematics import cable_geometry, rotation_vector_matrix
-from cdpr_reconfig_ros.plant import (
+from cdpr_reconfig_ros.cell.plant import (
     LABILE,
     LOST,
     STABLE,
@@ -21,7 +18,10 @@ from cdpr_reconfig_ros.plant import (
     solve_equilibrium,
     unstretched_for,
 )
-from cdpr_reconfig_ros.stiffness import stiffness_matrix
+from cdpr_reconfig_ros.configuration import anchor_arrays
+from cdpr_reconfig_ros.kinematics import cable_geometry, rotation_vector_matrix
+from cdpr_reconfig_ros.stability.criterion import check
+from cdpr_reconfig_ros.stability.stiffness import stiffness_matrix
 
 ROTATED = (0.0, np.sin(np.radians(5)), 0.0, np.cos(np.radians(5)))  # 10 deg pitch
 
@@ -66,8 +66,8 @@ def test_an_unchanged_cell_keeps_its_equilibrium_and_every_change_solves_again(r
     """What the idle simulation does every tick: settle() with the winches as at the last settle
     keeps that equilibrium (a solve from it gives the same pose and tensions); a command, a
     connection or a fault solves again."""
+    from cdpr_reconfig_ros.cell.winch_sim import WINCH_JAM, WinchSimulation
     from cdpr_reconfig_ros.kinematics import Pose
-    from cdpr_reconfig_ros.winch_sim import WINCH_JAM, WinchSimulation
 
     sim = WinchSimulation.start(robot, 12, C_INIT, Pose.of(R_INIT))
     first = sim.settle()

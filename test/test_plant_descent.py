@@ -7,9 +7,8 @@ from physics_cases import C_INIT, R_INIT, point_platform_robot
 from scipy.spatial.transform import Rotation
 from test_plant import bounds, load_of, planned
 
-from cdpr_reconfig_ros import plant
-from cdpr_reconfig_ros.kinematics import rotation_vector_matrix
-from cdpr_reconfig_ros.plant import (
+from cdpr_reconfig_ros.cell import plant
+from cdpr_reconfig_ros.cell.plant import (
     LABILE,
     LOST,
     UNSTABLE,
@@ -19,6 +18,7 @@ from cdpr_reconfig_ros.plant import (
     potential,
     solve_equilibrium,
 )
+from cdpr_reconfig_ros.kinematics import rotation_vector_matrix
 
 
 @pytest.mark.parametrize("tilt", [0.05, 0.3, 1.0])

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from cdpr_reconfig_ros.provenance import RULES, Check, PlanRecord, Refusal, digest, refusal
+from cdpr_reconfig_ros.operation.provenance import RULES, Check, PlanRecord, Refusal, digest, refusal
 from cdpr_reconfig_ros.vocabulary import Verdict
 
 A, B = digest(b"plan a"), digest(b"plan b")

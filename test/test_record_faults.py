@@ -168,8 +168,12 @@ def test_a_bag_whose_end_cannot_be_written_names_reindex_which_recovers_it(sim, 
     code, out, err = start(["record", "--output", str(bag)], prefix).result(120)
     assert code == 2, out + err
     line = one_error_line(err, "record", bag)
-    assert "File too large" in line and f"`cdpr-reconfig reindex {bag}` recovers the" in line, line
     received = int(re.search(r"stopped after (\d+) messages", line)[1])
+    if "all of them in the finished bag" in line:  # the limit left room for the end (a slow, loaded run)
+        assert "File too large" in line and sorted(p.name for p in bag.iterdir()) == ["metadata.yaml", "run_0.mcap"]
+        assert metadata.read(bag)["message_count"] == received == len(messages_read_by_rosbags(bag))
+        return
+    assert "File too large" in line and f"`cdpr-reconfig reindex {bag}` recovers the" in line, line
     written = int(re.search(r"recovers the (\d+) messages written", line)[1])
     assert 0 < written <= received
     mcap = bag / "run_0.mcap"

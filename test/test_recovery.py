@@ -10,16 +10,16 @@ from execution_cases import DT, new_cell, run
 from physics_cases import C_FIN, R_FIN
 
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros.criterion import check
-from cdpr_reconfig_ros.execution import DONE, HOLDING, REFUSED
+from cdpr_reconfig_ros.cell.execution import DONE, HOLDING, REFUSED
+from cdpr_reconfig_ros.cell.setpoints import tension_violation, violation
+from cdpr_reconfig_ros.cell.winch_sim import CABLE_BREAK, WINCH_JAM
 from cdpr_reconfig_ros.kinematics import cable_geometry, external_wrench, quaternion_to_matrix
-from cdpr_reconfig_ros.plans import ATTACH, DETACH, START
-from cdpr_reconfig_ros.recovery import held_states, reading_state
-from cdpr_reconfig_ros.request import Request, answer, current_pose
-from cdpr_reconfig_ros.setpoints import tension_violation, violation
-from cdpr_reconfig_ros.state_input import assess_checked
+from cdpr_reconfig_ros.operation.recovery import held_states, reading_state
+from cdpr_reconfig_ros.operation.request import Request, answer, current_pose
+from cdpr_reconfig_ros.operation.state_input import assess_checked
+from cdpr_reconfig_ros.planning.plans import ATTACH, DETACH, START
+from cdpr_reconfig_ros.stability.criterion import check
 from cdpr_reconfig_ros.vocabulary import ErrorCode
-from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM
 
 WINCHES = 12
 LEVEL = (0.0, 0.0, 0.0, 1.0)

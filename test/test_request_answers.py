@@ -10,10 +10,10 @@ from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros.budget import Budget
-from cdpr_reconfig_ros.current_state import WinchFault
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.request import Admission, Request, answer, validate
+from cdpr_reconfig_ros.operation.current_state import WinchFault
+from cdpr_reconfig_ros.operation.request import Admission, Request, answer, validate
 from cdpr_reconfig_ros.vocabulary import ErrorCode, Fault
 
 UP = (0.0, 0.0, 0.0, 1.0)

@@ -9,10 +9,10 @@ import dataclasses
 from physics_cases import C_INIT, R_INIT
 
 from cdpr_reconfig_ros.budget import Budget
-from cdpr_reconfig_ros.criterion import check
-from cdpr_reconfig_ros.current_state import WinchFault
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.request import Request, answer, current_pose, validate
+from cdpr_reconfig_ros.operation.current_state import WinchFault
+from cdpr_reconfig_ros.operation.request import Request, answer, current_pose, validate
+from cdpr_reconfig_ros.stability.criterion import check
 from cdpr_reconfig_ros.vocabulary import ErrorCode, Fault
 
 UP = (0.0, 0.0, 0.0, 1.0)

@@ -19,17 +19,17 @@ from test_execution import detach_plan, run
 from test_move_paths import UNSTABLE_MIDDLE
 
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros.criterion import check, evaluate_poses
-from cdpr_reconfig_ros.current_state import FORCE_TOLERANCE, MeasuredState, assess
+from cdpr_reconfig_ros.cell.execution import DONE, HOLDING, REFUSED, Cell
+from cdpr_reconfig_ros.cell.plant import UNSTABLE, CableSet, Load, gradient_hessian, solve_equilibrium, unstretched_for
+from cdpr_reconfig_ros.cell.winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
 from cdpr_reconfig_ros.errors import InputError
-from cdpr_reconfig_ros.execution import DONE, HOLDING, REFUSED, Cell
-from cdpr_reconfig_ros.forward_kinematics import estimate_pose
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.plans import MOVE, START, PlanStep
-from cdpr_reconfig_ros.plant import UNSTABLE, CableSet, Load, gradient_hessian, solve_equilibrium, unstretched_for
-from cdpr_reconfig_ros.request import Request, answer
+from cdpr_reconfig_ros.operation.current_state import FORCE_TOLERANCE, MeasuredState, assess
+from cdpr_reconfig_ros.operation.request import Request, answer
+from cdpr_reconfig_ros.planning.plans import MOVE, START, PlanStep
+from cdpr_reconfig_ros.stability.criterion import check, evaluate_poses
+from cdpr_reconfig_ros.stability.forward_kinematics import estimate_pose
 from cdpr_reconfig_ros.vocabulary import ErrorCode
-from cdpr_reconfig_ros.winch_sim import CABLE_BREAK, WINCH_JAM, WinchSimulation
 
 
 def structure_and_wrench(robot, cables, position):

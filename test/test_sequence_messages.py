@@ -9,11 +9,11 @@ import pytest
 from physics_cases import C_FIN, C_INIT, R_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros import sequence
-from cdpr_reconfig_ros.criterion import check, evaluate_configurations
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.sequence import StateEvaluator, next_states, search, search_many
-from cdpr_reconfig_ros.transition import transition_candidates
+from cdpr_reconfig_ros.planning import sequence
+from cdpr_reconfig_ros.planning.sequence import StateEvaluator, next_states, search, search_many
+from cdpr_reconfig_ros.planning.transition import transition_candidates
+from cdpr_reconfig_ros.stability.criterion import check, evaluate_configurations
 
 # Near the mirror plane of experiment 2 (cases of test_planner's last-step test): from the
 # transition set to C_FIN with m_max 8 no set one step before C_FIN is minimal-stable here.

@@ -1,4 +1,4 @@
-"""The set-point builders and checks of :mod:`cdpr_reconfig_ros.setpoints` on experiment 1's plan,
+"""The set-point builders and checks of :mod:`cdpr_reconfig_ros.cell.setpoints` on experiment 1's plan,
 arrays in and out, without a cell: ramps, l0, the move, tension limits, the pre-check."""
 
 import dataclasses
@@ -8,10 +8,10 @@ import pytest
 from execution_cases import DT, FAST
 
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros import setpoints as sp
+from cdpr_reconfig_ros.cell import setpoints as sp
+from cdpr_reconfig_ros.cell.plant import CableSet, Load, cable_forces, solve_equilibrium
 from cdpr_reconfig_ros.kinematics import Pose, quaternion_to_matrix
-from cdpr_reconfig_ros.plans import ATTACH, DETACH, MOVE
-from cdpr_reconfig_ros.plant import CableSet, Load, cable_forces, solve_equilibrium
+from cdpr_reconfig_ros.planning.plans import ATTACH, DETACH, MOVE
 
 
 def planned(step) -> dict:

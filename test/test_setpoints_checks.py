@@ -1,4 +1,4 @@
-"""The set-point builders and checks of :mod:`cdpr_reconfig_ros.setpoints` on analytic cases
+"""The set-point builders and checks of :mod:`cdpr_reconfig_ros.cell.setpoints` on analytic cases
 (issue 21, no ROS, no cell): angles of known rotations (and the round-off past +-1), the limits
 of the pose and tension checks at their boundaries, the null-space trim against scipy, the
 closed-loop lengths, a move that turns and one through an unstable middle, the pre-check's words."""
@@ -14,12 +14,12 @@ from scipy.linalg import null_space
 from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros import setpoints as sp
-from cdpr_reconfig_ros.criterion import evaluate_configurations
-from cdpr_reconfig_ros.execution import ExecutionSettings
+from cdpr_reconfig_ros.cell import setpoints as sp
+from cdpr_reconfig_ros.cell.plant import CableSet, Load, solve_equilibrium
+from cdpr_reconfig_ros.cell.setpoints import ExecutionSettings
 from cdpr_reconfig_ros.kinematics import Pose, quaternion_to_matrix
-from cdpr_reconfig_ros.plans import MOVE, PlanStep
-from cdpr_reconfig_ros.plant import CableSet, Load, solve_equilibrium
+from cdpr_reconfig_ros.planning.plans import MOVE, PlanStep
+from cdpr_reconfig_ros.stability.criterion import evaluate_configurations
 
 
 def rotation(axis, angle):

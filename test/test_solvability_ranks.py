@@ -8,7 +8,7 @@ from physics_cases import C_INIT, R_INIT
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.kinematics import cable_geometry
-from cdpr_reconfig_ros.solvability import solvability
+from cdpr_reconfig_ros.stability.solvability import solvability
 
 TOL = 1e-9  # the default rank tolerance
 

@@ -9,11 +9,11 @@ import pytest
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros.criterion import check
 from cdpr_reconfig_ros.errors import InputError
 from cdpr_reconfig_ros.kinematics import cables_at
-from cdpr_reconfig_ros.request import Admission, Request, answer
-from cdpr_reconfig_ros.state_input import assess_checked, length_bound, measured_state
+from cdpr_reconfig_ros.operation.request import Admission, Request, answer
+from cdpr_reconfig_ros.operation.state_input import assess_checked, length_bound, measured_state
+from cdpr_reconfig_ros.stability.criterion import check
 from cdpr_reconfig_ros.vocabulary import ErrorCode, Fault
 
 N_WINCHES = 12

@@ -14,10 +14,10 @@ import pytest
 from physics_cases import C_INIT, R_INIT, point_platform_robot, reference_dict, variant
 from test_state_input import LEVEL, changed, read, readings
 
-from cdpr_reconfig_ros import state_input
-from cdpr_reconfig_ros.current_state import FORCE_TOLERANCE, WinchFault
 from cdpr_reconfig_ros.errors import InputError
-from cdpr_reconfig_ros.state_input import POSE_MARGIN, assess_checked, length_bound, measured_state
+from cdpr_reconfig_ros.operation import state_input
+from cdpr_reconfig_ros.operation.current_state import FORCE_TOLERANCE, WinchFault
+from cdpr_reconfig_ros.operation.state_input import POSE_MARGIN, assess_checked, length_bound, measured_state
 from cdpr_reconfig_ros.vocabulary import Fault
 
 

@@ -12,14 +12,15 @@ from execution_cases import DT
 from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT
 from test_state_input import readings
 
+from cdpr_reconfig_ros.cell.execution import Cell
+from cdpr_reconfig_ros.cell.setpoints import ExecutionSettings
+from cdpr_reconfig_ros.cell.winch_sim import WinchSimulation
 from cdpr_reconfig_ros.errors import InputError
-from cdpr_reconfig_ros.execution import Cell, ExecutionSettings
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import plan
-from cdpr_reconfig_ros.request import Answer
-from cdpr_reconfig_ros.state_intake import Good, Limits, StateIntake, StateMessage
+from cdpr_reconfig_ros.operation.request import Answer
+from cdpr_reconfig_ros.operation.state_intake import Good, Limits, StateIntake, StateMessage
+from cdpr_reconfig_ros.planning.planner import plan
 from cdpr_reconfig_ros.vocabulary import ErrorCode
-from cdpr_reconfig_ros.winch_sim import WinchSimulation
 
 T0 = 1_800_000_000 * 10**9  # ns: the planner's clock at the first state
 MS = 10**6  # ns

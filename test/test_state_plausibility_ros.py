@@ -22,7 +22,7 @@ from geometry_msgs.msg import PoseStamped  # noqa: E402
 
 from cdpr_reconfig_ros import names  # noqa: E402
 from cdpr_reconfig_ros.nodes.qos import SERVICE, STATE  # noqa: E402
-from cdpr_reconfig_ros.state_intake import Limits  # noqa: E402
+from cdpr_reconfig_ros.operation.state_intake import Limits  # noqa: E402
 from cdpr_reconfig_ros.vocabulary import ErrorCode  # noqa: E402
 
 PERIOD = 0.02  # s between the test publisher's ticks (50 Hz)

@@ -6,9 +6,9 @@ from execution_cases import new_cell, run
 from physics_cases import C_INIT
 
 from cdpr_reconfig_ros import configuration as cfg
-from cdpr_reconfig_ros.execution import REFUSED
-from cdpr_reconfig_ros.plans import ATTACH, DETACH, PlanStep
-from cdpr_reconfig_ros.winch_sim import WINCH_JAM
+from cdpr_reconfig_ros.cell.execution import REFUSED
+from cdpr_reconfig_ros.cell.winch_sim import WINCH_JAM
+from cdpr_reconfig_ros.planning.plans import ATTACH, DETACH, PlanStep
 
 PREFIX = "step 1 ({action} {a}:{b}) refused, holding the current state: "
 

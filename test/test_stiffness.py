@@ -6,9 +6,9 @@ from physics_cases import C_INIT, R_INIT, reference_robot, variant
 from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
-from cdpr_reconfig_ros.criterion import evaluate_poses
 from cdpr_reconfig_ros.kinematics import cable_geometry, external_wrench
-from cdpr_reconfig_ros.stiffness import stiffness_matrix
+from cdpr_reconfig_ros.stability.criterion import evaluate_poses
+from cdpr_reconfig_ros.stability.stiffness import stiffness_matrix
 
 
 class ElasticPlatform:

@@ -6,7 +6,7 @@ from physics_cases import C_INIT, R_INIT, reference_robot
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
 from cdpr_reconfig_ros.kinematics import cable_geometry
-from cdpr_reconfig_ros.stiffness import eigenvalues, stiffness_matrix
+from cdpr_reconfig_ros.stability.stiffness import eigenvalues, stiffness_matrix
 
 
 def test_eigenvalues_are_those_of_the_symmetric_part():

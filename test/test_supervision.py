@@ -30,7 +30,7 @@ from rclpy.action import ActionClient  # noqa: E402
 from cdpr_reconfig_ros.kinematics import Pose  # noqa: E402
 from cdpr_reconfig_ros.nodes import conversions as conv  # noqa: E402
 from cdpr_reconfig_ros.nodes.qos import FEEDBACK, LATCHED, STATUS  # noqa: E402
-from cdpr_reconfig_ros.planner import plan  # noqa: E402
+from cdpr_reconfig_ros.planning.planner import plan  # noqa: E402
 
 BIN = Path(sys.executable).parent
 CLI = str(BIN / "cdpr-reconfig")

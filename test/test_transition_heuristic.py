@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from physics_cases import C_FIN, C_INIT
 
-from cdpr_reconfig_ros.transition import anchor_distances, transition_candidates
+from cdpr_reconfig_ros.planning.transition import anchor_distances, transition_candidates
 
 
 def test_distances_are_from_the_mean_frame_anchor(robot):

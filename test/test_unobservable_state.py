@@ -12,11 +12,11 @@ import pytest
 from execution_cases import DT, new_cell
 from physics_cases import C_FIN, C_INIT, R_FIN
 
-from cdpr_reconfig_ros.recovery import reading_state
-from cdpr_reconfig_ros.request import Request, answer
-from cdpr_reconfig_ros.state_input import assess_checked
+from cdpr_reconfig_ros.cell.winch_sim import CABLE_BREAK
+from cdpr_reconfig_ros.operation.recovery import reading_state
+from cdpr_reconfig_ros.operation.request import Request, answer
+from cdpr_reconfig_ros.operation.state_input import assess_checked
 from cdpr_reconfig_ros.vocabulary import ErrorCode
-from cdpr_reconfig_ros.winch_sim import CABLE_BREAK
 
 RECOVER = Request((), None, None, 0, False, True)
 LOWER = tuple(c for c in C_INIT if c[0] <= 8)

@@ -13,10 +13,10 @@ from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, reference_robot
 
 from cdpr_reconfig_ros import configuration as cfg
 from cdpr_reconfig_ros import names
-from cdpr_reconfig_ros.criterion import check
 from cdpr_reconfig_ros.kinematics import Pose
-from cdpr_reconfig_ros.planner import plan
-from cdpr_reconfig_ros.plans import DETACH, PlanStep
+from cdpr_reconfig_ros.planning.planner import plan
+from cdpr_reconfig_ros.planning.plans import DETACH, PlanStep
+from cdpr_reconfig_ros.stability.criterion import check
 
 rclpy = pytest.importorskip("rclpy")
 from cdpr_reconfig_interfaces.action import ExecuteReconfiguration  # noqa: E402

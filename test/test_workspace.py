@@ -10,9 +10,9 @@ from physics_cases import C_FIN, C_INIT, R_FIN, R_INIT, ROBOT_FILE
 
 from cdpr_reconfig_ros import cli
 from cdpr_reconfig_ros.configuration import format_cables
-from cdpr_reconfig_ros.criterion import evaluate_poses
 from cdpr_reconfig_ros.errors import InputError
-from cdpr_reconfig_ros.workspace import compute_workspace
+from cdpr_reconfig_ros.stability.criterion import evaluate_poses
+from cdpr_reconfig_ros.stability.workspace import compute_workspace
 
 ONLY_BOTTOM = ((1, 1), (3, 2), (5, 3), (7, 4))  # top of the platform to the floor: only pulls down
 

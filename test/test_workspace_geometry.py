@@ -6,7 +6,7 @@ import pytest
 import trimesh
 
 from cdpr_reconfig_ros.errors import InputError
-from cdpr_reconfig_ros.workspace import Workspace, export_path
+from cdpr_reconfig_ros.stability.workspace import Workspace, export_path
 
 
 def _hull(lo, hi) -> Workspace:
@@ -94,8 +94,8 @@ def test_a_rotated_workspace_is_evaluated_at_its_orientation(robot):
     bisection's bracket); the same cables at the identity give another hull."""
     from physics_cases import C_INIT, R_INIT
 
-    from cdpr_reconfig_ros.criterion import evaluate_poses
-    from cdpr_reconfig_ros.workspace import compute_workspace
+    from cdpr_reconfig_ros.stability.criterion import evaluate_poses
+    from cdpr_reconfig_ros.stability.workspace import compute_workspace
 
     q = (0.0, 0.0, float(np.sin(0.1)), float(np.cos(0.1)))
     ws = compute_workspace(robot, C_INIT, q, "minimal-stable", depth=1, tolerance=1e-3, start=R_INIT)
@@ -114,7 +114,7 @@ def test_a_short_bar_through_a_plate_overlaps_through_the_bar_edges_alone():
     """A 0.8 m bar pierces a 2 m plate away from the plate's face diagonals: no vertex of either
     lies in the other, the bar's edges (none 1 m long) cross the plate's faces, no plate edge
     crosses the bar's faces; the overlap is found from either side."""
-    from cdpr_reconfig_ros.workspace import _edges_cross
+    from cdpr_reconfig_ros.stability.workspace import _edges_cross
 
     bar = _hull([0.3, 0.5, -0.4], [0.4, 0.6, 0.4])
     plate = _hull([-1.0, -1.0, -0.05], [1.0, 1.0, 0.05])

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from physics_cases import C_FIN, C_INIT
 
-from cdpr_reconfig_ros import workspace
 from cdpr_reconfig_ros.errors import InputError
-from cdpr_reconfig_ros.workspace import box_exit_distance, compute_workspace, find_start, satisfies
+from cdpr_reconfig_ros.stability import workspace
+from cdpr_reconfig_ros.stability.workspace import box_exit_distance, compute_workspace, find_start, satisfies
 
 LO, HI = np.array([1.0, 2.0, 0.5]), np.array([4.0, 5.0, 2.5])
 CENTROID = np.array([1.35, 2.0, 1.83])  # of C_INIT's frame anchors, inside [LO, HI]

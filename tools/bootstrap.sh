@@ -32,7 +32,7 @@ hash_files() {  # hash of the names and contents of the given files/dirs (sorted
 PIP_INPUTS=(requirements.txt constraints.txt)
 MSG_INPUTS=(msg_defs)
 PKG_INPUTS=(setup.py setup.cfg package.xml resource)
-KERNEL_INPUTS=(cdpr_reconfig_ros/criterion_kernel.c cdpr_reconfig_ros/kernel.py)  # the source, and the code naming its library
+KERNEL_INPUTS=(cdpr_reconfig_ros/stability/criterion_kernel.c cdpr_reconfig_ros/stability/kernel.py)  # the source, and the code naming its library
 py_id=$("$PYTHON" -c 'import sys; print(sys.implementation.cache_tag, sys.version.split()[0])' 2>/dev/null || echo "no-python")
 PIP_HASH=$( { echo "$py_id"; hash_files "${PIP_INPUTS[@]}"; } | sha256sum | cut -c1-16)
 MSG_HASH=$( { echo "$PIP_HASH"; hash_files "${MSG_INPUTS[@]}"; } | sha256sum | cut -c1-16)
@@ -198,21 +198,21 @@ if [ ! -e "$VENV/.stamp-pkg-$PKG_HASH" ] || [ ! -x "$VENV/bin/cdpr-reconfig" ]; 
 fi
 
 # ---------------------------------------------------------------- 6. the criterion's compiled kernel
-# cdpr_reconfig_ros/criterion_kernel.c -> $VENV/lib/cdpr_reconfig_ros/criterion_kernel-<CRC-32 of the source>.so,
+# cdpr_reconfig_ros/stability/criterion_kernel.c -> $VENV/lib/cdpr_reconfig_ros/criterion_kernel-<CRC-32 of the source>.so,
 # loaded by cdpr_reconfig_ros/kernel.py (which computes the name); nothing compiles at run time.
 # No fused multiply-adds (-ffp-contract=off): the numpy path's rounding, to round-off.
-STEP="compile the criterion kernel (cdpr_reconfig_ros/criterion_kernel.c)"
+STEP="compile the criterion kernel (cdpr_reconfig_ros/stability/criterion_kernel.c)"
 if [ ! -e "$VENV/.stamp-kernel-$KERNEL_HASH" ]; then
   rm -f "$VENV"/.stamp-kernel-* "$VENV"/lib/cdpr_reconfig_ros/criterion_kernel-*.so
-  KERNEL_SO=$("$VPY" -c 'from cdpr_reconfig_ros.kernel import library_path; print(library_path())')
+  KERNEL_SO=$("$VPY" -c 'from cdpr_reconfig_ros.stability.kernel import library_path; print(library_path())')
   say "compiling the criterion kernel -> $KERNEL_SO (log: $LOGDIR/kernel.log)"
   mkdir -p "$(dirname "$KERNEL_SO")"
   run_logged kernel cc -O3 -ffp-contract=off -fPIC -shared -Wall -Werror \
-    -o "$KERNEL_SO.tmp" cdpr_reconfig_ros/criterion_kernel.c -lm
+    -o "$KERNEL_SO.tmp" cdpr_reconfig_ros/stability/criterion_kernel.c -lm
   mv "$KERNEL_SO.tmp" "$KERNEL_SO"
   STEP="load the criterion kernel in a fresh interpreter"
   run_logged kernel-check env CDPR_RECONFIG_KERNEL=compiled "$VPY" -c \
-    'from cdpr_reconfig_ros.kernel import library; print(library())'
+    'from cdpr_reconfig_ros.stability.kernel import library; print(library())'
   touch "$VENV/.stamp-kernel-$KERNEL_HASH"
 fi
 

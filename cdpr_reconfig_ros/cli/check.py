@@ -52,7 +52,7 @@ def format_check(res) -> str:
 
 
 def run(args) -> tuple[dict, str]:
-    from ..criterion import check
+    from ..stability.criterion import check
 
     robot, cables = robot_and_cables(args)
     position = parse_position(robot, args.position, "--position")

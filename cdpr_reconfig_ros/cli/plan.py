@@ -109,8 +109,8 @@ def _request(robot, args):
 
 def run(args) -> tuple[dict, str]:
     from ..budget import Budget
-    from ..goal_pose import plan_to_pose
-    from ..planner import plan
+    from ..planning.goal_pose import plan_to_pose
+    from ..planning.planner import plan
     from ..robot import load_robot
 
     robot = load_robot(args.robot)

@@ -70,8 +70,8 @@ def format_hull_check(hc) -> str:
 
 
 def run(args) -> tuple[dict, str]:
-    from ..hull_check import check_hull
-    from ..workspace import compute_workspace, export_path
+    from ..stability.hull_check import check_hull
+    from ..stability.workspace import compute_workspace, export_path
 
     robot, cables = robot_and_cables(args)
     orientation = parse_orientation(args.orientation)

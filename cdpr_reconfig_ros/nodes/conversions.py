@@ -18,12 +18,12 @@ from geometry_msgs.msg import Point, Quaternion
 from geometry_msgs.msg import Pose as PoseMsg
 
 from .. import configuration as cfg
+from ..cell.execution import Status, StepReport
+from ..cell.winch_sim import WinchReading
 from ..errors import InputError
-from ..execution import Status, StepReport
 from ..kinematics import Pose, unit_quaternion
-from ..plans import ATTACH, DETACH, MOVE, Plan, PlanStep
+from ..planning.plans import ATTACH, DETACH, MOVE, Plan, PlanStep
 from ..vocabulary import Action, Classification, Code, ExecutionState, Fault
-from ..winch_sim import WinchReading
 
 
 def name_of(code_type: type[Code], code: int) -> str:

@@ -44,13 +44,12 @@ from std_msgs.msg import String
 from .. import configuration as cfg
 from .. import names
 from ..budget import Budget
-from ..current_state import FORCE_TOLERANCE
 from ..errors import InputError
-from ..provenance import PlanRecord, digest
-from ..request import Admission, Answer, Request, answer, current_pose
-from ..robot import OBJECTIVES, RobotModel, load_robot
-from ..state_input import LENGTH_RESIDUAL_TOLERANCE
-from ..state_intake import (
+from ..operation.current_state import FORCE_TOLERANCE
+from ..operation.provenance import PlanRecord, digest
+from ..operation.request import Admission, Answer, Request, answer, current_pose
+from ..operation.state_input import LENGTH_RESIDUAL_TOLERANCE
+from ..operation.state_intake import (
     CABLE_LENGTH_SLACK,
     MAX_CABLE_SPEED,
     MAX_STAMP_LEAD,
@@ -59,6 +58,7 @@ from ..state_intake import (
     StateMessage,
     kind_of,
 )
+from ..robot import OBJECTIVES, RobotModel, load_robot
 from ..vocabulary import ErrorCode, ExecutionState
 from . import conversions as conv
 from . import graph

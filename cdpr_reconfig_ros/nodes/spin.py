@@ -11,8 +11,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
-from .. import kernel
 from ..errors import InputError
+from ..stability import kernel
 
 #: s, the longest the executor waits before it looks at the context again (see :func:`run`).
 WAKE_PERIOD = 0.5

@@ -37,15 +37,16 @@ from visualization_msgs.msg import MarkerArray
 
 from .. import configuration as cfg
 from .. import names
+from ..cell.execution import DONE, EXECUTING, HOLDING, Cell, PlanExecution
+from ..cell.model_error import FIELDS, ModelError, sigma_problem
+from ..cell.setpoints import ExecutionSettings
+from ..cell.winch_sim import WinchSimulation
 from ..errors import InputError
-from ..execution import DONE, EXECUTING, HOLDING, Cell, ExecutionSettings, PlanExecution
 from ..kinematics import Pose, unit_quaternion
-from ..model_error import FIELDS, ModelError, sigma_problem
-from ..provenance import Check, Refusal, refusal
+from ..operation.provenance import Check, Refusal, refusal
 from ..robot import load_robot
 from ..scenario import load_scenario
 from ..vocabulary import ExecutionState, Fault, Verdict
-from ..winch_sim import WinchSimulation
 from . import conversions as conv
 from . import graph
 from .guard import CallbackGuard
