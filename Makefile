@@ -30,17 +30,18 @@ $(STAMP):
 PYC := env -u PYTHONDONTWRITEBYTECODE
 COMPILE := $(PYC) $(VPY) -m compileall -q cdpr_reconfig_ros
 
-# The whole suite on parallel pytest-xdist workers (each its own ROS domain, see test/conftest.py):
-# the DDS tests mostly wait, so more workers than cores pay off.
+# The whole suite, test/lib and test/ros, on parallel pytest-xdist workers (each its own ROS domain,
+# see test/conftest.py): the DDS tests mostly wait, so more workers than cores pay off.
 TEST_WORKERS ?= 4
 test: $(STAMP)
 	$(COMPILE)
 	$(ROS_ENV) $(PYC) $(VPY) -m pytest test -q -n $(TEST_WORKERS) --dist loadgroup
 
-# The library tests alone: no DDS, no node processes (conftest marks those `ros`).
+# The library tests alone, test/lib: no DDS, no node processes (those are in test/ros; conftest marks
+# the users of its ROS fixtures `ros` and refuses a test in the other directory).
 test-fast: $(STAMP)
 	$(COMPILE)
-	$(ROS_ENV) $(PYC) $(VPY) -m pytest test -q -n 2 -m "not ros"
+	$(ROS_ENV) $(PYC) $(VPY) -m pytest test/lib -q -n 2
 
 # The lint gate (CI runs it before the tests): ruff's rules, its formatter, mypy and the import
 # contracts of pyproject.toml (layers, no cycle; lint-imports), zero findings.
@@ -71,6 +72,21 @@ demo: $(STAMP)
 	@echo; echo "== over ROS 2: planner_node + winch_sim_node, experiment 1 and a goal by pose requested and executed"
 	@$(ROS_ENV) CLI=$(CLI) bash tools/demo_ros.sh
 
+# docs/nodes.md, the nodes' topics, services, actions and parameters, from their endpoint tables and
+# parameter specs (test/lib/test_node_reference.py fails when the page is not what this makes).
+.PHONY: node-reference
+node-reference: $(STAMP)
+	$(ROS_ENV) $(VPY) -m cdpr_reconfig_ros.nodes.reference docs/nodes.md
+
+# The user documentation, docs/ -> docs/_build/html: Sphinx with MyST pages and the library's API
+# from its docstrings (autosummary over the whole package: the build imports every module, the nodes
+# too). Warnings are errors, every cross-reference must resolve (-n), and every page is read anew
+# (-E), so an earlier build hides no warning. CI builds it after the lint gate.
+.PHONY: docs
+docs: $(STAMP)
+	$(ROS_ENV) $(VPY) -m sphinx -E -j auto -b html -n -W --keep-going -q docs docs/_build/html -d docs/_build/doctrees
+	@echo "docs: docs/_build/html/index.html"
+
 bench: $(STAMP)
 	$(ROS_ENV) shopt -s nullglob; files=(bench/bench_*.py); \
 	if [ $${#files[@]} -eq 0 ]; then echo "no bench/bench_*.py scripts" >&2; exit 1; fi; \
@@ -81,7 +97,7 @@ clean:
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
 
 # Mutation testing of the core modules with mutmut (not in CI: hours on 2 cores). The modules to
-# mutate, the runner (the fast library tests) and the tool's settings are in pyproject.toml
+# mutate, the runner (the library tests, test/lib) and the tool's settings are in pyproject.toml
 # [tool.mutmut]; mutmut and its dependencies are pinned here and installed by this target only
 # (nothing else needs them; click, rich and markdown-it-py come with the venv). MODULES=planning.motion,cell.plant
 # mutates only those modules, named from the package down (default: all core

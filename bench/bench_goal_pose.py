@@ -3,10 +3,10 @@
 From experiment 1's C_init at r_init with m_max 12: a 6 x 4 x 4 grid of goal positions
 (identity orientation) and four rotated goals. Per goal: reached, no candidate holds it, or held
 but not reached; each returned plan re-checked by the suite's independent plan checker
-(``test/test_planner.py`` ``verify``); CPU time per call on one core (median, max) and
+(``test/plan_checks.py`` ``verify``); CPU time per call on one core (median, max) and
 reconfigurations per plan. Writes the top view ``docs/goal_pose_bench.png``.
 
-Targets: every held pose reached (or the README names the class that is not), median < 1 s,
+Targets: every held pose reached (or docs/concepts.md names the class that is not), median < 1 s,
 every call < 10 s. Run: python bench/bench_goal_pose.py (or make bench)
 """
 
@@ -20,7 +20,7 @@ from common import C_INIT, R_INIT, ROBOT_FILE, ROOT, pin_one_core
 from scipy.spatial.transform import Rotation
 
 sys.path.insert(0, str(ROOT / "test"))
-from test_planner import verify  # noqa: E402 - the suite's independent plan checker
+from plan_checks import verify  # noqa: E402 - the suite's independent plan checker
 
 from cdpr_reconfig_ros.kinematics import Pose  # noqa: E402
 from cdpr_reconfig_ros.planning.goal_pose import plan_to_pose, reconfigurations  # noqa: E402

@@ -5,7 +5,7 @@ Pure library modules (numpy/scipy/trimesh, no ROS):
 * model and files: :mod:`.robot`, :mod:`.configuration`, :mod:`.scenario`, :mod:`.yamlfile`,
   :mod:`.schema`, :mod:`.choices`, :mod:`.share` (installed data without the ament index);
 * the criterion: :mod:`.kinematics`, :mod:`.solvability`, :mod:`.forces`, :mod:`.stiffness`,
-  :mod:`.linalg`, :mod:`.criterion`; workspaces: :mod:`.workspace`, :mod:`.hull_check`;
+  :mod:`.linalg`, :mod:`.criterion`; workspaces: :mod:`.stability.workspace`, :mod:`.hull_check`;
 * planning: :mod:`.transition`, :mod:`.sequence`, :mod:`.motion`, :mod:`.budget`, :mod:`.planner`,
   :mod:`.auto_pose`, :mod:`.goal_pose` (a goal given as a pose), :mod:`.plans` (the plan and its
   steps), :mod:`.request` (a request against the current state);

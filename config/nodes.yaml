@@ -1,6 +1,6 @@
 # ROS 2 parameter file of the two nodes (ros2 launch cdpr_reconfig_ros reconfiguration.launch.py,
 # or cdpr-reconfig bringup [--params FILE]). Every parameter is listed with its default; see the
-# README's tables for units and meaning. An empty robot_file means the installed copacabana.yaml.
+# node reference (docs/nodes.md) for units and meaning. An empty robot_file means the installed copacabana.yaml.
 # The nodes run in the namespace /cdpr: "/**/NAME" matches the node in any namespace.
 /**/planner_node:
   ros__parameters:

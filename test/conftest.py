@@ -9,7 +9,9 @@ Isolation (done once per pytest process, in pytest_configure, before any rclpy.i
 Subprocesses inherit all of that through ``ros_subprocess_env()`` / the ``ros_env`` fixture.
 
 Helpers meant for reuse by node integration tests (as fixtures, so tests need no imports; a
-test using any of them is marked ``ros``, which ``make test-fast`` leaves out):
+test using any of them is marked ``ros`` and lives in ``test/ros``, the library tests without
+them in ``test/lib``, which ``make test-fast`` runs; collection refuses a test in the other's
+directory):
 - ``ros_env``: the env dict for ROS subprocesses;
 - ``ros_process``: start a ROS script/executable in a subprocess, wait for a readiness line,
   terminate it at teardown;
@@ -96,14 +98,26 @@ def pytest_report_header(config):
 ROS_FIXTURES = frozenset({"ros_env", "ros_process", "ros_node", "spin_until", "service_caller", "cell"})
 
 
+#: The library tests (no DDS, no node processes: `make test-fast`, the mutation runner) and the ROS tests.
+LIB_DIR, ROS_DIR = TEST_DIR / "lib", TEST_DIR / "ros"
+
+
 def pytest_collection_modifyitems(config, items):
-    # `make test-fast` is `-m "not ros"`: the library tests alone, no DDS and no node processes.
     # Under pytest-xdist (--dist loadgroup) the ROS tests of one module stay on one worker: they
     # share module-scoped node processes and some build on the state an earlier test left.
+    misplaced = []
     for item in items:
         if ROS_FIXTURES & set(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.ros)
             item.add_marker(pytest.mark.xdist_group(item.module.__name__))
+        ros, parents = item.get_closest_marker("ros") is not None, Path(item.path).resolve().parents
+        if (LIB_DIR in parents and ros) or (ROS_DIR in parents and not ros):
+            misplaced.append(item.nodeid)
+    if misplaced:  # test/lib runs without DDS: each test is in the directory its marker says
+        raise pytest.UsageError(
+            "tests in the wrong directory (the users of the ROS fixtures belong in test/ros, the others in test/lib): "
+            + ", ".join(misplaced)
+        )
 
 
 def pytest_collection_finish(session):
@@ -364,8 +378,8 @@ def at_r_init(robot):
 @pytest.fixture(scope="module")
 def cell():
     """winch_sim_node (experiment 1's C_init at r_init, fast ramps) and planner_node as processes
-    for the module (one start-up cost); the command lines are ``test_planner_node``'s."""
-    from test_planner_node import PLANNER, SIM
+    for the module (one start-up cost); the command lines are in ``ros_cells``."""
+    from ros_cells import PLANNER, SIM
 
     procs = [RosProcess(SIM), RosProcess(PLANNER)]
     try:

@@ -13,6 +13,8 @@ from cdpr_reconfig_ros.cell.winch_sim import WinchSimulation
 from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.operation.current_state import MeasuredState, StateAssessment, assess
 from cdpr_reconfig_ros.planning.planner import plan
+from cdpr_reconfig_ros.planning.plans import DETACH, PlanStep
+from cdpr_reconfig_ros.stability.criterion import check
 
 FAST = ExecutionSettings(ramp_time=0.1, move_speed=2.0)
 DT = 0.02  # s, control period
@@ -47,3 +49,15 @@ def measured_at_r_init(robot) -> StateAssessment:
         tuple(r.connection for r in rows), np.array([r.length for r in rows]), np.array([r.tension for r in rows])
     )
     return assess(robot, state, sim.equilibrium.position, sim.equilibrium.rotation)
+
+
+def detach_plan(robot, steps, order):
+    """``steps`` then detach ``order`` one by one at the last pose, each with the criterion's tensions."""
+    steps = list(steps)
+    pose = steps[-1].pose
+    now = list(steps[-1].configuration)
+    for cable in order:
+        now.remove(cable)
+        res = check(robot, now, pose.position)
+        steps.append(PlanStep(DETACH, cable, pose, tuple(now), res.tensions, res.classification, 0.0, 0.0))
+    return steps

@@ -11,6 +11,7 @@ import struct
 import time
 from contextlib import ExitStack
 from dataclasses import dataclass
+from pathlib import Path
 
 from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
@@ -21,6 +22,8 @@ from websockets.typing import Subprotocol
 SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
 MESSAGE_DATA = 1
 HEADER = struct.Struct("<BIQ")  # opcode, subscription id, log time [ns]
+#: The Foxglove app's layout for the cell that the package ships.
+LAYOUT = Path(__file__).resolve().parents[1] / "config" / "foxglove_layout.json"
 
 
 @dataclass

@@ -1,4 +1,4 @@
-"""Robots and configurations shared by the physics tests (no ROS)."""
+"""Robots, configurations and poses shared by the physics tests (no ROS)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,10 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from scipy.spatial.transform import Rotation
 
 from cdpr_reconfig_ros.configuration import anchor_arrays
+from cdpr_reconfig_ros.kinematics import Pose
 from cdpr_reconfig_ros.robot import RobotModel, load_robot, robot_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -18,6 +20,15 @@ C_INIT = ((1, 1), (3, 2), (4, 3), (8, 4), (9, 5), (11, 6), (12, 7), (16, 8))
 C_FIN = ((8, 1), (4, 2), (5, 3), (7, 4), (16, 5), (12, 6), (13, 7), (15, 8))
 R_INIT = (1.35, 2.0, 1.83)
 R_FIN = (4.05, 2.0, 1.83)
+
+# (start pose, end pose) in C_init: both ends minimal-stable, the straight path between them not.
+UNSTABLE_MIDDLE = {
+    "translation": (Pose.of((0.59, 3.146, 3.377)), Pose.of((0.535, 0.569, 3.298))),
+    "with a rotation": (  # back, turning 0.2 rad about x on the way
+        Pose.of((0.535, 0.569, 3.298), Rotation.from_euler("x", 0.2).as_quat()),
+        Pose.of((0.59, 3.146, 3.377)),
+    ),
+}
 
 
 def reference_robot() -> RobotModel:

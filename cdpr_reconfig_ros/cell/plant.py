@@ -2,12 +2,12 @@
 
 Cable i runs from frame anchor a_i (K0) to platform anchor b_i (KP) with unstretched length
 l0_i [m]. It pulls with f_i = k_i max(0, l_i - l0_i), k_i = E*A/l0_i [N/m], and cannot push;
-l_i = |a_i - r - R b_i|. The pose y = (r, R) is a minimum of the potential [J]
+l_i = |a_i - r - R b_i|. The pose y = (r, R) is a minimum of the potential [J]::
 
     U(y) = -F^T (r + R c) + sum_i 1/2 k_i max(0, l_i - l0_i)^2,      F = m g (K0), c in KP,
 
 found by a damped Newton method with the analytic gradient and Hessian in the local chart
-y = (dr, dtheta), r <- r + dr, R <- exp([dtheta]x) R (the chart of :mod:`.stiffness`):
+y = (dr, dtheta), r <- r + dr, R <- exp([dtheta]x) R (the chart of :mod:`.stiffness`)::
 
     grad U = -(A^T f + w)                               (minus the wrench of Eq. 3)
     hess U = sum_i J_i^T (k_i u_i u_i^T + f_i (I - u_i u_i^T)/l_i) J_i,  J_i = [-I, [p_i]x]

@@ -20,6 +20,7 @@ from .. import names
 from ..vocabulary import Action, ExecutionState
 from . import conversions as conv
 from .qos import LATCHED, STATE
+from .spin import default_dds_transports
 
 ENDED = {
     ExecutionStatus.STATE_DONE,
@@ -87,6 +88,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="cell_controller", description=__doc__.splitlines()[0])
     parser.add_argument("--exit-after-plan", action="store_true", help="exit when a plan's execution ends")
     args, ros_args = parser.parse_known_args(argv)
+    default_dds_transports()
     rclpy.init(args=ros_args)
     node = None
     try:

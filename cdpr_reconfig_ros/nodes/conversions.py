@@ -13,6 +13,7 @@ from cdpr_reconfig_interfaces.msg import (
     ReconfigurationPlan,
     ReconfigurationStep,
     WinchState,
+    WinchStates,
 )
 from geometry_msgs.msg import Point, Quaternion
 from geometry_msgs.msg import Pose as PoseMsg
@@ -22,6 +23,8 @@ from ..cell.execution import Status, StepReport
 from ..cell.winch_sim import WinchReading
 from ..errors import InputError
 from ..kinematics import Pose, unit_quaternion
+from ..operation.request import Request
+from ..operation.state_intake import StateMessage
 from ..planning.plans import ATTACH, DETACH, MOVE, Plan, PlanStep
 from ..vocabulary import Action, Classification, Code, ExecutionState, Fault
 
@@ -202,3 +205,39 @@ def _fields(value):
     if isinstance(value, numbers.Integral):  # int, bool, numpy's integers (fixed-size arrays)
         return int(value)
     return tuple(_fields(x) for x in value)  # sequences, arrays
+
+
+def stamp_ns(stamp) -> int:
+    """A builtin_interfaces/Time in ns."""
+    return int(stamp.sec) * 10**9 + int(stamp.nanosec)
+
+
+def state_message(msg: WinchStates) -> StateMessage:
+    """The plain values of a winch-state message (stamp in ns)."""
+    w = msg.winches
+    return StateMessage(
+        stamp_ns(msg.header.stamp),
+        msg.header.frame_id,
+        [x.winch_id for x in w],
+        [x.attached for x in w],
+        list(cables_of(x.connection for x in w)),
+        [x.cable_length for x in w],
+        [x.tension for x in w],
+        [x.fault for x in w],
+    )
+
+
+def request_of(msg, default_max_cables: int) -> Request:
+    """The library request of a service request (validated later, by :func:`..operation.request.answer`);
+    ``max_cables`` 0 becomes ``default_max_cables`` (0 again: the robot's)."""
+    pose = msg.goal_pose
+    p, q = pose.position, pose.orientation
+    position, orientation = ((p.x, p.y, p.z), (q.x, q.y, q.z, q.w)) if msg.use_goal_pose else (None, None)
+    return Request(
+        cables_of(msg.goal_configuration),
+        position,
+        orientation,
+        int(msg.max_cables) or default_max_cables,
+        bool(msg.auto_pose),
+        bool(msg.recover),
+    )

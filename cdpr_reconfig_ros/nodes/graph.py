@@ -109,3 +109,18 @@ def _serves_cell(node, name: str, namespace: str) -> bool:
 def live_cell_nodes(node, scope: str | None, wait_s: float, stopped=lambda: False) -> list[str]:
     """Poll up to ``wait_s`` [s] (or until ``stopped()``) for :func:`cell_nodes`; an empty list when none appeared."""
     return _deadline_poll(wait_s, lambda: cell_nodes(node, scope), stopped)
+
+
+def state_publishers_problem(node, topic: str) -> str | None:
+    """Why the winch states on ``topic`` cannot be the live cell's (a replay, several publishers), or None."""
+    nodes = sorted({fully_qualified(p.node_namespace, p.node_name) for p in node.get_publishers_info_by_topic(topic)})
+    if any(n.rsplit("/", 1)[1] == names.REPLAY_NODE for n in nodes):
+        return f"a replay ({names.REPLAY_NODE}) publishes it; the planner refuses replayed states"
+    if len(nodes) > 1:
+        return f"{len(nodes)} publishers ({', '.join(nodes)}); the planner takes the states of one cell only"
+    return None
+
+
+def subscriber_endpoints(node, topic: str) -> set[bytes]:
+    """The endpoint ids of the subscriptions to ``topic`` now."""
+    return {bytes(info.endpoint_gid) for info in node.get_subscriptions_info_by_topic(topic)}

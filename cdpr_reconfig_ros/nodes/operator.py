@@ -28,6 +28,7 @@ from ..errors import NoAnswer
 from ..kinematics import Pose
 from . import conversions as conv
 from .qos import FEEDBACK, LATCHED, STATE, STATUS_PERIOD
+from .spin import default_dds_transports
 
 DISCOVERY_TIMEOUT = 10.0  # s to find the service or action server, before a call's own timeout starts
 MATCH_SETTLE = 0.5  # s the service must stay available before the one call is sent (rmw_fastrtps #842)
@@ -46,6 +47,7 @@ Flag = list | tuple
 @contextmanager
 def client_node(name: str):
     """(node, executor) in a private context, shut down on exit."""
+    default_dds_transports()
     context = Context()
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     try:

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 from cdpr_reconfig_interfaces.msg import ExecutionStatus, ReconfigurationPlan, WinchStates
-from cdpr_reconfig_interfaces.srv import PlanReconfiguration, VerifyPlan
+from cdpr_reconfig_interfaces.srv import VerifyPlan
 from geometry_msgs.msg import PoseStamped
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
@@ -45,92 +45,22 @@ from .. import configuration as cfg
 from .. import names
 from ..budget import Budget
 from ..errors import InputError
-from ..operation.current_state import FORCE_TOLERANCE
 from ..operation.provenance import PlanRecord, digest
-from ..operation.request import Admission, Answer, Request, answer, current_pose
-from ..operation.state_input import LENGTH_RESIDUAL_TOLERANCE
+from ..operation.request import Admission, Answer, answer, current_pose
 from ..operation.state_intake import (
-    CABLE_LENGTH_SLACK,
-    MAX_CABLE_SPEED,
-    MAX_STAMP_LEAD,
     Limits,
     StateIntake,
-    StateMessage,
     kind_of,
 )
-from ..robot import OBJECTIVES, RobotModel, load_robot
+from ..robot import RobotModel, load_robot
 from ..vocabulary import ErrorCode, ExecutionState
 from . import conversions as conv
 from . import graph
 from .guard import CallbackGuard
-from .parameters import ParamSpec, declare, default_robot_file
-from .qos import LATCHED, SERVICE, STATE, STATUS
+from .parameters import declare, default_robot_file
+from .planner_api import PARAMETERS, Endpoints
 from .spin import run
 
-PARAMETERS = [
-    ParamSpec("robot_file", "", "robot model YAML ('' = the installed config/copacabana.yaml)", read_only=True),
-    ParamSpec("max_cables", 0, "default m_max for requests with max_cables 0 (0 = the robot file's)", 0, 64),
-    ParamSpec(
-        "objective",
-        "",
-        "planner objective: any | tension-margin | eigenvalue-margin ('' = robot file's)",
-        check=lambda v: None if v in ("",) + OBJECTIVES else f"must be '' or one of {', '.join(OBJECTIVES)}",
-    ),
-    ParamSpec("frame_id", "world", "frame of the published plan and estimated pose (the robot's K0)"),
-    ParamSpec("state_timeout", 1.0, "a winch state older than this [s] is stale: requests are refused", 0.01, 3600.0),
-    ParamSpec(
-        "planning_budget",
-        0.0,
-        "wall-time limit of one request's search [s] (0 = the robot file's "
-        "planner.budget_s); an exhausted budget answers ERROR_NO_PLAN saying so",
-        0.0,
-        3600.0,
-    ),
-    ParamSpec(
-        "equilibrium_tolerance",
-        FORCE_TOLERANCE,
-        "allowed residual of the measured tensions' wrench at the estimated pose [N, N m per m]",
-        1e-9,
-        1e4,
-    ),
-    ParamSpec(
-        "length_residual_tolerance",
-        LENGTH_RESIDUAL_TOLERANCE,
-        "a winch state whose pose fit misses the measured lengths by more [m rms] is rejected",
-        1e-6,
-        1.0,
-    ),
-    ParamSpec(
-        "max_stamp_lead",
-        MAX_STAMP_LEAD,
-        "a winch state stamped further ahead of the planner's clock [s] is rejected",
-        0.0,
-        3600.0,
-    ),
-    ParamSpec(
-        "max_stamp_age",
-        0.0,
-        "a winch state stamped further behind the planner's clock [s] is rejected (0 = state_timeout)",
-        0.0,
-        86400.0,
-    ),
-    ParamSpec(
-        "max_cable_speed",
-        MAX_CABLE_SPEED,
-        "a winch state whose cable moved faster [m/s] since the last accepted one (+ cable_length_slack) is rejected",
-        0.001,
-        1000.0,
-    ),
-    ParamSpec(
-        "cable_length_slack",
-        CABLE_LENGTH_SLACK,
-        "cable length change allowed beyond max_cable_speed [m]: one control tick of the fastest cable",
-        0.0,
-        10.0,
-    ),
-    graph.SINGLE_INSTANCE_WAIT,
-    ParamSpec("queue_depth", 8, "requests that may wait while one is planned; more are answered ERROR_BUSY", 0, 1000),
-]
 PUBLISHER_CHECK_PERIOD = 0.5  # s: how long the publishers of the winch-state topic are cached
 LOG_PERIOD = 5.0  # s: one log line per kind of rejection at most this often
 LIMITS = (  # the parameters of the state intake (state_intake.Limits)
@@ -159,41 +89,29 @@ class PlannerNode(Node):
         self.admission = Admission(self.params["queue_depth"])
         self.running: Budget | None = None  # the budget of the search in progress
         self.stopping = threading.Event()
-        self.pose_pub = self.create_publisher(PoseStamped, names.ESTIMATED_POSE, STATE)
-        self.plan_pub = self.create_publisher(ReconfigurationPlan, names.RECONFIGURATION_PLAN, LATCHED)
-        self.create_publisher(String, names.ROBOT_DESCRIPTION, LATCHED).publish(String(data=self.robot_yaml))
-        self.states_sub = self.create_subscription(
-            WinchStates,
-            names.WINCH_STATES,
+        self.pose_pub = Endpoints.estimated_pose.create(self)
+        self.plan_pub = Endpoints.reconfiguration_plan.create(self)
+        Endpoints.robot_description.create(self).publish(String(data=self.robot_yaml))
+        self.states_sub = Endpoints.winch_states.create(
+            self,
             self.guard.wrap("winch state", self._on_states, self._states_failed),
-            STATE,
             callback_group=MutuallyExclusiveCallbackGroup(),
         )
         self.intake = StateIntake(self.robot, self._limits(), self.states_sub.topic_name)
         self.execution: ExecutionStatus | None = (
             None  # the cell's last execution status (recover refuses while executing)
         )
-        self.create_subscription(
-            ExecutionStatus,
-            names.EXECUTION_STATUS,
-            self._on_status,
-            STATUS,
-            callback_group=MutuallyExclusiveCallbackGroup(),
-        )
+        Endpoints.execution_status.create(self, self._on_status, callback_group=MutuallyExclusiveCallbackGroup())
         self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="planning")
-        self.service = self.create_service(
-            PlanReconfiguration,
-            names.PLAN_RECONFIGURATION,
+        self.service = Endpoints.plan_reconfiguration.create(
+            self,
             self.guard.wrap("request", self._on_request, self._request_failed),
-            qos_profile=SERVICE,
             callback_group=ReentrantCallbackGroup(),  # a request is taken (admitted or refused) while others wait
         )
         self.record = PlanRecord()  # the plans this run issued, for the cells that ask (verify_plan)
-        self.create_service(
-            VerifyPlan,
-            names.VERIFY_PLAN,
+        Endpoints.verify_plan.create(
+            self,
             self.guard.wrap("verify_plan", self._on_verify, self._verify_failed),
-            qos_profile=SERVICE,
             callback_group=MutuallyExclusiveCallbackGroup(),
         )
         self.context.on_shutdown(self._stop_planning)
@@ -260,7 +178,7 @@ class PlannerNode(Node):
         """Hand ``msg`` to the intake (raises InputError naming the bad field) and publish the
         estimate of an accepted state with its stamp."""
         good = self.intake.take(
-            state_message(msg), self.get_clock().now().nanoseconds, now, self._publisher_problem(now)
+            conv.state_message(msg), self.get_clock().now().nanoseconds, now, self._publisher_problem(now)
         )
         self.states_received += 1
         pose = PoseStamped(pose=conv.pose_msg(current_pose(good.assessment)))
@@ -268,22 +186,12 @@ class PlannerNode(Node):
         self.pose_pub.publish(pose)
 
     def _publisher_problem(self, now: float) -> str | None:
-        """Why the winch states cannot be the live cell's (a replay, several publishers), or None;
+        """Why the winch states cannot be the live cell's (:func:`.graph.state_publishers_problem`);
         the graph is asked at most every PUBLISHER_CHECK_PERIOD."""
         checked, problem = self._publisher_check
-        if now - checked < PUBLISHER_CHECK_PERIOD:
-            return problem
-        topic = self.states_sub.topic_name
-        nodes = sorted(
-            {(p.node_namespace.rstrip("/") + "/" + p.node_name) for p in self.get_publishers_info_by_topic(topic)}
-        )
-        if any(n.rsplit("/", 1)[1] == names.REPLAY_NODE for n in nodes):
-            problem = f"a replay ({names.REPLAY_NODE}) publishes it; the planner refuses replayed states"
-        elif len(nodes) > 1:
-            problem = f"{len(nodes)} publishers ({', '.join(nodes)}); the planner takes the states of one cell only"
-        else:
-            problem = None
-        self._publisher_check = (now, problem)
+        if now - checked >= PUBLISHER_CHECK_PERIOD:
+            problem = graph.state_publishers_problem(self, self.states_sub.topic_name)
+            self._publisher_check = (now, problem)
         return problem
 
     def _log_rejection(self, now: float, field: str, reason: str) -> None:
@@ -390,7 +298,7 @@ class PlannerNode(Node):
         latest = self.intake.current(time.monotonic())
         if isinstance(latest, Answer):  # not ready, stale, or the newest state rejected
             return latest
-        req = request_of(request, self.params["max_cables"])
+        req = conv.request_of(request, self.params["max_cables"])
         status = self.execution
         if req.recover and status is not None and status.state == ExecutionState.EXECUTING:
             return Answer(
@@ -410,40 +318,9 @@ class PlannerNode(Node):
             self.running = None
 
 
-def state_message(msg: WinchStates) -> StateMessage:
-    """The plain values of a winch-state message (stamp in ns)."""
-    w = msg.winches
-    return StateMessage(
-        int(msg.header.stamp.sec) * 10**9 + int(msg.header.stamp.nanosec),
-        msg.header.frame_id,
-        [x.winch_id for x in w],
-        [x.attached for x in w],
-        list(conv.cables_of(x.connection for x in w)),
-        [x.cable_length for x in w],
-        [x.tension for x in w],
-        [x.fault for x in w],
-    )
-
-
-def request_of(msg, default_max_cables: int) -> Request:
-    """The library request of a service request (validated later, by :func:`..request.answer`);
-    ``max_cables`` 0 becomes ``default_max_cables`` (0 again: the robot's)."""
-    pose = msg.goal_pose
-    p, q = pose.position, pose.orientation
-    position, orientation = ((p.x, p.y, p.z), (q.x, q.y, q.z, q.w)) if msg.use_goal_pose else (None, None)
-    return Request(
-        conv.cables_of(msg.goal_configuration),
-        position,
-        orientation,
-        int(msg.max_cables) or default_max_cables,
-        bool(msg.auto_pose),
-        bool(msg.recover),
-    )
-
-
 def main(args=None) -> int:
     """Console script ``planner_node``: exit 0 on SIGINT/SIGTERM, 2 on bad parameters or files."""
-    return run(PlannerNode, "planner_node", args)
+    return run(PlannerNode, "planner_node", args, lambda: PARAMETERS)
 
 
 if __name__ == "__main__":

@@ -1,11 +1,13 @@
-"""The one ``main`` of every node: init, spin, exit cleanly on SIGINT/SIGTERM."""
+"""The one ``main`` of every node: ``--help``, init, spin, exit cleanly on SIGINT/SIGTERM."""
 
 from __future__ import annotations
 
 import faulthandler
+import os
 import signal
 import sys
 import time
+from collections.abc import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -13,19 +15,34 @@ from rclpy.signals import SignalHandlerOptions
 
 from ..errors import InputError
 from ..stability import kernel
+from .api import help_text, parameter_rows
+from .parameters import ParamSpec
 
 #: s, the longest the executor waits before it looks at the context again (see :func:`run`).
 WAKE_PERIOD = 0.5
 #: s, the longest a node's own stop (``begin_stop``) may take after SIGINT/SIGTERM.
 STOP_GRACE = 3.0
 #: s the node keeps spinning after its stop, so that its last replies and messages reach their readers.
-STOP_LINGER = 0.3
+STOP_LINGER = 0.5
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+HELP_FLAGS = ("-h", "--help")
+BROKEN_PIPE = 141  # 128 + SIGPIPE, as the command line exits when its output pipe closes
+#: Fast DDS transports where FASTDDS_BUILTIN_TRANSPORTS is unset (as in ``make demo``): UDP alone, no
+#: shared-memory port files in /dev/shm and none of their ``open_and_lock_file failed`` errors.
+DEFAULT_DDS_TRANSPORTS = "UDPv4"
 
 
-def run(make_node, name: str, args=None) -> int:
+def default_dds_transports() -> None:
+    """Set FASTDDS_BUILTIN_TRANSPORTS to :data:`DEFAULT_DDS_TRANSPORTS` unless it is set; before
+    the first ``rclpy.init`` of the process (Fast DDS reads it when a participant is made)."""
+    os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", DEFAULT_DDS_TRANSPORTS)
+
+
+def run(make_node, name: str, args=None, parameters: Callable[[], list[ParamSpec]] = list) -> int:
     """Spin ``make_node()`` until SIGINT/SIGTERM (exit 0); bad parameters, files or
-    ``CDPR_RECONFIG_KERNEL`` exit 2 with one line.
+    ``CDPR_RECONFIG_KERNEL`` exit 2 with one line. ``args`` is a command line (``sys.argv`` by
+    default); with ``-h`` or ``--help`` anywhere in it, also after ``--ros-args``, the node's
+    ``parameters()`` are printed and it exits 0 without starting ROS.
 
     One thread: a callback that waits (the planner's service, the simulation's action) is a
     coroutine awaiting a future, in a reentrant callback group. rclpy's multi-threaded executor
@@ -42,6 +59,9 @@ def run(make_node, name: str, args=None) -> int:
     every thread's Python stack to stderr and the node goes on (what ``bringup`` sends a node that
     does not stop, before it kills it).
     """
+    if any(arg in HELP_FLAGS for arg in (sys.argv if args is None else args)[1:]):
+        return _print_help(name, parameters)
+    default_dds_transports()
     faulthandler.register(signal.SIGQUIT, all_threads=True)
     signals: list[int] = []
     previous = {sig: signal.signal(sig, lambda signum, _frame: signals.append(signum)) for sig in STOP_SIGNALS}
@@ -80,6 +100,20 @@ def run(make_node, name: str, args=None) -> int:
         rclpy.try_shutdown()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+    return 0
+
+
+def _print_help(name: str, parameters: Callable[[], list[ParamSpec]]) -> int:
+    """``--help``: 0; 2 with one line when the defaults cannot be made (no robot file); 141 when
+    stdout's reader went away (``| head``), quietly (the recipe of the Python docs, signal module)."""
+    try:
+        print(help_text(name, parameter_rows(parameters())), flush=True)
+    except InputError as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return BROKEN_PIPE
     return 0
 
 

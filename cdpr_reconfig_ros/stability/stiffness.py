@@ -29,9 +29,11 @@ def stiffness_matrix(
 ) -> np.ndarray:
     """K (N, 6, 6) for tensions f (N, m) [N], E*A [N], load force F (3,) [N] and arm R c (N, 3) [m].
 
-    With q_i = p_i x u_i (so [p_i]x u_i = q_i and u_i^T [p_i]x = -q_i^T) and c_i = f_i / l_i,
-    K_G = [[sum c_i (I - u u^T), -[sum c_i p_i]x - sum c_i u q^T],
-           [[sum c_i p_i]x - sum c_i q u^T, sum f_i ((u.p) I - p u^T) + sum c_i (|p|^2 I - p p^T - q q^T)]],
+    With q_i = p_i x u_i (so [p_i]x u_i = q_i and u_i^T [p_i]x = -q_i^T) and c_i = f_i / l_i::
+
+        K_G = [[sum c_i (I - u u^T), -[sum c_i p_i]x - sum c_i u q^T],
+               [[sum c_i p_i]x - sum c_i q u^T, sum f_i ((u.p) I - p u^T) + sum c_i (|p|^2 I - p p^T - q q^T)]],
+
     so K_O + K_G = sum (k_i - c_i) A_i A_i^T + [[sum c_i I, -[sum c_i p_i]x], [[sum c_i p_i]x, tr(M) I - M]]
     with M = sum p_i v_i^T, v_i = f_i u_i + c_i p_i: two matrix products.
     """
