@@ -93,7 +93,7 @@ bench: $(STAMP)
 	for f in "$${files[@]}"; do echo "== $$f"; $(VPY) "$$f"; done
 
 clean:
-	rm -rf .venv build install log out .pytest_cache
+	rm -rf .venv build install log out .pytest_cache docs/_build docs/_api
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
 
 # Mutation testing of the core modules with mutmut (not in CI: hours on 2 cores). The modules to

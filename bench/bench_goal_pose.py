@@ -4,16 +4,18 @@ From experiment 1's C_init at r_init with m_max 12: a 6 x 4 x 4 grid of goal pos
 (identity orientation) and four rotated goals. Per goal: reached, no candidate holds it, or held
 but not reached; each returned plan re-checked by the suite's independent plan checker
 (``test/plan_checks.py`` ``verify``); CPU time per call on one core (median, max) and
-reconfigurations per plan. Writes the top view ``docs/goal_pose_bench.png``.
+reconfigurations per plan. Writes the top view to ``out/goal_pose_bench.png`` (``--figure PATH`` elsewhere).
 
 Targets: every held pose reached (or docs/concepts.md names the class that is not), median < 1 s,
 every call < 10 s. Run: python bench/bench_goal_pose.py (or make bench)
 """
 
+import argparse
 import json
 import statistics
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 from common import C_INIT, R_INIT, ROBOT_FILE, ROOT, pin_one_core
@@ -34,7 +36,7 @@ ROTATED = (
     ((1.35, 1.5, 1.5), ("x", 10)),
     ((3.6, 2.5, 2.2), ("y", 10)),
 )
-PICTURE = ROOT / "docs" / "goal_pose_bench.png"
+PICTURE = ROOT / "out" / "goal_pose_bench.png"  # --figure docs/goal_pose_bench.png updates the docs' figure
 
 
 def goals() -> list[Pose]:
@@ -49,7 +51,7 @@ def outcome(robot, result, goal: Pose) -> str:
     return "not held" if result.message.startswith("no configuration of") else "held, not reached"
 
 
-def picture(rows) -> None:
+def picture(rows, figure: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -69,10 +71,16 @@ def picture(rows) -> None:
     fig.legend(legend.values(), legend.keys(), loc="lower center", ncol=4, fontsize=8)
     fig.suptitle("Goal given as a pose from C_init at r_init, m_max 12 (top view, identity orientation)")
     fig.tight_layout(rect=(0, 0.08, 1, 1))
-    fig.savefig(PICTURE, dpi=90)
+    figure.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(figure, dpi=90)
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--figure", type=Path, default=PICTURE, help=f"where the top view goes (default {PICTURE.relative_to(ROOT)})"
+    )
+    args = parser.parse_args()
     pin_one_core()
     robot = load_robot(ROBOT_FILE)
     start = Pose.of(R_INIT)
@@ -96,8 +104,8 @@ def main() -> None:
     for goal, kind, *_, message in rows:
         if kind == "held, not reached":
             print(f"  held, not reached {goal.position}: {message[:300]}")
-    picture(rows)
-    print(f"picture: {PICTURE.relative_to(ROOT)}")
+    picture(rows, args.figure)
+    print(f"picture: {args.figure}")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ objective and of "any" (the first sequence found). Per run: completed (DONE at C
 tension margin to [f_min, f_max] over every control tick (N; negative: beyond a limit, the
 attaching/detaching cable counted against [0, f_max]), the largest deviation from the planned
 tensions [N], and the true final pose error [mm]. Prints a table and the largest level of each
-sweep at which >= 95 % of the seeds complete; writes docs/model_error.png.
+sweep at which >= 95 % of the seeds complete; writes out/model_error.png (--figure PATH elsewhere).
 
 Run: nice python bench/bench_model_error.py [--seeds 20] [--jobs 1]
 """
@@ -18,6 +18,7 @@ import argparse
 import dataclasses
 import time
 from multiprocessing import Pool
+from pathlib import Path
 
 import numpy as np
 from common import ROBOT_FILE, ROOT, SCENARIOS_FILE
@@ -40,7 +41,7 @@ SWEEPS = {
     "encoder offsets": (("length_offset",), (0.0, 0.002, 0.004, 0.006, 0.008, 0.01), 1e3, "mm"),
 }
 OBJECTIVES = ("tension-margin", "any")
-PNG = ROOT / "docs" / "model_error.png"
+PNG = ROOT / "out" / "model_error.png"  # --figure docs/model_error.png updates the docs' figure
 
 
 def setup(objective: str):
@@ -114,7 +115,7 @@ def summarise(results: dict, seeds: int) -> list[dict]:
     return rows
 
 
-def plot(rows: list[dict]) -> None:
+def plot(rows: list[dict], figure: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -137,13 +138,17 @@ def plot(rows: list[dict]) -> None:
     axes[0, 0].legend()
     fig.suptitle("Closed-loop execution of experiment 1 under model error (20 seeds per level)")
     fig.tight_layout()
-    fig.savefig(PNG, dpi=90)
+    figure.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(figure, dpi=90)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument(
+        "--figure", type=Path, default=PNG, help=f"where the plot goes (default {PNG.relative_to(ROOT)})"
+    )
     args = parser.parse_args()
     jobs = [
         (objective, sweep, level, seed)
@@ -172,8 +177,8 @@ def main() -> None:
                     break
                 upto = r["label"] + (" (the largest tried)" if r is sel[-1] else "")
             print(f"{objective}, {sweep}: >= 95 % of the seeds complete up to sigma {upto}")
-    plot(rows)
-    print(f"plot: {PNG.relative_to(ROOT)}")
+    plot(rows, args.figure)
+    print(f"plot: {args.figure}")
 
 
 if __name__ == "__main__":

@@ -73,6 +73,7 @@ _ELSEWHERE = (
 nitpick_ignore_regex = [(r"py:.*", rf"({'|'.join(_ELSEWHERE)})\..*")]
 
 # ---------------------------------------------------------------- HTML
+highlight_language = "none"  # a literal block in a docstring is a formula; code blocks name their language
 html_theme = "furo"
 html_title = PACKAGE
 html_show_sourcelink = False  # the Markdown sources are in the repository

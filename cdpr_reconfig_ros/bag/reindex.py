@@ -60,7 +60,7 @@ def recover(path: Path) -> Recovered:
     if data[:MAGIC_SIZE] != MAGIC:
         raise BagError(f"{path} is not an MCAP file (it does not start with the MCAP magic bytes)")
     end = complete_prefix(data)
-    out = Recovered({}, {}, [], len(data) - end)
+    out = Recovered({}, {}, [], 0 if _summary_follows(data, end) else len(data) - end)
     stream = BytesIO(data[:end])
     good = MAGIC_SIZE  # where the last whole record ended
     try:
@@ -76,6 +76,12 @@ def recover(path: Path) -> Recovered:
     except BAD_MCAP:  # EndOfFile after the last whole record (no footer), or a damaged record:
         out.dropped_bytes += end - good  # what came before it is kept, the rest dropped
     return out
+
+
+def _summary_follows(data: bytes, end: int) -> bool:
+    """Whether the records after ``end`` are a finished file's summary section (data end, summary,
+    footer, closing magic): rebuilt, not dropped."""
+    return end < len(data) and data[end] in (DATA_END_OPCODE, FOOTER_OPCODE) and data.endswith(MAGIC)
 
 
 def _unchunked(record, out: Recovered):
