@@ -332,7 +332,8 @@ def _shortest(robot, current, here, faults, worst: float, m_max: int, objective:
     """Breadth-first over one-cable steps at ``here``, each level in one batch: (the HeldStates
     of the path to the best minimal-stable set of the first level that has one, or None; sets
     evaluated; the admissible set closest to the limits, for the message). A set is admissible
-    when it is held and violates the limits by at most ``worst`` [N]."""
+    when it is held, no cable of it has to push (a tension below 0 N: a slack cable holds nothing,
+    however small the violation of the limits) and it violates the limits by at most ``worst`` [N]."""
     root = frozenset(current)
     parent: dict = {root: None}
     info: dict = {}
@@ -347,7 +348,8 @@ def _shortest(robot, current, here, faults, worst: float, m_max: int, objective:
         explored += len(kids)
         level = []
         for kid, h in zip(kids, held_states(robot, list(kids), here, faults.jammed, worst), strict=False):
-            if h.held and h.violation <= worst + VIOLATION_TOLERANCE * robot.force_max:
+            slack = VIOLATION_TOLERANCE * robot.force_max
+            if h.held and min(h.tensions, default=0.0) >= -slack and h.violation <= worst + slack:
                 info[kid] = h
                 level.append(kid)
                 if closest is None or h.violation < closest.violation:
