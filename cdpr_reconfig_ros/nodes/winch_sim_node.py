@@ -157,6 +157,7 @@ class WinchSimNode(Node):
     def _apply_settings(self, changed: dict):
         settings = self._settings({**self.params, **changed})
         self.params.update(changed)
+        self.watchdog.timeout = self.params["watchdog_timeout"]
         self.cell.settings = settings
         if self.cell.execution is not None:
             self.cell.execution.settings = settings
@@ -189,7 +190,6 @@ class WinchSimNode(Node):
         """Hold the execution in place when the control loop missed its ticks for longer than
         ``watchdog_timeout`` (the process was stopped, starved or blocked): nothing moves on by itself
         after such a gap, the plan is over and a new one is needed."""
-        self.watchdog.timeout = self.params["watchdog_timeout"]
         gap = self.watchdog.tick(time.monotonic())
         running = self.cell.running
         if running is None or gap is None:

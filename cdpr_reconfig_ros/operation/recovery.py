@@ -335,6 +335,7 @@ def _shortest(robot, current, here, faults, worst: float, m_max: int, objective:
     when it is held, no cable of it has to push (a tension below 0 N: a slack cable holds nothing,
     however small the violation of the limits) and it violates the limits by at most ``worst`` [N]."""
     root = frozenset(current)
+    slack = VIOLATION_TOLERANCE * robot.force_max  # N
     parent: dict = {root: None}
     info: dict = {}
     level, explored, closest = [root], 0, None
@@ -348,7 +349,6 @@ def _shortest(robot, current, here, faults, worst: float, m_max: int, objective:
         explored += len(kids)
         level = []
         for kid, h in zip(kids, held_states(robot, list(kids), here, faults.jammed, worst), strict=False):
-            slack = VIOLATION_TOLERANCE * robot.force_max
             if h.held and min(h.tensions, default=0.0) >= -slack and h.violation <= worst + slack:
                 info[kid] = h
                 level.append(kid)

@@ -136,8 +136,8 @@ def test_no_page_links_outside_the_site_except_public_urls(site):
         if (why := outside(site, page, address))
     ]
     assert not bad, "\n".join(bad[:20])
-    # no path of the machine that built it, nor of the workplace around the repository
-    leaks = [p.relative_to(site) for p in pages if str(REPO) in read(p) or "../shared" in read(p)]
+    # no path of the machine that built it: neither the repository's nor the folder around it
+    leaks = [p.relative_to(site) for p in pages if str(REPO.parent) + "/" in read(p)]
     assert not leaks, leaks
 
 
